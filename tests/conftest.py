@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import excite
+from excite import _sampling
 
 PANDA_FINGERS = ["panda_finger_joint1", "panda_finger_joint2"]
 
@@ -52,10 +53,6 @@ def ur5_trajectory(ur5) -> excite.Trajectory:
 
 
 def random_states(robot: excite.Robot, count: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
-    """Positions within the limits and velocities within ±2 (or the limits)."""
-    rng = np.random.default_rng(seed)
-    limits = robot.limits
-    speed = np.where(np.isfinite(limits.qd_max), limits.qd_max, 2.0)
-    q = rng.uniform(limits.q_min, limits.q_max, size=(count, robot.n))
-    qd = rng.uniform(-speed, speed, size=(count, robot.n))
-    return q, qd
+    """Positions within the limits and velocities within ±qd_max (the package's own
+    sampler, excite._sampling)."""
+    return _sampling.random_states(robot.limits, count, np.random.default_rng(seed))

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 import excite
-from excite.base import _KIND_GROUP
+from excite.base import _KIND_GROUP, DEFAULT_TOLERANCE
+from excite.regressor import torque_regressor
 
 from conftest import random_states
 
@@ -82,7 +83,7 @@ def torque_rank(robot: excite.Robot, tolerance: float) -> int:
     """Rank of Pinocchio's stacked torque regressor, unit columns, the same tolerance."""
     q, qd = random_states(robot, 300, seed=11)
     qdd = np.random.default_rng(12).uniform(-3, 3, size=q.shape)
-    rows = excite.torque_regressor(robot, q, qd, qdd)
+    rows = torque_regressor(robot, q, qd, qdd)
     norms = np.linalg.norm(rows, axis=0)
     group = np.tile(_KIND_GROUP, robot.n)
     reference = np.array([norms[group == g].max() for g in range(3)])
@@ -106,7 +107,7 @@ def test_base_count_equals_torque_regressor_rank(name, locked, expected):
     robot = excite.load_robot(name, locked_joints=locked, qdd_max=10.0)
     base = excite.base_parameters(robot)
     assert base.count == base.rank == expected
-    assert torque_rank(robot, excite.DEFAULT_TOLERANCE) == expected
+    assert torque_rank(robot, DEFAULT_TOLERANCE) == expected
 
 
 def test_rank_decision_is_robust_on_rounded_urdf():
@@ -114,8 +115,8 @@ def test_rank_decision_is_robust_on_rounded_urdf():
     robot = excite.load_robot("kinova", qdd_max=10.0)
     base = excite.base_parameters(robot)
     sigma = base.singular_values / base.singular_values[0]
-    assert sigma[base.count - 1] > 1e4 * excite.DEFAULT_TOLERANCE  # genuine ones
-    assert 1e-11 < sigma[base.count] < 1e-2 * excite.DEFAULT_TOLERANCE  # rounding residue
+    assert sigma[base.count - 1] > 1e4 * DEFAULT_TOLERANCE  # genuine ones
+    assert 1e-11 < sigma[base.count] < 1e-2 * DEFAULT_TOLERANCE  # rounding residue
     for seed in range(4):
         assert excite.base_parameters(robot, seed=seed).names == base.names
     with pytest.warns(excite.ExciteWarning, match="near-dependency lies at the tolerance"):
@@ -124,7 +125,7 @@ def test_rank_decision_is_robust_on_rounded_urdf():
 
 def test_continuous_joint_robot(pendulum):
     base = excite.base_parameters(pendulum)
-    assert base.count == base.rank == torque_rank(pendulum, excite.DEFAULT_TOLERANCE)
+    assert base.count == base.rank == torque_rank(pendulum, DEFAULT_TOLERANCE)
 
 
 def test_table(paper_base):

@@ -8,11 +8,13 @@ import numpy as np
 import pytest
 
 import excite
+from excite.problem import build_problem, inert_joints
+from excite.studies import random_points
 
 
 @pytest.fixture(scope="module")
 def problem(paper_robot, paper_base):
-    return excite.build_problem(paper_robot, 30, base=paper_base)
+    return build_problem(paper_robot, 30, base=paper_base)
 
 
 def test_paper_variable_count_and_inert_joint(problem):
@@ -24,7 +26,7 @@ def test_paper_variable_count_and_inert_joint(problem):
 
 def test_inert_joints_of_a_ur5(ur5):
     base = excite.base_parameters(ur5)
-    assert excite.inert_joints(ur5, base) == (0,)  # shoulder_pan: vertical first axis
+    assert inert_joints(ur5, base) == (0,)  # shoulder_pan: vertical first axis
 
 
 def test_points_are_within_limits_with_stopping_margin(problem, paper_robot):
@@ -73,7 +75,7 @@ def test_matrix_is_the_observation_matrix(problem, paper_robot, paper_base):
 )  # fmt: skip
 @pytest.mark.parametrize("margin", [True, False])
 def test_gradient_matches_finite_differences(paper_robot, paper_base, criterion, weights, margin):
-    problem = excite.build_problem(
+    problem = build_problem(
         paper_robot, 20, base=paper_base, criterion=criterion, weights=weights, margin=margin
     )
     x = problem.initial(np.random.default_rng(6))
@@ -90,7 +92,7 @@ def test_gradient_matches_finite_differences(paper_robot, paper_base, criterion,
 
 
 def test_gradient_on_a_ur5(ur5):
-    problem = excite.build_problem(ur5, 40)
+    problem = build_problem(ur5, 40)
     x = problem.initial(np.random.default_rng(7))
     _, grad = problem.cost_and_gradient(x)
     step = 1e-6
@@ -185,7 +187,7 @@ def test_bad_options(paper_robot, paper_base, kwargs, match):
 def test_infinite_velocity_limit_is_refused(pendulum):
     robot = pendulum.with_limits(qd_max=np.inf)
     with pytest.raises(excite.LimitError, match="joint 'joint1' has no finite qd_max"):
-        excite.build_problem(robot, 30)
+        build_problem(robot, 30)
 
 
 def test_large_r_does_not_fail(paper_robot, paper_base):
@@ -194,7 +196,7 @@ def test_large_r_does_not_fail(paper_robot, paper_base):
     random = [
         excite.condition_number(
             excite.observation_matrix(
-                paper_robot, paper_base, *excite.random_points(paper_robot, 100, rng)
+                paper_robot, paper_base, *random_points(paper_robot, 100, rng)
             )
         )
         for rng in (np.random.default_rng(s) for s in range(5))

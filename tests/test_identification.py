@@ -7,6 +7,9 @@ import pinocchio as pin
 import pytest
 
 import excite
+from excite.identification import energy_observations
+from excite.physical import pseudo_inertias
+from excite.studies import random_points
 
 FRICTION = {"FV": [0.5, 0.8, 0.3], "FS": [0.2, 0.4, 0.1]}
 
@@ -22,7 +25,7 @@ def relative_error(estimate, truth):
 
 def test_energy_theorem(paper_robot, paper_base, paper_trajectory, paper_log):
     """∫ τᵀ q̇ over each window equals ΔH from Pinocchio (eq. 1-3)."""
-    _, y = excite.energy_observations(paper_robot, paper_base, paper_log, paper_trajectory)
+    _, y = energy_observations(paper_robot, paper_base, paper_log, paper_trajectory)
     data = paper_robot.model.createData()
     energies = []
     for t in paper_trajectory.times:
@@ -102,11 +105,11 @@ def test_validation_on_another_trajectory(paper_robot, paper_base, paper_traject
     log = excite.simulate(paper_robot, other)
     prediction = ident.predict(log, other)
     assert prediction.predicted.shape == prediction.measured.shape == (other.segments,)
-    assert excite.validate(ident, log, other) < 1e-8
+    assert prediction.residual < 1e-8
     wrong = excite.identify(
         paper_robot, paper_base, log.with_noise(tau=0.05, relative=True, seed=1), other
     )
-    assert excite.validate(wrong, paper_log, paper_trajectory) > 1e-4
+    assert wrong.predict(paper_log, paper_trajectory).residual > 1e-4
 
 
 def test_torque_noise_and_sigma(paper_robot, paper_base, paper_trajectory, paper_log):
@@ -120,7 +123,7 @@ def test_torque_noise_and_sigma(paper_robot, paper_base, paper_trajectory, paper
 
 def test_optimised_beats_random_under_noise(paper_robot, paper_base, paper_trajectory):
     """Table 6 against Table 7: same r, the optimised W's error is far smaller."""
-    randoms = [excite.random_points(paper_robot, 30, np.random.default_rng(s)) for s in range(3)]
+    randoms = [random_points(paper_robot, 30, np.random.default_rng(s)) for s in range(3)]
     ratios = []
     for seed in range(4):
         study = excite.noise_study(
@@ -136,7 +139,7 @@ def test_physical_estimate_is_consistent(paper_robot, paper_base, paper_trajecto
     pytest.importorskip("cvxpy")
     noisy = paper_log.with_noise(tau=0.02, relative=True, seed=3)
     ident = excite.identify(paper_robot, paper_base, noisy, paper_trajectory, physical=True)
-    eigen = np.linalg.eigvalsh(excite.pseudo_inertias(ident.standard))
+    eigen = np.linalg.eigvalsh(pseudo_inertias(ident.standard))
     assert eigen.min() >= -1e-9 * np.abs(eigen).max()
     np.testing.assert_allclose(ident.estimate, paper_base.project(ident.standard), atol=1e-12)
     assert ident.unconstrained is not None and isinstance(ident.consistent, bool)
@@ -191,7 +194,7 @@ def test_log_of_another_robot(ur5, paper_base, paper_log):
 
 def test_noise_study_sigma_uses_the_known_noise_at_r_equal_b(paper_robot, paper_base):
     """Tables 11-12 (r = b = 15) report σ_X: from σ_ρ = k/4 max|Y|, not a residual."""
-    points = excite.random_points(paper_robot, 15, np.random.default_rng(0))
+    points = random_points(paper_robot, 15, np.random.default_rng(0))
     study = excite.noise_study(paper_robot, paper_base, [points], k=(0.01,), parameter_k=0.001)
     w = excite.observation_matrix(paper_robot, paper_base, *points)
     y = w @ study.reference

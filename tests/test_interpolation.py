@@ -10,7 +10,8 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 import excite
-from excite.interpolation import _coefficients
+from excite.interpolation import orient_velocities, rest_position
+from excite.quintic import coefficients, segment_durations
 
 DENSE = 4001  # samples per segment for the dense checks
 
@@ -81,7 +82,7 @@ def test_coefficients_are_equation_28():
     rng = np.random.default_rng(1)
     qa, qb, va, vb = (rng.normal(size=(5, 2)) for _ in range(4))
     uf = rng.uniform(0.5, 3.0, size=5)
-    c = _coefficients(qa, qb, va, vb, uf)
+    c = coefficients(qa, qb, va, vb, uf)
     for i in range(5):
         t = uf[i]
         m = np.array(
@@ -103,7 +104,7 @@ def test_rest_to_rest_closed_form():
     """q̇ peaks at 15 A / (8 u_f); |q̈| peaks at 10 A / (sqrt(3) u_f²)."""
     a = np.array([[0.7, -2.0]])
     v, acc = np.array([1.5, 0.8]), np.array([3.0, 9.0])
-    uf = excite.segment_durations(np.zeros((1, 2)), a, np.zeros((1, 2)), np.zeros((1, 2)), v, acc)
+    uf = segment_durations(np.zeros((1, 2)), a, np.zeros((1, 2)), np.zeros((1, 2)), v, acc)
     expected = max(
         np.max(1.875 * np.abs(a) / v), np.max(np.sqrt(10 / np.sqrt(3) * np.abs(a) / acc))
     )
@@ -113,7 +114,7 @@ def test_rest_to_rest_closed_form():
 def test_non_monotone_acceleration_example():
     """Section 5.2's bisection would miss it: feasible on [1, 1.28] and [4.5, inf)."""
     one = np.ones((1, 1))
-    uf = excite.segment_durations(0 * one, one, one, one, np.ones(1), np.ones(1))
+    uf = segment_durations(0 * one, one, one, one, np.ones(1), np.ones(1))
     assert uf[0] == pytest.approx(1.0, rel=1e-9)
 
 
@@ -152,7 +153,7 @@ def test_check_limits_is_exact(paper_robot):
 
 def test_rest_position_when_zero_is_outside(paper_robot):
     robot = paper_robot.with_limits(q_min=[0.5, -1, -1], q_max=[1.5, 1, 1])
-    np.testing.assert_allclose(excite.rest_position(robot.limits), [1.0, 0.0, 0.0])
+    np.testing.assert_allclose(rest_position(robot.limits), [1.0, 0.0, 0.0])
 
 
 def test_constructed_overshoot_is_refused(paper_robot):
@@ -192,7 +193,9 @@ def test_paper_exciting_trajectory_within_limits(paper_robot, paper_base, paper_
     np.testing.assert_array_equal(traj.q[1:-1], result.q)
     np.testing.assert_allclose(np.abs(traj.qd[1:-1]), np.abs(result.qd))  # orientation only
     w = excite.observation_matrix(paper_robot, paper_base, traj.q[1:-1], traj.qd[1:-1])
-    np.testing.assert_allclose(w, result.W, rtol=0, atol=1e-12 * np.abs(w).max())
+    optimised = excite.observation_matrix(paper_robot, paper_base, result.q, result.qd)
+    np.testing.assert_allclose(w, optimised, rtol=0, atol=1e-12 * np.abs(w).max())
+    assert result.cond == pytest.approx(excite.condition_number(w), rel=1e-12)
     assert traj.design_limits is not None
     assert np.all(traj.design_limits.qd_max <= paper_robot.limits.qd_max)
 
@@ -207,21 +210,21 @@ def test_ur5_exciting_trajectory_within_limits(ur5, ur5_trajectory):
 
 def test_orientation_keeps_w_and_shortens(paper_robot, paper_base):
     result = excite.optimize_excitation(paper_robot, 20, base=paper_base, seed=2)
-    signs = excite.orient_velocities(paper_robot, result.q, result.qd)
+    signs = orient_velocities(paper_robot, result.q, result.qd)
     assert set(np.unique(signs)) <= {-1.0, 1.0}
     qd = signs[:, None] * result.qd
     np.testing.assert_allclose(
         excite.observation_matrix(paper_robot, paper_base, result.q, qd), result.W, atol=1e-12
     )
-    plain = excite.segment_durations(
+    plain = segment_durations(
         *_segments(paper_robot, result.q, result.qd), *_rates(paper_robot)
     ).sum()
-    oriented = excite.segment_durations(*_segments(paper_robot, result.q, qd), *_rates(paper_robot))
+    oriented = segment_durations(*_segments(paper_robot, result.q, qd), *_rates(paper_robot))
     assert oriented.sum() <= plain * (1 + 1e-12)
 
 
 def _segments(robot, q, qd):
-    rest = excite.rest_position(robot.limits)
+    rest = rest_position(robot.limits)
     p = np.vstack([rest, q, rest])
     v = np.vstack([np.zeros(robot.n), qd, np.zeros(robot.n)])
     return p[:-1], p[1:], v[:-1], v[1:]

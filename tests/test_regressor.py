@@ -7,6 +7,7 @@ import pinocchio as pin
 import pytest
 
 import excite
+from excite.regressor import energy_regressor_jacobians, torque_regressor
 
 from conftest import random_states
 
@@ -71,7 +72,7 @@ def test_single_point_gives_one_row(paper_robot):
 def test_torque_regressor_times_parameters_is_rnea(ur5):
     q, qd = random_states(ur5, 5, seed=5)
     qdd = np.random.default_rng(6).normal(size=q.shape)
-    rows = excite.torque_regressor(ur5, q, qd, qdd)
+    rows = torque_regressor(ur5, q, qd, qdd)
     data = ur5.model.createData()
     tau = np.concatenate(
         [
@@ -87,7 +88,7 @@ def test_torque_regressor_times_parameters_is_rnea(ur5):
     [
         (np.zeros((4, 2)), np.zeros((4, 2)), r"q: expected shape \(3,\) or \(N, 3\)"),
         (np.zeros((4, 3)), np.zeros((5, 3)), "q and qd: shapes differ"),
-        ([[0, 0, np.nan]], [[0, 0, 0]], "q: non-finite value nan at row 0, joint3"),
+        ([[0, 0, np.nan]], [[0, 0, 0]], "q: non-finite value nan at sample 0 \\(0-based\\), joint3"),
         ("abc", [0, 0, 0], "q: expected numbers"),
     ],
 )
@@ -106,7 +107,7 @@ def test_jacobians_match_finite_differences(name, request):
     """∂h/∂q̇ (momentum regressor) and ∂h/∂q (gravity + kinetic differences)."""
     robot = request.getfixturevalue(name)
     q, qd = random_states(robot, 4, seed=9)
-    h, dh_dq, dh_dqd = excite.energy_regressor_jacobians(robot, q, qd)
+    h, dh_dq, dh_dqd = energy_regressor_jacobians(robot, q, qd)
     np.testing.assert_allclose(h, excite.energy_regressor(robot, q, qd), rtol=0, atol=1e-14)
     scale = np.abs(h).max()
     step = 1e-6
@@ -121,6 +122,6 @@ def test_jacobians_match_finite_differences(name, request):
         ) / (2 * step)
         np.testing.assert_allclose(dh_dq[:, j], numeric_q, rtol=0, atol=1e-7 * scale)
         np.testing.assert_allclose(dh_dqd[:, j], numeric_qd, rtol=0, atol=1e-7 * scale)
-    _, partial, _ = excite.energy_regressor_jacobians(robot, q, qd, free=[0])
+    _, partial, _ = energy_regressor_jacobians(robot, q, qd, free=[0])
     np.testing.assert_array_equal(partial[:, 1:], 0.0)
     np.testing.assert_allclose(partial[:, 0], dh_dq[:, 0], rtol=0, atol=1e-14 * scale)

@@ -9,14 +9,12 @@ import pinocchio as pin
 import pytest
 
 import excite
+from excite import paper
+from excite.physical import pseudo_inertias
+from excite.robot import robots_dir, shipped_robots
 
 from conftest import PANDA_FINGERS
 
-TABLE_6 = {
-    "ZZR1": 5.0186, "XXR2": -2.05, "XY2": 0.70, "XZR2": -1.07, "YZ2": 0.65,
-    "ZZR2": 6.55, "MXR2": 4.30, "MY2": 0.60, "XXR3": 0.7634, "XY3": 0.6872,
-    "XZ3": 0.55, "YZ3": -0.60, "ZZ3": 0.9646, "MX3": 0.528, "MY3": 1.14,
-}  # fmt: skip
 
 
 def urdf(tmp_path, joints: str, name: str = "arm.urdf") -> str:
@@ -90,18 +88,13 @@ def test_paper_robot_limits_and_metadata(paper_robot):
     np.testing.assert_allclose(limits.q_min, -limits.q_max)
     np.testing.assert_allclose(limits.qd_max, [2.0, 2.0, 2.0])
     np.testing.assert_allclose(limits.qdd_max, [5.0, 5.0, 5.0])  # from the .toml
-    assert paper_robot.reference_values == TABLE_6
+    assert paper_robot.reference_values == paper.TABLE_6
     assert "Table 6" in paper_robot.reference_source
 
 
 def test_paper_robot_inertias_are_physically_consistent(paper_robot):
     """Every link's pseudo-inertia is at least the generator's margin (1e-3) above 0."""
-    x = paper_robot.standard_parameters.reshape(3, 10)
-    for xx, xy, xz, yy, yz, zz, mx, my, mz, m in x:
-        inertia = np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
-        sigma = 0.5 * np.trace(inertia) * np.eye(3) - inertia
-        h = np.array([mx, my, mz])
-        pseudo = np.block([[sigma, h[:, None]], [h[None, :], np.array([[m]])]])
+    for pseudo in pseudo_inertias(paper_robot.standard_parameters):
         assert np.linalg.eigvalsh(pseudo).min() > 1e-3 - 1e-7
 
 
@@ -120,10 +113,10 @@ def test_standard_parameters_are_inertia_about_the_joint_frame(ur5):
 
 
 def test_shipped_robot_is_packaged():
-    folder = excite.robots_dir()
+    folder = robots_dir()
     assert (folder / "gautier_khalil_3r.urdf").is_file()
     assert (folder / "gautier_khalil_3r.toml").is_file()
-    assert "gautier_khalil_3r" in excite.shipped_robots()
+    assert "gautier_khalil_3r" in shipped_robots()
 
 
 def test_visual_model_is_kept(paper_robot):
@@ -263,16 +256,17 @@ def test_huge_velocity_limit_loads_as_unlimited(tmp_path):
 )
 def test_zero_or_inverted_urdf_range(tmp_path, limit, match):
     path = urdf(tmp_path, joint(limit=limit) + joint("j2", "link1", "link2"))
-    with pytest.raises(excite.RobotError, match=match):
+    with pytest.raises(excite.LimitError, match=match) as error:
         excite.load_robot(path, qdd_max=1.0)
+    assert error.value.joint == "j1" and error.value.value == 1.0
 
 
 @pytest.mark.parametrize(
     ("keywords", "error", "match"),
     [
-        ({"qd_max": 0.0}, excite.RobotError, "joint 'joint1': qd_max must be positive"),
-        ({"qdd_max": [1.0, -1.0, 1.0]}, excite.RobotError, "'joint2': qdd_max must be positive"),
-        ({"q_min": 3.0}, excite.RobotError, "'joint1': inverted position range"),
+        ({"qd_max": 0.0}, excite.LimitError, "joint 'joint1': qd_max must be positive"),
+        ({"qdd_max": [1.0, -1.0, 1.0]}, excite.LimitError, "'joint2': qdd_max must be positive"),
+        ({"q_min": 3.0}, excite.LimitError, "'joint1': inverted position range"),
         ({"qdd_max": [1.0, 2.0]}, excite.OptionError, r"qdd_max: expected a scalar or 3 values"),
         ({"tau_max": {"elbow": 1.0}}, excite.OptionError, "tau_max: unknown joint 'elbow'"),
         ({"locked_joints": ["elbow"]}, excite.RobotError, "no movable joint 'elbow'"),
@@ -282,6 +276,49 @@ def test_zero_or_inverted_urdf_range(tmp_path, limit, match):
 def test_bad_keywords(keywords, error, match):
     with pytest.raises(error, match=match):
         excite.load_robot("gautier_khalil_3r", **keywords)
+
+
+def test_limit_errors_carry_their_joint_and_value():
+    with pytest.raises(excite.LimitError) as error:
+        excite.load_robot("gautier_khalil_3r", qdd_max={"joint2": -1.0})
+    assert (error.value.joint, error.value.value) == ("joint2", -1.0)
+    robot = excite.load_robot("gautier_khalil_3r", tau_max={"joint3": np.inf})
+    with pytest.raises(excite.LimitError) as error:
+        robot.limits.require_finite("tau_max")
+    assert error.value.joint == "joint3" and np.isinf(error.value.value)
+
+
+def test_load_arguments_give_the_same_robot_from_any_folder(tmp_path, monkeypatch):
+    """A relative URDF path, locked joints and limit keywords are recorded resolved."""
+    import shutil
+
+    here = tmp_path / "here"
+    here.mkdir()
+    shutil.copy(robots_dir() / "gautier_khalil_3r.urdf", here / "arm.urdf")
+    monkeypatch.chdir(here)
+    robot = excite.load_robot(
+        "arm.urdf", locked_joints={"joint3": 0.3}, qdd_max=[4.0, 6.0], qd_max={"joint1": 1.5}
+    )
+    arguments = robot.load_arguments()
+    assert arguments["source"] == str(here / "arm.urdf")
+    assert arguments["locked_joints"] == {"joint3": 0.3}
+    assert arguments["qdd_max"] == {"joint1": 4.0, "joint2": 6.0}
+    assert arguments["qd_max"] == {"joint1": 1.5}
+    monkeypatch.chdir(tmp_path)
+    again = excite.load_robot(**arguments)
+    assert again.joint_names == ("joint1", "joint2")
+    np.testing.assert_array_equal(again.standard_parameters, robot.standard_parameters)
+    for name in ("q_min", "q_max", "qd_max", "qdd_max", "tau_max"):
+        np.testing.assert_array_equal(getattr(again.limits, name), getattr(robot.limits, name))
+
+
+def test_package_dirs_are_searched_first(tmp_path):
+    robot = excite.load_robot("gautier_khalil_3r", package_dirs=[tmp_path])
+    assert robot.package_dirs[0] == str(tmp_path.resolve())
+    with pytest.raises(excite.OptionError, match="package_dirs: .* is not a folder"):
+        excite.load_robot("gautier_khalil_3r", package_dirs=[tmp_path / "none"])
+    with pytest.raises(excite.OptionError, match="package_dirs: expected a sequence"):
+        excite.load_robot("gautier_khalil_3r", package_dirs=str(tmp_path))
 
 
 def test_every_error_is_an_excite_error():
@@ -299,16 +336,16 @@ def test_generated_urdf_matches_the_script(tmp_path, paper_robot):
     """The URDF is the generating script's output (the script is the source of truth)."""
     import importlib.util
 
-    script = excite.robots_dir() / "make_gautier_khalil_3r.py"
+    script = robots_dir() / "make_gautier_khalil_3r.py"
     if not script.is_file():  # the wheel ships the script too; a checkout has it in place
         pytest.fail(f"{script} is missing")
     spec = importlib.util.spec_from_file_location("make_gk3r", script)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     (tmp_path / "gautier_khalil_3r.toml").write_text(
-        (excite.robots_dir() / "gautier_khalil_3r.toml").read_text()
+        (robots_dir() / "gautier_khalil_3r.toml").read_text()
     )
-    module.HERE = excite.robots_dir()
+    module.HERE = robots_dir()
     assert module.main(["--out", str(tmp_path)]) == 0
     regenerated = excite.load_robot(tmp_path / "gautier_khalil_3r.urdf")
     np.testing.assert_allclose(

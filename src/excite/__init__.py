@@ -3,54 +3,39 @@
 After Gautier & Khalil, "Exciting Trajectories for the Identification of Base Inertial
 Parameters of Robots" (IJRR 1992), on Pinocchio. The pipeline runs one way::
 
-    load_robot -> base_parameters -> (optimise, interpolate, simulate, identify)
+    load_robot -> base_parameters -> optimize_excitation -> interpolate -> simulate
+               -> identify          (exciting_trajectory: sections 4 and 5 together)
+
+The top level holds the verbs and records a user needs; everything else is importable
+from its module (see the README's "Layout"), e.g. ``excite.problem.build_problem`` or
+``excite.quintic.segment_durations``. Names that used to be here still resolve, with a
+``DeprecationWarning`` that gives their new import path.
 """
 
-from .base import DEFAULT_TOLERANCE, BaseParameters, base_parameters
-from .criteria import CONDITION_KINDS, condition_number, scaling
-from .errors import DataError, ExciteError, ExciteWarning, LimitError, OptionError, RobotError
-from .excitation import (
-    CRITERIA,
-    METHODS,
-    ExcitationProblem,
-    ExcitationResult,
-    build_problem,
-    inert_joints,
-    optimize_excitation,
-    random_points,
-)
-from .identification import (
-    MODELS,
-    Identification,
-    Prediction,
-    dynamic_observations,
-    energy_observations,
-    identify,
-    pseudo_inertias,
-    validate,
-    write_urdf,
-)
-from .interpolation import (
-    LimitCheck,
-    PeakTorques,
-    Trajectory,
-    exciting_trajectory,
-    interpolate,
-    orient_velocities,
-    rest_position,
-    segment_durations,
-)
-from .measurements import Measurements, estimate_velocity
-from .regressor import (
-    energy_regressor,
-    energy_regressor_jacobians,
-    observation_matrix,
-    torque_regressor,
-)
-from .robot import PARAMETER_KINDS, Limits, Robot, load_robot, robots_dir, shipped_robots
-from .simulation import NoiseCase, NoiseStudy, friction_torques, noise_study, simulate
+from __future__ import annotations
 
-__version__ = "0.1.0"
+import importlib
+import warnings
+from typing import Any
+
+from .base import BaseParameters, base_parameters
+from .criteria import condition_number, scaling
+from .design import exciting_trajectory
+from .errors import DataError, ExciteError, ExciteWarning, LimitError, OptionError, RobotError
+from .excitation import ExcitationResult, optimize_excitation
+from .identification import Identification, identify
+from .interpolation import interpolate
+from .limits import Limits
+from .measurements import Measurements
+from .observation import observation_matrix
+from .physical import write_urdf
+from .regressor import energy_regressor
+from .robot import Robot, load_robot
+from .simulation import simulate
+from .studies import noise_study
+from .trajectory import Trajectory
+
+__version__ = "0.2.0"
 
 #: Names served on demand from the modules that import meshcat or matplotlib, so that
 #: ``import excite`` imports neither.
@@ -62,74 +47,93 @@ _LAZY = {
     "plot_identification": "plots",
 }
 
+#: Names that left the top level in 0.2: name -> the module that holds it now.
+_MOVED = {
+    "CONDITION_KINDS": "criteria",
+    "CRITERIA": "criteria",
+    "DEFAULT_TOLERANCE": "base",
+    "METHODS": "excitation",
+    "MODELS": "identification",
+    "PARAMETER_KINDS": "robot",
+    "ExcitationProblem": "problem",
+    "LimitCheck": "trajectory",
+    "NoiseCase": "studies",
+    "NoiseStudy": "studies",
+    "PeakTorques": "trajectory",
+    "Prediction": "identification",
+    "build_problem": "problem",
+    "dynamic_observations": "identification",
+    "energy_observations": "identification",
+    "energy_regressor_jacobians": "regressor",
+    "estimate_velocity": "measurements",
+    "friction_torques": "simulation",
+    "inert_joints": "problem",
+    "orient_velocities": "interpolation",
+    "pseudo_inertias": "physical",
+    "random_points": "studies",
+    "rest_position": "interpolation",
+    "robots_dir": "robot",
+    "segment_durations": "quintic",
+    "shipped_robots": "robot",
+    "torque_regressor": "regressor",
+    "validate": "identification",
+}
 
-def __getattr__(name: str):
+
+def __getattr__(name: str) -> Any:
     if name in _LAZY:
-        import importlib
-
         return getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+    if name in _MOVED:
+        module = f"excite.{_MOVED[name]}"
+        hint = (
+            "use ident.predict(meas, windows).residual"
+            if name == "validate"
+            else f"import it from {module} (from {module} import {name})"
+        )
+        warnings.warn(
+            f"excite.{name} has left the top level of excite; {hint}",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        return getattr(importlib.import_module(module), name)
     raise AttributeError(f"module 'excite' has no attribute {name!r}")
 
 
+def __dir__() -> list[str]:
+    return sorted(__all__)
+
+
 __all__ = [
-    "CONDITION_KINDS",
-    "CRITERIA",
-    "DEFAULT_TOLERANCE",
-    "METHODS",
-    "MODELS",
-    "PARAMETER_KINDS",
     "BaseParameters",
     "DataError",
-    "ExcitationProblem",
     "ExcitationResult",
     "ExciteError",
     "ExciteWarning",
     "Identification",
-    "LimitCheck",
     "LimitError",
     "Limits",
     "Measurements",
-    "NoiseCase",
-    "NoiseStudy",
     "OptionError",
-    "PeakTorques",
-    "Prediction",
     "Robot",
     "RobotError",
     "Trajectory",
     "__version__",
     "base_parameters",
-    "build_problem",
     "condition_number",
-    "dynamic_observations",
-    "energy_observations",
     "energy_regressor",
-    "energy_regressor_jacobians",
-    "estimate_velocity",
     "exciting_trajectory",
     "export_html",
-    "friction_torques",
     "identify",
-    "inert_joints",
     "interpolate",
     "load_robot",
     "noise_study",
     "observation_matrix",
     "optimize_excitation",
-    "orient_velocities",
     "plot_condition_vs_rows",
     "plot_identification",
     "plot_trajectory",
-    "pseudo_inertias",
-    "random_points",
     "replay",
-    "rest_position",
-    "robots_dir",
     "scaling",
-    "segment_durations",
-    "shipped_robots",
     "simulate",
-    "torque_regressor",
-    "validate",
     "write_urdf",
 ]

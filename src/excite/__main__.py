@@ -16,8 +16,8 @@ import sys
 
 from .base import base_parameters
 from .cli import print_base, print_trajectory
+from .design import exciting_trajectory
 from .errors import ExciteError
-from .interpolation import exciting_trajectory
 from .robot import load_robot
 
 

@@ -6,15 +6,31 @@ Each helper turns user input into a float array of a known shape, or raises the
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
+from numpy.typing import ArrayLike
 
-from .errors import ExciteError, OptionError
+from .errors import DataError, ExciteError, OptionError
+
+
+def _error(
+    error: type[ExciteError],
+    message: str,
+    name: str,
+    row: int | None = None,
+    column: str | None = None,
+) -> ExciteError:
+    """An ``error`` with the fields its class carries."""
+    if issubclass(error, DataError):
+        return error(message, row=row, column=column)
+    if issubclass(error, OptionError):
+        return error(message, argument=name)
+    return error(message)
 
 
 def as_points(
-    value: object,
+    value: ArrayLike,
     width: int,
     name: str,
     *,
@@ -45,26 +61,32 @@ def as_points(
     try:
         array = np.asarray(value, dtype=float)
     except (TypeError, ValueError) as exc:
-        raise error(f"{name}: expected numbers, got {type(value).__name__} ({exc})") from None
+        raise _error(
+            error, f"{name}: expected numbers, got {type(value).__name__} ({exc})", name
+        ) from None
     single = array.ndim == 1
     if single:
         array = array[None, :]
     if array.ndim != 2 or array.shape[1] != width:
-        raise error(
+        raise _error(
+            error,
             f"{name}: expected shape ({width},) or (N, {width}) with one value per "
-            f"degree of freedom, got shape {np.shape(value)}"
+            f"degree of freedom, got shape {np.shape(value)}",
+            name,
         )
     bad = ~np.isfinite(array)
     if bad.any():
         row, col = (int(i) for i in np.argwhere(bad)[0])
         label = columns[col] if columns is not None else f"column {col}"
-        where = f"{label}" if single else f"row {row}, {label}"
-        raise error(f"{name}: non-finite value {array[row, col]} at {where}")
+        where = f"{label}" if single else f"sample {row} (0-based), {label}"
+        raise _error(
+            error, f"{name}: non-finite value {array[row, col]} at {where}", name, row, label
+        )
     return array, single
 
 
 def per_joint(
-    value: object,
+    value: ArrayLike | Mapping[str, float],
     n: int,
     name: str,
     joint_names: Sequence[str],
@@ -76,29 +98,36 @@ def per_joint(
     A mapping may name some joints only; the others get NaN, meaning "not given".
     NaN is never accepted from a scalar or a sequence.
     """
-    if isinstance(value, dict):
+    if isinstance(value, Mapping):
         out = np.full(n, np.nan)
         for joint, item in value.items():
             if joint not in joint_names:
-                raise error(f"{name}: unknown joint {joint!r}; the joints are {list(joint_names)}")
+                known = list(joint_names)
+                raise _error(
+                    error, f"{name}: unknown joint {joint!r}; the joints are {known}", name
+                )
             out[list(joint_names).index(joint)] = _scalar(item, f"{name}[{joint!r}]", error)
         return out
     try:
         array = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
-        raise error(
-            f"{name}: expected a number, {n} numbers or a {{joint: number}} mapping, got {value!r}"
+        raise _error(
+            error,
+            f"{name}: expected a number, {n} numbers or a {{joint: number}} mapping, got {value!r}",
+            name,
         ) from None
     if array.ndim == 0:
         array = np.full(n, float(array))
     if array.shape != (n,):
-        raise error(
+        raise _error(
+            error,
             f"{name}: expected a scalar or {n} values (one per degree of freedom: "
-            f"{list(joint_names)}), got shape {array.shape}"
+            f"{list(joint_names)}), got shape {array.shape}",
+            name,
         )
     if np.isnan(array).any():
         joint = joint_names[int(np.argmax(np.isnan(array)))]
-        raise error(f"{name}: NaN given for joint {joint!r}")
+        raise _error(error, f"{name}: NaN given for joint {joint!r}", name)
     return array
 
 
@@ -106,16 +135,16 @@ def _scalar(value: object, name: str, error: type[ExciteError]) -> float:
     try:
         out = float(value)  # type: ignore[arg-type]
     except (TypeError, ValueError):
-        raise error(f"{name}: expected a number, got {value!r}") from None
+        raise _error(error, f"{name}: expected a number, got {value!r}", name) from None
     if np.isnan(out):
-        raise error(f"{name}: NaN is not a limit")
+        raise _error(error, f"{name}: NaN is not a limit", name)
     return out
 
 
 def positive(value: object, name: str, what: str = "a positive number") -> float:
     """``value`` as a positive finite float, or an OptionError naming ``name``."""
     if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
-        raise OptionError(f"{name}: expected {what}, got {value!r}")
+        raise OptionError(f"{name}: expected {what}, got {value!r}", argument=name)
     if not (np.isfinite(value) and value > 0):
-        raise OptionError(f"{name}: expected {what}, got {value!r}")
+        raise OptionError(f"{name}: expected {what}, got {value!r}", argument=name)
     return float(value)

@@ -37,8 +37,10 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
+from numpy.typing import ArrayLike
 
-from .errors import ExciteWarning, OptionError
+from ._sampling import random_states
+from .errors import ExciteWarning, OptionError, RobotError
 from .regressor import energy_regressor
 from .robot import PARAMETER_KINDS, Robot
 
@@ -124,13 +126,14 @@ class BaseParameters:
         """β of this robot's URDF inertials: ``matrix @ robot.standard_parameters``."""
         return self.project(robot.standard_parameters)
 
-    def project(self, standard: object) -> np.ndarray:
+    def project(self, standard: ArrayLike) -> np.ndarray:
         """β = K X for standard parameters X of shape (10n,) or (N, 10n)."""
         x = np.asarray(standard, dtype=float)
         if x.shape[-1:] != (self.matrix.shape[1],):
             raise OptionError(
                 f"standard parameters: expected {self.matrix.shape[1]} values (10 per link), "
-                f"got shape {x.shape}"
+                f"got shape {x.shape}",
+                argument="standard",
             )
         return x @ self.matrix.T
 
@@ -145,13 +148,10 @@ class BaseParameters:
         return "\n".join(lines)
 
 
-def _sample_rows(robot: Robot, rows: int, seed: int) -> np.ndarray:
-    """Δh rows between independent random states within the robot's limits."""
-    limits = robot.limits
-    rng = np.random.default_rng(seed)
-    speed = np.where(np.isfinite(limits.qd_max), limits.qd_max, 1.0)
-    q = rng.uniform(limits.q_min, limits.q_max, size=(2 * rows, robot.n))
-    qd = rng.uniform(-speed, speed, size=(2 * rows, robot.n))
+def sample_rows(robot: Robot, rows: int, seed: int) -> np.ndarray:
+    """Δh rows between independent random states within the robot's limits (a joint
+    without a finite velocity limit moves within ±1 rad/s or m/s)."""
+    q, qd = random_states(robot.limits, 2 * rows, np.random.default_rng(seed))
     h = energy_regressor(robot, q, qd)
     return h[1::2] - h[0::2]
 
@@ -182,20 +182,27 @@ def base_parameters(
     BaseParameters
     """
     if not (isinstance(tolerance, (int, float)) and 0 < tolerance < 1):
-        raise OptionError(f"tolerance: expected a number in (0, 1), got {tolerance!r}")
+        raise OptionError(
+            f"tolerance: expected a number in (0, 1), got {tolerance!r}", argument="tolerance"
+        )
     p = 10 * robot.n
     if samples is None:
         samples = max(8 * p, 200)
     if not isinstance(samples, (int, np.integer)) or samples < p:
-        raise OptionError(f"samples: expected an integer >= 10n = {p}, got {samples!r}")
-    delta = _sample_rows(robot, int(samples), seed)
+        raise OptionError(
+            f"samples: expected an integer >= 10n = {p}, got {samples!r}", argument="samples"
+        )
+    delta = sample_rows(robot, int(samples), seed)
 
     norms = np.linalg.norm(delta, axis=0)
     group = np.tile(_KIND_GROUP, robot.n)
     reference = np.array([norms[group == g].max() for g in range(3)])
     active = np.flatnonzero(norms > tolerance * reference[group])
     if active.size == 0:
-        raise OptionError("the robot's energy does not depend on any inertial parameter")
+        raise RobotError(
+            f"{robot.name}: the robot's energy does not depend on any inertial parameter",
+            path=str(robot.urdf_path),
+        )
     scaled = delta[:, active] / norms[active]
 
     # Greedy selection in priority order: |R_kk| is the distance of column k from the

@@ -44,13 +44,18 @@ import numpy as np
 import pinocchio as pin
 import scipy.linalg
 
-from .base import _sample_rows, base_parameters
+from . import paper as published
+from ._sampling import random_states
+from .base import base_parameters, sample_rows
 from .criteria import condition_number
-from .excitation import build_problem, optimize_excitation, random_points
-from .interpolation import exciting_trajectory, interpolate
-from .regressor import energy_regressor, energy_regressor_jacobians, observation_matrix
+from .design import exciting_trajectory
+from .excitation import optimize_excitation
+from .interpolation import interpolate
+from .observation import observation_matrix
+from .problem import build_problem
+from .regressor import energy_regressor, energy_regressor_jacobians
 from .robot import Robot, load_robot
-from .simulation import noise_study
+from .studies import noise_study, random_points, table2_rows
 
 __all__ = ["main"]
 
@@ -79,9 +84,7 @@ def bench_regressor(repeats: int = 7) -> None:
     print(f"energy_regressor, 1000 states (median of {repeats} runs)")
     print(f"{'robot':<20} {'n':>2} {'excite µs/state':>16} {'bare pin µs/state':>18} {'ratio':>6}")
     for robot in _robots():
-        rng = np.random.default_rng(0)
-        q = rng.uniform(robot.limits.q_min, robot.limits.q_max, size=(1000, robot.n))
-        qd = rng.uniform(-1.0, 1.0, size=(1000, robot.n))
+        q, qd = random_states(robot.limits, 1000, np.random.default_rng(0))
         configs = robot.configuration(q)
         model, data = robot.model, robot.model.createData()
 
@@ -106,7 +109,7 @@ def bench_base(repeats: int = 5) -> None:
     print(f"{'robot':<20} {'b':>3} {'rows x cols':>12} {'base ms':>9} {'SVD ms':>11} {'ratio':>6}")
     for robot in _robots():
         rows = max(8 * 10 * robot.n, 200)
-        delta = _sample_rows(robot, rows, seed=0)
+        delta = sample_rows(robot, rows, seed=0)
         ours = _median_seconds(lambda robot=robot: base_parameters(robot), repeats)
         svd = _median_seconds(lambda delta=delta: scipy.linalg.svdvals(delta), repeats)
         count = base_parameters(robot).count
@@ -178,45 +181,16 @@ def bench_excitation() -> None:
     )
 
 
-#: Table 2 of the paper: r -> (min, mean, max of random sequences, optimum or None).
-PAPER_TABLE_2 = {
-    15: (5.6650e3, 2.7994e4, 9.4585e4, 53.0),
-    20: (9.3734e2, 1.9450e3, 2.9600e3, 30.0),
-    30: (4.0261e2, 9.5398e2, 1.6989e3, 11.0),
-    50: (4.7723e2, 5.8609e2, 7.5051e2, None),
-    100: (4.0985e2, 4.9641e2, 6.9085e2, None),
-    200: (3.8291e2, 4.3867e2, 5.1616e2, None),
-    300: (3.6296e2, 4.1815e2, 4.8995e2, None),
-    500: (3.8040e2, 4.2205e2, 4.6090e2, None),
-}
-
-
-def table2_rows(robot: Robot, rows_list=tuple(PAPER_TABLE_2)) -> list[tuple[float, ...]]:
-    """(r, min, mean, max, optimum, seconds) per r: Table 2 for this robot."""
-    base = base_parameters(robot)
-    out = []
-    for rows in rows_list:
-        conds = []
-        for seed in range(10):
-            q, qd = random_points(robot, rows, np.random.default_rng(seed))
-            conds.append(condition_number(observation_matrix(robot, base, q, qd)))
-        result = optimize_excitation(robot, rows, base=base, seed=0)
-        out.append(
-            (rows, min(conds), float(np.mean(conds)), max(conds), result.cond, result.seconds)
-        )
-    return out
-
-
 def bench_table2() -> None:
     """Table 2 / Fig. 2 on the paper robot."""
-    paper = _robots()[0]
+    paper, paper_table = _robots()[0], published.TABLE_2
     print("Table 2: Cond(W) of 10 random sequences, and the optimum (one start, seed 0)")
     print(
         f"{'r':>4} | {'min':>8} {'mean':>8} {'max':>8} {'optimum':>8} {'s':>6} | "
         f"{'paper min':>9} {'mean':>8} {'max':>8} {'optimum':>8}"
     )
-    for rows, low, mean, high, optimum, seconds in table2_rows(paper):
-        p_low, p_mean, p_high, p_opt = PAPER_TABLE_2[rows]
+    for rows, low, mean, high, optimum, seconds in table2_rows(paper, tuple(paper_table)):
+        p_low, p_mean, p_high, p_opt = paper_table[rows]
         p_opt_text = f"{p_opt:>8.0f}" if p_opt is not None else f"{'failed':>8}"
         print(
             f"{rows:>4} | {low:>8.1f} {mean:>8.1f} {high:>8.1f} {optimum:>8.2f} "
@@ -246,18 +220,6 @@ def bench_interpolation(repeats: int = 30) -> None:
     print(traj.check_limits().table())
 
 
-#: The paper's ||δX||/||X|| for k = 0.001, 0.01, 0.1: (optimised, random) per table.
-PAPER_DX = {
-    (30, "on_y"): ((4.7e-4, 0.007, 0.059), (0.018, 0.161, 1.796)),  # Table 3
-    (30, "on_w"): ((0.0041, 0.0384, 0.4691), (0.013, 0.1853, 2.0129)),  # Table 4
-    (30, "on_both"): ((0.0042, 0.0559, 0.4749), (0.010, 0.129, 1.662)),  # Table 5
-    (15, "on_y"): ((0.0047, 0.05, 0.53), (0.39, 5.35, 53.55)),  # Table 8
-    (15, "on_w"): ((0.0057, 0.0923, 0.7935), (0.75, 1.57, 104.5)),  # Table 9
-    (15, "on_both"): ((0.016, 0.121, 0.677), (0.548, 3.64, 86.0)),  # Table 10
-}
-PAPER_COND = {30: (11.16, 1.02e3), 15: (53.27, 3.079e4)}
-
-
 def bench_tables() -> None:
     """Tables 3-12: the noise study on the optimised and a random W."""
     paper = _robots()[0]
@@ -270,8 +232,8 @@ def bench_tables() -> None:
         study = noise_study(paper, base, [traj, random], labels=["optimised", "random"],
                             seed=0, parameter_k=parameter_k)  # fmt: skip
         print(
-            f"==== Tables {tables} (r = {rows}); paper: Cond {PAPER_COND[rows][0]:g} "
-            f"(optimised) and {PAPER_COND[rows][1]:g} (random)"
+            f"==== Tables {tables} (r = {rows}); paper: Cond {published.COND[rows][0]:g} "
+            f"(optimised) and {published.COND[rows][1]:g} (random)"
         )
         print(study.format())
         print(f"\n||dX||/||X|| beside the paper's (k = 0.001, 0.01, 0.1), r = {rows}:")
@@ -279,7 +241,7 @@ def bench_tables() -> None:
             column = 2 if kind != "on_both" else 3
             ours = [[f"{v:.3g}" for v in case.__getattribute__(kind)[:, column]]
                     for case in study.cases]  # fmt: skip
-            theirs = [[f"{v:.3g}" for v in values] for values in PAPER_DX[(rows, kind)]]
+            theirs = [[f"{v:.3g}" for v in values] for values in published.DX[(rows, kind)]]
             print(f"  {title:<7} optimised {ours[0]} paper {theirs[0]}")
             print(f"  {'':<7} random    {ours[1]} paper {theirs[1]}")
         print()

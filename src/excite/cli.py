@@ -18,13 +18,14 @@ import warnings
 from collections.abc import Sequence
 
 from .base import BaseParameters, base_parameters
+from .design import exciting_trajectory
 from .errors import ExciteError
 from .identification import MODELS, identify
-from .interpolation import Trajectory, exciting_trajectory
 from .measurements import Measurements
 from .robot import Robot, load_robot
+from .trajectory import Trajectory
 
-__all__ = ["main", "print_base", "print_trajectory", "robot_of"]
+__all__ = ["main", "print_base", "print_trajectory"]
 
 
 class _Parser(argparse.ArgumentParser):
@@ -34,15 +35,6 @@ class _Parser(argparse.ArgumentParser):
 
 def _warning(message, category, filename, lineno, file=None, line=None) -> None:
     print(f"excite: warning: {message}", file=sys.stderr)
-
-
-def robot_of(traj: Trajectory) -> Robot:
-    """The robot a trajectory was made for: its ``load_robot`` source with the
-    trajectory's limits."""
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # the limits come from the trajectory
-        robot = load_robot(traj.robot_source)
-    return robot.with_limits(**traj.limits.as_dict())
 
 
 def print_base(robot: Robot, base: BaseParameters) -> None:
@@ -106,7 +98,7 @@ def _export(args) -> int:
     if args.html is not None:
         from .viz import export_html
 
-        export_html(robot_of(traj), traj, args.html, fps=args.fps)
+        export_html(traj.load_robot(), traj, args.html, fps=args.fps)
         print(f"wrote {args.html}")
     return 0
 

@@ -9,39 +9,88 @@
   Example 1).
 
 A numerically rank-deficient W (smallest singular value, or |rbb|, below
-max(r, b) · eps times the largest) has an infinite condition. :func:`scaling` is S of eq. (19).
+max(r, b) · eps times the largest) has an infinite condition. :func:`scaling` is S of
+eq. (19).
+
+The cost of section 4, f = λ1 Cond(W) + λ2 S(W) (eq. 18), is :func:`cost`, and
+:func:`cost_and_gradient` gives its derivative with respect to W for the gradient
+method: the derivative of a condition comes from the SVD (dσ_i = u_iᵀ dW v_i), and the
+scaling S, which is not smooth, is replaced by a smooth stand-in,
+S_τ = exp(LSE_τ(log|W|) + LSE_τ(-log|W|)) with LSE_τ(a) = log(Σ exp(τ a)) / τ and
+τ = ``SMOOTH_TAU`` = 10, an upper bound of S that tends to it as τ grows.
 """
 
 from __future__ import annotations
 
 import numpy as np
 import scipy.linalg
+from numpy.typing import ArrayLike
+from scipy.special import logsumexp
 
 from .errors import OptionError
 
-__all__ = ["CONDITION_KINDS", "condition_number", "scaling"]
+__all__ = [
+    "CONDITION_KINDS",
+    "CRITERIA",
+    "condition_number",
+    "cost",
+    "cost_and_gradient",
+    "scaling",
+    "smooth_scaling",
+]
 
 #: The accepted values of ``kind`` in :func:`condition_number`.
 CONDITION_KINDS = ("svd", "qr", "frobenius", "1")
+#: Condition measures accepted as the criterion of section 4 (eq. 18).
+CRITERIA = ("frobenius", "svd", "qr")
+#: Temperature of the smooth scaling stand-in S_τ.
+SMOOTH_TAU = 10.0
 
 # W is numerically rank-deficient below eps * max(r, b) * sigma_1 (LAPACK's rule).
 _RANK_EPS = np.finfo(float).eps
 
 
-def _matrix(w: object) -> np.ndarray:
+def _matrix(w: ArrayLike) -> np.ndarray:
     try:
         array = np.asarray(w, dtype=float)
     except (TypeError, ValueError):
-        raise OptionError(f"W: expected a numeric matrix, got {type(w).__name__}") from None
+        raise OptionError(
+            f"W: expected a numeric matrix, got {type(w).__name__}", argument="W"
+        ) from None
     if array.ndim != 2 or min(array.shape) == 0:
-        raise OptionError(f"W: expected a non-empty 2-D matrix, got shape {array.shape}")
+        raise OptionError(
+            f"W: expected a non-empty 2-D matrix, got shape {array.shape}", argument="W"
+        )
     if not np.isfinite(array).all():
         row, col = (int(i) for i in np.argwhere(~np.isfinite(array))[0])
-        raise OptionError(f"W: non-finite value at row {row}, column {col}")
+        raise OptionError(f"W: non-finite value at row {row}, column {col}", argument="W")
     return array
 
 
-def condition_number(w: object, kind: str = "svd") -> float:
+def _rank_deficient(largest: float, smallest: float, shape: tuple[int, ...]) -> bool:
+    return bool(smallest <= largest * _RANK_EPS * max(shape))
+
+
+def _from_singular_values(sigma: np.ndarray, kind: str) -> float:
+    """The ``"svd"`` (eq. 16) or ``"frobenius"`` (eq. 21-22) condition from W's
+    singular values: σ1/σb, or sqrt(Σσ⁴ Σσ⁻⁴)."""
+    if kind == "svd":
+        return float(sigma[0] / sigma[-1])
+    return float(np.sqrt(np.sum(sigma**4)) * np.sqrt(np.sum(sigma**-4.0)))
+
+
+def _derivative_in_singular_values(sigma: np.ndarray, kind: str) -> np.ndarray:
+    """d Cond / d σ_i for :func:`_from_singular_values`."""
+    if kind == "svd":
+        out = np.zeros_like(sigma)
+        out[0] = 1.0 / sigma[-1]
+        out[-1] = -sigma[0] / sigma[-1] ** 2
+        return out
+    a, b = np.sum(sigma**4), np.sum(sigma**-4.0)
+    return (4 * sigma**3 * b - 4 * sigma**-5.0 * a) / (2 * np.sqrt(a * b))
+
+
+def condition_number(w: ArrayLike, kind: str = "svd") -> float:
     """Condition number of W (r × b, r ≥ b) in one of the paper's measures.
 
     Parameters
@@ -57,34 +106,39 @@ def condition_number(w: object, kind: str = "svd") -> float:
         The condition number, ``inf`` when W is rank-deficient.
     """
     if kind not in CONDITION_KINDS:
-        raise OptionError(f"kind: unknown condition measure {kind!r}; accepted: {CONDITION_KINDS}")
+        raise OptionError(
+            f"kind: unknown condition measure {kind!r}; accepted: {CONDITION_KINDS}",
+            argument="kind",
+        )
     a = _matrix(w)
     rows, cols = a.shape
     if kind == "1":
         if rows != cols:
-            raise OptionError(f"kind='1' needs a square matrix, got shape {a.shape}")
+            raise OptionError(
+                f"kind='1' needs a square matrix, got shape {a.shape}", argument="kind"
+            )
         lu, piv = scipy.linalg.lu_factor(a, check_finite=False)
         if np.any(np.diag(lu) == 0):
             return float("inf")
         inverse = scipy.linalg.lu_solve((lu, piv), np.eye(rows), check_finite=False)
         return float(np.linalg.norm(a, 1) * np.linalg.norm(inverse, 1))
     if rows < cols:
-        raise OptionError(f"W: needs at least as many rows as columns, got shape {a.shape}")
+        raise OptionError(
+            f"W: needs at least as many rows as columns, got shape {a.shape}", argument="W"
+        )
     if kind == "qr":
         r = scipy.linalg.qr(a, mode="r", pivoting=True, check_finite=False)[0]
         diagonal = np.abs(np.diag(r))
-        if diagonal[-1] <= diagonal[0] * _RANK_EPS * max(a.shape):
+        if _rank_deficient(diagonal[0], diagonal[-1], a.shape):
             return float("inf")
         return float(diagonal[0] / diagonal[-1])
     sigma = scipy.linalg.svdvals(a, check_finite=False)
-    if sigma[-1] <= sigma[0] * _RANK_EPS * max(a.shape):
+    if _rank_deficient(sigma[0], sigma[-1], a.shape):
         return float("inf")
-    if kind == "svd":
-        return float(sigma[0] / sigma[-1])
-    return float(np.sqrt(np.sum(sigma**4)) * np.sqrt(np.sum(sigma**-4.0)))
+    return _from_singular_values(sigma, kind)
 
 
-def scaling(w: object) -> float:
+def scaling(w: ArrayLike) -> float:
     """The equilibration measure S = max|Wij| / min|Wij| of eq. (19).
 
     The paper requires min|Wij| ≠ 0; a W with an exactly zero element has S = inf.
@@ -92,3 +146,56 @@ def scaling(w: object) -> float:
     a = np.abs(_matrix(w))
     smallest = a.min()
     return float("inf") if smallest == 0 else float(a.max() / smallest)
+
+
+def smooth_scaling(w: np.ndarray) -> tuple[float, np.ndarray]:
+    """S_τ (see the module docstring) and its gradient with respect to W."""
+    floor = 1e-12 * np.abs(w).max()  # keeps log|W_ij| finite at an exact zero
+    a = 0.5 * np.log(w**2 + floor**2)
+    top, bottom = logsumexp(SMOOTH_TAU * a), logsumexp(-SMOOTH_TAU * a)
+    value = np.exp((top + bottom) / SMOOTH_TAU)
+    p = np.exp(SMOOTH_TAU * a - top)
+    m = np.exp(-SMOOTH_TAU * a - bottom)
+    grad = value * (p - m) * w / (w**2 + floor**2)
+    return float(value), grad
+
+
+def cost(
+    w: np.ndarray, criterion: str, weights: tuple[float, float], *, smooth: bool = False
+) -> float:
+    """f = λ1 Cond(W) + λ2 S(W) (eq. 18); ``smooth`` uses S_τ for S."""
+    l1, l2 = weights
+    value = 0.0
+    if l1:
+        value += l1 * condition_number(w, criterion)
+    if l2:
+        value += l2 * (smooth_scaling(w)[0] if smooth else scaling(w))
+    return value
+
+
+def cost_and_gradient(
+    w: np.ndarray, criterion: str, weights: tuple[float, float]
+) -> tuple[float, np.ndarray]:
+    """f of eq. (18) with the smooth S_τ, and its gradient with respect to W.
+
+    ``criterion`` is ``"svd"`` or ``"frobenius"``: ``"qr"`` has no gradient (column
+    pivoting is discrete).
+    """
+    if criterion not in ("svd", "frobenius"):
+        raise OptionError(
+            f"criterion={criterion!r} has no gradient (column pivoting is discrete); use "
+            "method='powell', 'nelder-mead' or 'bfgs-fd', or criterion='frobenius'/'svd'",
+            argument="criterion",
+        )
+    l1, l2 = weights
+    value = 0.0
+    grad = np.zeros_like(w)
+    if l1:
+        u, sigma, vt = scipy.linalg.svd(w, full_matrices=False, check_finite=False)
+        value += l1 * _from_singular_values(sigma, criterion)
+        grad += l1 * (u * _derivative_in_singular_values(sigma, criterion)) @ vt
+    if l2:
+        s_tau, g_s = smooth_scaling(w)
+        value += l2 * s_tau
+        grad += l2 * g_s
+    return float(value), grad

@@ -2,7 +2,20 @@
 
 Every error that the toolkit raises on purpose is an :class:`ExciteError`. Its
 subclasses say what kind of input was at fault; the message names the file, joint,
-argument or row and what would have been accepted.
+argument or row and what would have been accepted, and the fields below carry the
+same facts for a caller that needs them (``None`` where they do not apply):
+
+* :class:`RobotError`: the robot cannot be loaded or used (URDF file, robot name,
+  joints, inertials). Fields ``path``, ``joint``.
+* :class:`LimitError`: a limit is missing or invalid, or a point or a trajectory is
+  outside the limits. Fields ``joint`` (its name), ``segment`` (0-based, rest segments
+  counted), ``value`` (the offending value) and ``bound`` (the limit it breaks).
+* :class:`DataError`: measurements or logs are malformed. Fields ``row`` and
+  ``column``: for a CSV file, ``row`` is the file's line number (1 = the first line)
+  and the message says "line"; for an array, ``row`` is the 0-based sample index and
+  the message says "sample"; ``column`` is the column's name.
+* :class:`OptionError`: an argument has a wrong value, type or shape. Field
+  ``argument``.
 """
 
 from __future__ import annotations
@@ -24,17 +37,46 @@ class ExciteError(Exception):
 class RobotError(ExciteError):
     """A robot cannot be loaded or used: URDF file, robot name, joints, inertials."""
 
+    def __init__(self, message: str, *, path: str | None = None, joint: str | None = None):
+        super().__init__(message)
+        self.path = path
+        self.joint = joint
+
 
 class LimitError(ExciteError):
     """A limit is missing or invalid, or a point or trajectory is outside the limits."""
+
+    def __init__(
+        self,
+        message: str,
+        *,
+        joint: str | None = None,
+        segment: int | None = None,
+        value: float | None = None,
+        bound: float | None = None,
+    ):
+        super().__init__(message)
+        self.joint = joint
+        self.segment = segment
+        self.value = value
+        self.bound = bound
 
 
 class DataError(ExciteError):
     """Measurements or logs are malformed (times, widths, non-finite values)."""
 
+    def __init__(self, message: str, *, row: int | None = None, column: str | None = None):
+        super().__init__(message)
+        self.row = row
+        self.column = column
+
 
 class OptionError(ExciteError):
     """An argument has a wrong value, type or shape (rows, methods, criteria, arrays)."""
+
+    def __init__(self, message: str, *, argument: str | None = None):
+        super().__init__(message)
+        self.argument = argument
 
 
 class ExciteWarning(UserWarning):

@@ -20,28 +20,33 @@ Beyond the paper: ``model="dynamic"`` identifies from the rows of the torque mod
 τ = Φ(q, q̇, q̈) β instead (after a zero-phase low-pass filter and decimation), and
 ``physical=True`` solves the least squares over standard parameters with every link's
 pseudo-inertia positive semidefinite (Wensing, Kim & Slotine 2017), a semidefinite
-program solved with cvxpy; :func:`write_urdf` writes such parameters back into a
-copy of the URDF.
+program solved with cvxpy (:mod:`excite.physical`, whose
+:func:`~excite.physical.write_urdf` writes such parameters back into a copy of the
+URDF).
 """
 
 from __future__ import annotations
 
-import os
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from pathlib import Path
+from typing import Any
 
 import numpy as np
 import scipy.integrate
 import scipy.signal
+from numpy.typing import ArrayLike
 
 from ._lstsq import solve
+from ._tolerances import CLOCK_RTOL, CONSISTENT_GAP
 from .base import BaseParameters
-from .errors import DataError, OptionError, RobotError
-from .interpolation import Trajectory
+from .errors import DataError, OptionError
 from .measurements import Measurements, estimate_velocity
-from .regressor import energy_regressor, torque_regressor
-from .robot import Robot, yourdfpy_urdf
+from .observation import window_matrix
+from .physical import consistent_fit
+from .regressor import torque_regressor
+from .robot import Robot
+from .trajectory import Trajectory
 
 __all__ = [
     "MODELS",
@@ -50,10 +55,14 @@ __all__ = [
     "dynamic_observations",
     "energy_observations",
     "identify",
-    "pseudo_inertias",
-    "validate",
-    "write_urdf",
 ]
+
+#: Window bounds: times in the log's clock, or the Trajectory that was run.
+WindowsLike = ArrayLike | Trajectory
+
+#: Weight of the ridge towards the URDF's parameters in the physical fit (relative
+#: to the normalised residual): breaks the ties of the parameters W does not see.
+_RIDGE = 1e-8
 
 #: Identification models accepted by :func:`identify`.
 MODELS = ("energy", "dynamic")
@@ -66,7 +75,7 @@ DYNAMIC_CUTOFF_HZ = 20.0
 DYNAMIC_EDGE = 0.1
 
 
-def _window_times(meas: Measurements, windows: object, shift: float) -> np.ndarray:
+def _window_times(meas: Measurements, windows: WindowsLike, shift: float) -> np.ndarray:
     if isinstance(windows, Trajectory):
         times = np.array(windows.times, dtype=float)
     else:
@@ -74,23 +83,33 @@ def _window_times(meas: Measurements, windows: object, shift: float) -> np.ndarr
             times = np.array(windows, dtype=float)
         except (TypeError, ValueError):
             raise OptionError(
-                f"windows: expected window times or a Trajectory, got {type(windows).__name__}"
+                f"windows: expected window times or a Trajectory, got {type(windows).__name__}",
+                argument="windows",
             ) from None
     if times.ndim != 1 or times.size < 2:
-        raise DataError(f"windows: expected at least 2 increasing times, got shape {times.shape}")
+        raise DataError(
+            f"windows: expected at least 2 increasing times, got shape {times.shape}",
+            column="windows",
+        )
     if not np.isfinite(times).all():
-        raise DataError("windows: non-finite time")
+        raise DataError("windows: non-finite time", column="windows")
     times = times + float(shift)
     bad = np.flatnonzero(np.diff(times) <= 0)
     if bad.size:
-        raise DataError(f"windows: times not increasing at window {int(bad[0])}")
-    slack = 1e-9 * (meas.t[-1] - meas.t[0])
+        raise DataError(
+            f"windows: times not increasing at window {int(bad[0])}",
+            row=int(bad[0]),
+            column="windows",
+        )
+    slack = CLOCK_RTOL * (meas.t[-1] - meas.t[0])
     outside = (times < meas.t[0] - slack) | (times > meas.t[-1] + slack)
     if outside.any():
         i = int(np.argmax(outside))
         raise DataError(
             f"windows: bound {i} at t = {times[i]:.6g} s is outside the log "
-            f"[{meas.t[0]:.6g}, {meas.t[-1]:.6g}] (shift the windows with shift=)"
+            f"[{meas.t[0]:.6g}, {meas.t[-1]:.6g}] (shift the windows with shift=)",
+            row=i,
+            column="windows",
         )
     return times
 
@@ -104,7 +123,7 @@ def _at_bound(t: np.ndarray, values: np.ndarray, bound: float, nodes: np.ndarray
     return coefficients[0]
 
 
-def _windows(meas: Measurements, times: np.ndarray) -> list[dict]:
+def _windows(meas: Measurements, times: np.ndarray) -> list[dict[str, Any]]:
     """For each window: node times, and indices of the samples inside."""
     t = meas.t
     dt = np.min(np.diff(t))
@@ -115,13 +134,15 @@ def _windows(meas: Measurements, times: np.ndarray) -> list[dict]:
         if inside.size < 4:
             raise DataError(
                 f"windows: window {i} [{a:.6g}, {b:.6g}] s holds {inside.size} samples; "
-                "it needs at least 4 (sample faster or use longer windows)"
+                "it needs at least 4 (sample faster or use longer windows)",
+                row=i,
+                column="windows",
             )
         out.append({"a": a, "b": b, "inside": inside})
     return out
 
 
-def _integrate(meas: Measurements, window: dict, values: np.ndarray) -> np.ndarray:
+def _integrate(meas: Measurements, window: dict[str, Any], values: np.ndarray) -> np.ndarray:
     """∫ over the window of sampled values (N, k), with interpolated end nodes."""
     t, inside = meas.t, window["inside"]
     left = _at_bound(t, values, window["a"], inside[:4])
@@ -135,7 +156,7 @@ def energy_observations(
     robot: Robot,
     base: BaseParameters,
     meas: Measurements,
-    windows: object,
+    windows: WindowsLike,
     *,
     friction: bool = False,
     shift: float = 0.0,
@@ -155,9 +176,9 @@ def energy_observations(
     times = _window_times(meas, windows, shift)
     spans = _windows(meas, times)
     power = np.sum(meas.tau * meas.qd, axis=1)[:, None]
-    columns = list(base.indices)
     y = np.empty(len(spans))
-    starts, ends = [], []
+    starts: list[np.ndarray] = []
+    ends: list[np.ndarray] = []
     extra = []
     state = np.hstack([meas.q, meas.qd])
     friction_integrands = np.hstack([meas.qd**2, np.abs(meas.qd)]) if friction else None
@@ -169,10 +190,8 @@ def energy_observations(
         if friction:
             extra.append(_integrate(meas, span, friction_integrands))
     n = robot.n
-    starts, ends = np.array(starts), np.array(ends)
-    h_a = energy_regressor(robot, starts[:, :n], starts[:, n:])[:, columns]
-    h_b = energy_regressor(robot, ends[:, :n], ends[:, n:])[:, columns]
-    w = h_b - h_a
+    a, b = np.array(starts), np.array(ends)
+    w = window_matrix(robot, base, (a[:, :n], a[:, n:]), (b[:, :n], b[:, n:]))
     if friction:
         w = np.hstack([w, np.array(extra)])
     return w, y
@@ -205,8 +224,10 @@ def dynamic_observations(
     b, a = scipy.signal.butter(DYNAMIC_ORDER, cutoff / (rate / 2))
     try:
         q, qd, tau = (scipy.signal.filtfilt(b, a, x, axis=0) for x in (meas.q, meas.qd, meas.tau))
-    except ValueError as exc:
-        raise DataError(f"the log is too short for the dynamic model's filter: {exc}") from None
+    except ValueError:
+        raise DataError(
+            f"the log is too short for the dynamic model's filter ({meas.samples} samples)"
+        ) from None
     qdd = estimate_velocity(meas.t, qd)
     keep = np.flatnonzero(
         (meas.t >= meas.t[0] + DYNAMIC_EDGE) & (meas.t <= meas.t[-1] - DYNAMIC_EDGE)
@@ -226,7 +247,7 @@ def dynamic_observations(
 
 def _check_width(robot: Robot, meas: Measurements) -> None:
     if meas.n != robot.n:
-        raise DataError(f"the log has {meas.n} joints, the robot {robot.n}")
+        raise DataError(f"the log has {meas.n} joints, the robot {robot.n}", column="q")
 
 
 @dataclass(frozen=True, eq=False)
@@ -290,12 +311,14 @@ class Identification:
     unconstrained: np.ndarray | None = None
 
     def predict(
-        self, meas: Measurements, windows: object = None, *, shift: float = 0.0
+        self, meas: Measurements, windows: WindowsLike | None = None, *, shift: float = 0.0
     ) -> Prediction:
         """Predict the observations of another log (validation on unused data)."""
         if self.model == "energy":
             if windows is None:
-                raise OptionError("windows: the energy model needs the windows of the log")
+                raise OptionError(
+                    "windows: the energy model needs the windows of the log", argument="windows"
+                )
             w, y = energy_observations(
                 self.robot, self.base, meas, windows, friction=self.friction, shift=shift
             )
@@ -316,7 +339,7 @@ def identify(
     robot: Robot,
     base: BaseParameters,
     meas: Measurements,
-    windows: object = None,
+    windows: WindowsLike | None = None,
     *,
     friction: bool = False,
     model: str = "energy",
@@ -348,10 +371,13 @@ def identify(
         Added to the window times (aligns a real log's clock).
     """
     if model not in MODELS:
-        raise OptionError(f"model: unknown {model!r}; accepted: {MODELS}")
+        raise OptionError(f"model: unknown {model!r}; accepted: {MODELS}", argument="model")
     if model == "energy":
         if windows is None:
-            raise OptionError("windows: the energy model needs the window times or a Trajectory")
+            raise OptionError(
+                "windows: the energy model needs the window times or a Trajectory",
+                argument="windows",
+            )
         w, y = energy_observations(robot, base, meas, windows, friction=friction, shift=shift)
     else:
         w, y = dynamic_observations(robot, base, meas, friction=friction)
@@ -378,19 +404,6 @@ def identify(
     )
 
 
-def pseudo_inertias(standard: np.ndarray) -> np.ndarray:
-    """(n, 4, 4) pseudo-inertias J = [[tr(I)/2 1 - I, m c], [m cᵀ, m]] from 10n
-    standard parameters in the paper's order (inertia about the frame's origin)."""
-    x = np.asarray(standard, dtype=float).reshape(-1, 10)
-    out = np.zeros((x.shape[0], 4, 4))
-    for j, (xx, xy, xz, yy, yz, zz, mx, my, mz, m) in enumerate(x):
-        inertia = np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
-        out[j, :3, :3] = 0.5 * np.trace(inertia) * np.eye(3) - inertia
-        out[j, :3, 3] = out[j, 3, :3] = (mx, my, mz)
-        out[j, 3, 3] = m
-    return out
-
-
 def _physical(
     robot: Robot,
     base: BaseParameters,
@@ -399,154 +412,45 @@ def _physical(
     plain: np.ndarray,
     friction: bool,
 ) -> tuple[np.ndarray, np.ndarray, bool]:
-    try:
-        import cvxpy as cp
-    except ImportError:
-        raise OptionError(
-            'physical=True needs cvxpy: pip install "excite[physical]" (or pip install cvxpy)'
-        ) from None
+    """The consistent fit (standard parameters, estimate) and whether ``plain`` was
+    already consistent (its closest consistent base parameters lie within
+    ``CONSISTENT_GAP`` of it)."""
     n, b = robot.n, base.count
     prior = robot.standard_parameters
     k = base.matrix
-
-    def standard_of(blocks):
-        parts = []
-        for j in blocks:
-            sigma = j[:3, :3]
-            inertia = cp.trace(sigma) * np.eye(3) - sigma
-            parts.append(
-                cp.hstack([inertia[0, 0], inertia[0, 1], inertia[0, 2], inertia[1, 1],
-                           inertia[1, 2], inertia[2, 2], j[0, 3], j[1, 3], j[2, 3], j[3, 3]])
-            )  # fmt: skip
-        return cp.hstack(parts)
-
-    def solve_sdp(objective, constraints):
-        problem = cp.Problem(cp.Minimize(objective), constraints)
-        try:
-            problem.solve(solver=cp.CLARABEL)
-        except cp.error.SolverError as exc:
-            raise DataError(f"physical=True: the semidefinite program failed: {exc}") from None
-        if problem.status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE):
-            raise DataError(f"physical=True: the semidefinite program ended {problem.status}")
-        return problem.value
-
-    scale_y = max(np.linalg.norm(y), 1e-300)
-    scale_x = max(np.linalg.norm(prior), 1e-300)
-    blocks = [cp.Variable((4, 4), symmetric=True) for _ in range(n)]
-    x = standard_of(blocks)
-    beta = k @ x
-    constraints = [j >> 0 for j in blocks]
+    scale_y = max(float(np.linalg.norm(y)), 1e-300)
+    scale_x = max(float(np.linalg.norm(prior)), 1e-300)
+    # min ||(y - W K x - W_f f)/|y| ||² + 1e-8 ||(x - prior)/|prior| ||², f >= 0
+    fit = consistent_fit(
+        w[:, :b] @ k / scale_y,
+        y / scale_y,
+        n,
+        extra=w[:, b:] / scale_y if friction else None,
+        prior=prior,
+        ridge=_RIDGE / scale_x**2,
+    )
+    estimate = k @ fit.standard
     if friction:
-        f = cp.Variable(2 * n)
-        constraints.append(f >= 0)
-        model = w[:, :b] @ beta + w[:, b:] @ f
-    else:
-        model = w @ beta
-    objective = cp.sum_squares((y - model) / scale_y) + 1e-8 * cp.sum_squares((x - prior) / scale_x)
-    solve_sdp(objective, constraints)
-    standard = np.asarray(x.value, dtype=float)
-    estimate = k @ standard
-    if friction:
-        estimate = np.concatenate([estimate, np.asarray(f.value, dtype=float)])
-
-    # was the plain estimate consistent? the closest consistent base parameters to it
-    blocks2 = [cp.Variable((4, 4), symmetric=True) for _ in range(n)]
-    x2 = standard_of(blocks2)
-    scale_b = max(np.linalg.norm(plain[:b]), 1e-300)
-    gap = solve_sdp(cp.sum_squares((k @ x2 - plain[:b]) / scale_b), [j >> 0 for j in blocks2])
-    consistent = bool(np.sqrt(max(gap, 0.0)) < 1e-6) and (
+        estimate = np.concatenate([estimate, fit.extra])
+    scale_b = max(float(np.linalg.norm(plain[:b])), 1e-300)
+    closest = consistent_fit(k / scale_b, plain[:b] / scale_b, n)
+    consistent = bool(np.sqrt(max(closest.objective, 0.0)) < CONSISTENT_GAP) and (
         not friction or bool(np.all(plain[b:] >= 0))
     )
-    return standard, estimate, consistent
+    return fit.standard, estimate, consistent
 
 
 def validate(
-    ident: Identification, meas: Measurements, windows: object = None, *, shift: float = 0.0
+    ident: Identification,
+    meas: Measurements,
+    windows: WindowsLike | None = None,
+    *,
+    shift: float = 0.0,
 ) -> float:
-    """Relative residual of ``ident`` on a log not used for the estimate."""
+    """Deprecated: ``ident.predict(meas, windows, shift=shift).residual`` says the same."""
+    warnings.warn(
+        "excite.validate is deprecated; use ident.predict(meas, windows).residual",
+        DeprecationWarning,
+        stacklevel=2,
+    )
     return ident.predict(meas, windows, shift=shift).residual
-
-
-def write_urdf(
-    robot: Robot, standard: object, path: str | os.PathLike[str], *, absolute_meshes: bool = True
-) -> Path:
-    """Write a copy of the robot's URDF with these standard parameters as inertials.
-
-    Joint j's 10 parameters (inertia about the joint frame's origin) become the
-    ``<inertial>`` of its child link (mass, centre of mass, inertia about the centre of
-    mass, in the link frame, which is the joint frame). Links welded to that body (by
-    fixed or locked joints), whose inertia Pinocchio had merged into it, lose their
-    ``<inertial>``: the whole identified body is carried by the child link. With
-    ``absolute_meshes`` (default), mesh references (``package://`` or relative) are
-    rewritten as absolute paths, so that the copy loads from any folder.
-
-    Raises
-    ------
-    OptionError
-        Parameters of the wrong length, or a link that is not physically consistent
-        (mass <= 0 or an inertia that is not positive semidefinite): write the
-        ``physical=True`` estimate.
-    """
-    import yourdfpy
-
-    x = np.asarray(standard, dtype=float)
-    if x.shape != (10 * robot.n,) or not np.isfinite(x).all():
-        raise OptionError(f"standard: expected {10 * robot.n} finite values, got shape {x.shape}")
-    try:
-        urdf = yourdfpy_urdf(robot.urdf)
-    except Exception as exc:  # it parsed at load time; be explicit anyway
-        raise RobotError(f"{robot.urdf_path}: cannot re-read the URDF: {exc}") from None
-    joints = {j.name: j for j in urdf.robot.joints}
-    links = {link.name: link for link in urdf.robot.links}
-    welded = {j.name for j in urdf.robot.joints if j.type == "fixed"} | set(robot.locked_joints)
-    children: dict[str, list[str]] = {}
-    for joint in urdf.robot.joints:
-        if joint.name in welded:
-            children.setdefault(joint.parent, []).append(joint.child)
-    for k, name in enumerate(robot.joint_names):
-        xx, xy, xz, yy, yz, zz, mx, my, mz, m = x[10 * k : 10 * k + 10]
-        child = joints[name].child
-        if m <= 0:
-            raise OptionError(f"joint {name!r} (link {child!r}): mass {m} <= 0")
-        c = np.array([mx, my, mz]) / m
-        about_origin = np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
-        about_com = about_origin - m * (c @ c * np.eye(3) - np.outer(c, c))
-        if np.linalg.eigvalsh(about_com).min() < -1e-12 * max(1.0, np.abs(about_com).max()):
-            raise OptionError(
-                f"joint {name!r} (link {child!r}): the inertia about the centre of mass is "
-                "not positive semidefinite; write the physical=True estimate"
-            )
-        origin = np.eye(4)
-        origin[:3, 3] = c
-        links[child].inertial = yourdfpy.Inertial(origin=origin, mass=float(m), inertia=about_com)
-        stack = list(children.get(child, []))
-        while stack:
-            link = stack.pop()
-            links[link].inertial = None
-            stack.extend(children.get(link, []))
-    if absolute_meshes:
-        _absolute_meshes(robot, urdf)
-    path = Path(path)
-    urdf.write_xml_file(path)
-    return path
-
-
-def _absolute_meshes(robot: Robot, urdf) -> None:
-    """Rewrite mesh references (package:// or relative) as absolute paths."""
-    for link in urdf.robot.links:
-        for item in (*link.visuals, *link.collisions):
-            mesh = item.geometry.mesh if item.geometry is not None else None
-            if mesh is None or not mesh.filename:
-                continue
-            name = mesh.filename
-            if name.startswith("package://"):
-                relative = name[len("package://") :]
-                for folder in robot.package_dirs:
-                    candidate = Path(folder, relative)
-                    if candidate.is_file():
-                        mesh.filename = str(candidate.resolve())
-                        break
-            elif not name.startswith(("/", "file://")):
-                candidate = robot.urdf_path.parent / name
-                if candidate.is_file():
-                    mesh.filename = str(candidate.resolve())

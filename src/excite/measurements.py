@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 import scipy.signal
+from numpy.typing import ArrayLike
 
 from .errors import DataError, OptionError
 
@@ -30,7 +31,7 @@ SAVGOL_WINDOW = 0.011
 SAVGOL_ORDER = 4
 
 
-def estimate_velocity(t: np.ndarray, q: np.ndarray) -> np.ndarray:
+def estimate_velocity(t: ArrayLike, q: ArrayLike) -> np.ndarray:
     """Velocities from sampled positions.
 
     On a uniform clock (steps equal to 1e-6 relative), a Savitzky-Golay differentiator
@@ -39,6 +40,8 @@ def estimate_velocity(t: np.ndarray, q: np.ndarray) -> np.ndarray:
     polynomials of degree 4, and a low-pass filter for measurement noise. On a
     non-uniform clock, second-order central differences (``numpy.gradient``).
     """
+    t = np.asarray(t, dtype=float)
+    q = np.asarray(q, dtype=float)
     steps = np.diff(t)
     if np.allclose(steps, steps[0], rtol=1e-6, atol=0):
         dt = float(np.mean(steps))
@@ -75,15 +78,18 @@ class Measurements:
     def __post_init__(self) -> None:
         t = _array(self.t, "t")
         if t.ndim != 1:
-            raise DataError(f"t: expected a 1-D array of times, got shape {t.shape}")
+            raise DataError(f"t: expected a 1-D array of times, got shape {t.shape}", column="t")
         if t.size < MIN_SAMPLES:
-            raise DataError(f"t: {t.size} samples; a log needs at least {MIN_SAMPLES}")
+            raise DataError(f"t: {t.size} samples; a log needs at least {MIN_SAMPLES}", column="t")
         _finite(t[:, None], "t")
         bad = np.flatnonzero(np.diff(t) <= 0)
         if bad.size:
             row = int(bad[0]) + 1
             raise DataError(
-                f"t: time not strictly increasing at row {row} ({t[row - 1]!r} then {t[row]!r})"
+                f"t: time not strictly increasing at sample {row} (0-based): "
+                f"{float(t[row - 1])!r} then {float(t[row])!r}",
+                row=row,
+                column="t",
             )
         arrays = {}
         for name in ("q", "qd", "tau"):
@@ -92,24 +98,27 @@ class Measurements:
                 value = value[:, None]
             if value.ndim != 2 or value.shape[0] != t.size:
                 raise DataError(
-                    f"{name}: expected {t.size} rows (one per time), got shape {value.shape}"
+                    f"{name}: expected {t.size} rows (one per time), got shape {value.shape}",
+                    column=name,
                 )
             _finite(value, name)
             arrays[name] = value
         widths = {name: value.shape[1] for name, value in arrays.items()}
         if len(set(widths.values())) != 1:
-            raise DataError(f"q, qd and tau: widths differ, {widths}")
+            raise DataError(f"q, qd and tau: widths differ, {widths}", column="tau")
         for name, value in (("t", t), *arrays.items()):
             value.setflags(write=False)
             object.__setattr__(self, name, value)
 
     @property
     def n(self) -> int:
-        return self.q.shape[1]
+        """Number of joints (columns of q)."""
+        return int(self.q.shape[1])
 
     @property
     def samples(self) -> int:
-        return self.t.size
+        """Number of samples."""
+        return int(self.t.size)
 
     @property
     def rate(self) -> float:
@@ -148,14 +157,17 @@ class Measurements:
                 rows = list(csv.reader(handle))
         except (OSError, UnicodeDecodeError) as exc:
             raise DataError(f"{path}: cannot read the log: {exc}") from None
-        rows = [row for row in rows if row and any(cell.strip() for cell in row)]
-        if not rows:
+        # line numbers of the file (1-based), blank lines skipped but counted
+        numbered = [(i + 1, row) for i, row in enumerate(rows)]
+        numbered = [(i, row) for i, row in numbered if row and any(c.strip() for c in row)]
+        if not numbered:
             raise DataError(f"{path}: empty file; expected a header t, q1.., qd1.., tau1..")
-        header = [cell.strip() for cell in rows[0]]
+        header = [cell.strip() for cell in numbered[0][1]]
         if "t" not in header:
             raise DataError(
                 f"{path}: no header with a 't' column (got {header[:4]}...); expected "
-                "t, q1.., qd1.., tau1.."
+                "t, q1.., qd1.., tau1..",
+                row=numbered[0][0],
             )
         if len(set(header)) != len(header):
             duplicates = sorted({h for h in header if header.count(h) > 1})
@@ -169,19 +181,22 @@ class Measurements:
         nqd = _count(header, "qd")
         if nqd not in (0, n):
             raise DataError(f"{path}: {nqd} velocity columns for {n} positions")
-        body = rows[1:]
+        body = numbered[1:]
         data = np.empty((len(body), len(header)))
-        for i, row in enumerate(body):
+        for i, (line, row) in enumerate(body):
             if len(row) != len(header):
                 raise DataError(
-                    f"{path}: row {i + 2} has {len(row)} values for {len(header)} columns"
+                    f"{path}: line {line} has {len(row)} values for {len(header)} columns",
+                    row=line,
                 )
             for j, cell in enumerate(row):
                 try:
                     data[i, j] = float(cell)
                 except ValueError:
                     raise DataError(
-                        f"{path}: row {i + 2}, column {header[j]!r}: not a number: {cell!r}"
+                        f"{path}: line {line}, column {header[j]!r}: not a number: {cell!r}",
+                        row=line,
+                        column=header[j],
                     ) from None
 
         def columns(prefix: str) -> np.ndarray:
@@ -195,15 +210,20 @@ class Measurements:
             probe = cls(t, q, q, tau)  # validates t and q before differentiating
             return cls(probe.t, probe.q, estimate_velocity(probe.t, probe.q), probe.tau, True)
         except DataError as exc:
-            raise DataError(f"{path}: {exc}") from None
+            # the array's 0-based sample index is the file's line of that data row
+            line = None if exc.row is None else body[exc.row][0]
+            message = str(exc)
+            if line is not None:
+                message = message.replace(f"sample {exc.row} (0-based)", f"line {line}")
+            raise DataError(f"{path}: {message}", row=line, column=exc.column) from None
 
     # -- noise ------------------------------------------------------------------------
     def with_noise(
         self,
         *,
-        tau: object = None,
-        q: object = None,
-        qd: object = None,
+        tau: ArrayLike | None = None,
+        q: ArrayLike | None = None,
+        qd: ArrayLike | None = None,
         relative: bool = False,
         seed: int = 0,
     ) -> Measurements:
@@ -229,10 +249,13 @@ class Measurements:
                 sigma = np.broadcast_to(np.asarray(sigma, dtype=float), (self.n,))
             except ValueError:
                 raise OptionError(
-                    f"{name}: expected a standard deviation or {self.n} of them, got {sigma!r}"
+                    f"{name}: expected a standard deviation or {self.n} of them, got {sigma!r}",
+                    argument=name,
                 ) from None
             if np.any(sigma < 0) or not np.isfinite(sigma).all():
-                raise OptionError(f"{name}: standard deviations must be finite and >= 0")
+                raise OptionError(
+                    f"{name}: standard deviations must be finite and >= 0", argument=name
+                )
             if relative:
                 sigma = sigma * np.abs(value).max(axis=0)
             out[name] = value + rng.normal(size=value.shape) * sigma
@@ -243,15 +266,21 @@ def _array(value: object, name: str) -> np.ndarray:
     try:
         return np.array(value, dtype=float)
     except (TypeError, ValueError):
-        raise DataError(f"{name}: expected numbers, got {type(value).__name__}") from None
+        raise DataError(
+            f"{name}: expected numbers, got {type(value).__name__}", column=name
+        ) from None
 
 
 def _finite(value: np.ndarray, name: str) -> None:
     bad = ~np.isfinite(value)
     if bad.any():
         row, col = (int(i) for i in np.argwhere(bad)[0])
-        label = name if value.shape[1] == 1 else f"{name}{col + 1}"
-        raise DataError(f"{label}: non-finite value {value[row, col]} at row {row}")
+        label = name if name == "t" else f"{name}{col + 1}"
+        raise DataError(
+            f"{label}: non-finite value {float(value[row, col])} at sample {row} (0-based)",
+            row=row,
+            column=label,
+        )
 
 
 def _count(header: list[str], prefix: str) -> int:

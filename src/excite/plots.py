@@ -8,8 +8,8 @@ import numpy as np
 
 from .errors import OptionError
 from .identification import Identification
-from .interpolation import Trajectory
 from .robot import Limits
+from .trajectory import Trajectory
 
 __all__ = ["plot_condition_vs_rows", "plot_identification", "plot_trajectory"]
 

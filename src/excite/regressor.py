@@ -1,30 +1,28 @@
-"""The energy identification model (eq. 1-10): rows h(q, q̇) and the matrix W.
+"""Regressors: the energy rows h(q, q̇) (eq. 4-6) and the torque model's rows.
 
 The total energy is linear in the standard parameters, H = h(q, q̇) X (eq. 4); the
 row h is the sum of Pinocchio's kinetic- and potential-energy regressors, reordered
 to the paper's parameter order (see :mod:`excite.robot`). The identification model
 uses differences Δh between two states (eq. 5, 7), which cancel the constant term of
-the potential energy.
+the potential energy; :mod:`excite.observation` builds them into W.
 """
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from collections.abc import Sequence
 
 import numpy as np
 import pinocchio as pin
+from numpy.typing import ArrayLike
 
 from ._checks import as_points
+from ._tolerances import FD_STEP_Q
 from .errors import OptionError
 from .robot import PIN_TO_PAPER, Robot
-
-if TYPE_CHECKING:  # base.py imports this module; the annotation only names the class
-    from .base import BaseParameters
 
 __all__ = [
     "energy_regressor",
     "energy_regressor_jacobians",
-    "observation_matrix",
     "torque_regressor",
 ]
 
@@ -34,7 +32,7 @@ def _paper_order(n: int) -> np.ndarray:
     return (PIN_TO_PAPER[None, :] + 10 * np.arange(n)[:, None]).ravel()
 
 
-def energy_regressor(robot: Robot, q: object, qd: object) -> np.ndarray:
+def energy_regressor(robot: Robot, q: ArrayLike, qd: ArrayLike) -> np.ndarray:
     """The energy regressor row h(q, q̇) of eq. (4)-(6), in the paper's order.
 
     ``h @ robot.standard_parameters`` equals the kinetic plus potential energy that
@@ -61,7 +59,9 @@ def energy_regressor(robot: Robot, q: object, qd: object) -> np.ndarray:
     qs, single = as_points(q, robot.n, "q", columns=robot.joint_names)
     vs, single_v = as_points(qd, robot.n, "qd", columns=robot.joint_names)
     if qs.shape != vs.shape:
-        raise OptionError(f"q and qd: shapes differ, {np.shape(q)} and {np.shape(qd)}")
+        raise OptionError(
+            f"q and qd: shapes differ, {np.shape(q)} and {np.shape(qd)}", argument="qd"
+        )
     configurations = robot.configuration(qs)
     model = robot.model
     data = model.createData()
@@ -73,7 +73,7 @@ def energy_regressor(robot: Robot, q: object, qd: object) -> np.ndarray:
     return out[0] if single and single_v else out
 
 
-def torque_regressor(robot: Robot, q: object, qd: object, qdd: object) -> np.ndarray:
+def torque_regressor(robot: Robot, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike) -> np.ndarray:
     """Rows of the dynamic (torque) model τ = Φ(q, q̇, q̈) X, in the paper's order.
 
     Returns ``(n, 10n)`` for one state or ``(N n, 10n)`` for N states stacked (the n
@@ -84,7 +84,8 @@ def torque_regressor(robot: Robot, q: object, qd: object, qdd: object) -> np.nda
     accs, _ = as_points(qdd, robot.n, "qdd", columns=robot.joint_names)
     if not qs.shape == vs.shape == accs.shape:
         raise OptionError(
-            f"q, qd and qdd: shapes differ, {np.shape(q)}, {np.shape(qd)}, {np.shape(qdd)}"
+            f"q, qd and qdd: shapes differ, {np.shape(q)}, {np.shape(qd)}, {np.shape(qdd)}",
+            argument="qdd",
         )
     configurations = robot.configuration(qs)
     model = robot.model
@@ -99,44 +100,13 @@ def torque_regressor(robot: Robot, q: object, qd: object, qdd: object) -> np.nda
     return out
 
 
-def observation_matrix(
-    robot: Robot, base: BaseParameters | None, q: object, qd: object
-) -> np.ndarray:
-    """The observation matrix W of eq. (9) from r+1 shared points (eq. 23a).
-
-    Point i ends row i and starts row i+1: row i is ``h(point i+1) - h(point i)``.
-
-    Parameters
-    ----------
-    robot
-        The robot.
-    base
-        Its base parameters; W then has b columns, and ``W @ base.values(robot)`` is
-        the energy difference along each row. ``None`` gives the 10n standard columns.
-    q, qd
-        ``(r+1, n)`` positions and velocities of the points.
-
-    Returns
-    -------
-    numpy.ndarray
-        ``(r, b)`` (or ``(r, 10n)`` when ``base`` is None).
-    """
-    rows = energy_regressor(robot, q, qd)
-    if rows.ndim != 2 or rows.shape[0] < 2:
-        raise OptionError(f"q and qd: need at least 2 points (r+1 rows), got shape {np.shape(q)}")
-    delta = np.diff(rows, axis=0)
-    if base is None:
-        return delta
-    return delta[:, list(base.indices)]
-
-
 def energy_regressor_jacobians(
     robot: Robot,
     q: np.ndarray,
     qd: np.ndarray,
     *,
-    free: list[int] | None = None,
-    step: float = 1e-5,
+    free: Sequence[int] | None = None,
+    step: float = FD_STEP_Q,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """h(q, q̇) and its derivatives in q and q̇, in the paper's order.
 

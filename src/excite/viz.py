@@ -17,8 +17,8 @@ import numpy as np
 
 from ._checks import positive
 from .errors import OptionError, RobotError
-from .interpolation import Trajectory
 from .robot import Robot
+from .trajectory import Trajectory
 
 __all__ = ["close_viewer", "export_html", "frame_camera", "replay"]
 

@@ -1,0 +1,341 @@
+"""URDF text in and out, with yourdfpy and Pinocchio (private).
+
+Reading: the XML is parsed and validated with yourdfpy first, so that what Pinocchio's
+parser (urdfdom) would refuse is refused here with a message naming the joint; the
+model and its visual geometry come from Pinocchio, reduced by locked joints with
+``pinocchio.buildReducedModel``. Writing: a copy of the URDF with new inertials.
+"""
+
+from __future__ import annotations
+
+import io
+import logging
+import warnings
+import xml.etree.ElementTree as ElementTree
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from .errors import ExciteWarning, OptionError, RobotError
+from .limits import LIMIT_FIELDS, UNLIMITED
+
+__all__ = [
+    "check_joints",
+    "locks",
+    "parse",
+    "read",
+    "reduce",
+    "urdf_limits",
+    "visual_model",
+    "write_inertials",
+]
+
+# Pinocchio joint models that carry one degree of freedom.
+REVOLUTE = {"JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned"}
+PRISMATIC = {"JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismaticUnaligned"}
+CONTINUOUS = {
+    "JointModelRUBX",
+    "JointModelRUBY",
+    "JointModelRUBZ",
+    "JointModelRevoluteUnboundedUnaligned",
+}
+
+
+def read(path: Path) -> str:
+    """The URDF's text, or a RobotError naming the file."""
+    try:
+        return path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise RobotError(f"{path}: cannot read the URDF: {exc}", path=str(path)) from None
+
+
+def yourdfpy_urdf(xml: str) -> Any:  # yourdfpy.URDF
+    """The URDF text parsed by yourdfpy, without meshes or scene graph, and quietly:
+    yourdfpy logs (and retries) on recoverable input, which load_robot reports itself."""
+    import yourdfpy
+
+    quiet = logging.getLogger("yourdfpy")
+    level = quiet.level
+    quiet.setLevel(logging.CRITICAL)
+    try:
+        return yourdfpy.URDF.load(
+            io.BytesIO(xml.encode("utf-8")),
+            build_scene_graph=False,
+            build_collision_scene_graph=False,
+            load_meshes=False,
+            load_collision_meshes=False,
+        )
+    finally:
+        quiet.setLevel(level)
+
+
+def parse(path: Path, xml: str) -> Any:  # yourdfpy.Robot
+    """Parse and validate the URDF with yourdfpy (no meshes, no scene graph).
+
+    Revolute and prismatic joints need a ``<limit>`` with ``lower``, ``upper``,
+    ``effort`` and ``velocity``; any ``<limit>`` needs the last two (the URDF spec).
+    """
+    try:
+        ElementTree.fromstring(xml)
+    except ElementTree.ParseError as exc:
+        raise RobotError(f"{path}: malformed URDF: {exc}", path=str(path)) from None
+    try:
+        urdf = yourdfpy_urdf(xml)
+    except Exception as exc:  # yourdfpy's URDFError, KeyError, ValueError, ...
+        first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise RobotError(f"{path}: malformed URDF: {first}", path=str(path)) from None
+    if not urdf.robot.links:
+        raise RobotError(f"{path}: malformed URDF: no <link>", path=str(path))
+    for joint in urdf.robot.joints:
+        limit = joint.limit
+        needed = ["effort", "velocity"]
+        if joint.type in ("revolute", "prismatic"):
+            needed = ["lower", "upper", *needed]
+            if limit is None:
+                raise RobotError(
+                    f"{path}: joint {joint.name!r} is {joint.type} but has no <limit>; "
+                    "URDF requires <limit lower= upper= effort= velocity=> for it",
+                    path=str(path),
+                    joint=joint.name,
+                )
+        if limit is not None:
+            missing = [a for a in needed if getattr(limit, a) is None]
+            if missing:
+                raise RobotError(
+                    f"{path}: joint {joint.name!r}: <limit> lacks {missing}; URDF requires "
+                    f"{needed} for a {joint.type} joint",
+                    path=str(path),
+                    joint=joint.name,
+                )
+    return urdf.robot
+
+
+def build_model(path: Path, xml: str) -> pin.Model:
+    """Pinocchio's model of the URDF, or a RobotError naming the file."""
+    try:
+        return pin.buildModelFromXML(xml)
+    except Exception as exc:  # Pinocchio raises ValueError/RuntimeError/IndexError
+        raise RobotError(f"{path}: Pinocchio cannot build a model: {exc}", path=str(path)) from None
+
+
+def visual_model(model: pin.Model, path: Path, dirs: Sequence[str]) -> pin.GeometryModel | None:
+    """The visual geometry, or None (announced) when its meshes cannot be loaded."""
+    try:
+        return pin.buildGeomFromUrdf(
+            model, str(path), pin.GeometryType.VISUAL, package_dirs=list(dirs)
+        )
+    except Exception as exc:  # missing meshes: identification works without them
+        warnings.warn(
+            f"{path}: visual meshes could not be loaded ({exc}); the robot loads "
+            "without a visual model and cannot be replayed",
+            ExciteWarning,
+            stacklevel=3,
+        )
+        return None
+
+
+def locks(
+    model: pin.Model,
+    description: Any,
+    locked: Sequence[str] | Mapping[str, float],
+    path: Path,
+) -> dict[str, float]:
+    """``{joint: position}`` of the joints to lock: a name alone is locked at 0, or at
+    the middle of its range when 0 is outside it."""
+    if isinstance(locked, str):
+        raise OptionError(
+            f"locked_joints: expected a sequence or mapping of joint names, got the "
+            f"string {locked!r} (write [{locked!r}])",
+            argument="locked_joints",
+        )
+    items: dict[str, float | None] = (
+        dict(locked) if isinstance(locked, Mapping) else dict.fromkeys(locked)
+    )
+    joints = {j.name: j for j in description.joints}
+    out: dict[str, float] = {}
+    for name, value in items.items():
+        if not model.existJointName(name):
+            movable = list(model.names[1:])
+            raise RobotError(
+                f"locked_joints: {path} has no movable joint {name!r}; its joints are {movable}",
+                path=str(path),
+                joint=name,
+            )
+        if value is None:
+            limit = joints[name].limit if name in joints else None
+            lo = limit.lower if limit is not None and limit.lower is not None else -np.inf
+            hi = limit.upper if limit is not None and limit.upper is not None else np.inf
+            value = 0.0 if lo <= 0.0 <= hi else 0.5 * (lo + hi)
+        out[name] = float(value)
+    return out
+
+
+def reduce(
+    model: pin.Model, visual: pin.GeometryModel | None, locked: Mapping[str, float]
+) -> tuple[pin.Model, pin.GeometryModel | None]:
+    """The model (and visual model) with the locked joints fixed at their positions."""
+    if not locked:
+        return model, visual
+    q_ref = pin.neutral(model)
+    ids = []
+    for name, value in locked.items():
+        joint_id = model.getJointId(name)
+        joint = model.joints[joint_id]
+        if joint.nq == 1:
+            q_ref[joint.idx_q] = value
+        elif joint.nq == 2 and joint.nv == 1:
+            q_ref[joint.idx_q : joint.idx_q + 2] = (np.cos(value), np.sin(value))
+        ids.append(joint_id)
+    if visual is None:
+        return pin.buildReducedModel(model, ids, q_ref), None
+    reduced, geoms = pin.buildReducedModel(model, [visual], ids, q_ref)
+    return reduced, geoms[0]
+
+
+def check_joints(model: pin.Model, description: Any, path: Path) -> None:
+    """Refuse floating bases, multi-DOF joints and mimic joints, naming the joint."""
+    kinds = {j.name: j for j in description.joints}
+    for joint in description.joints:
+        if joint.type in ("floating", "planar") and model.existJointName(joint.name):
+            raise RobotError(
+                f"{path}: joint {joint.name!r} is {joint.type}; excite handles fixed-base "
+                "robots with revolute, prismatic and continuous joints only",
+                path=str(path),
+                joint=joint.name,
+            )
+    for i in range(1, model.njoints):
+        name = model.names[i]
+        short = model.joints[i].shortname()
+        if short not in REVOLUTE | PRISMATIC | CONTINUOUS:
+            raise RobotError(
+                f"{path}: joint {name!r} ({short}) is not supported; excite handles "
+                "revolute, prismatic and continuous joints only",
+                path=str(path),
+                joint=name,
+            )
+        urdf_joint = kinds.get(name)
+        if urdf_joint is not None and urdf_joint.mimic is not None:
+            raise RobotError(
+                f"{path}: joint {name!r} mimics {urdf_joint.mimic.joint!r}; mimic joints "
+                f"are not supported: lock it with locked_joints=[{name!r}]",
+                path=str(path),
+                joint=name,
+            )
+    if model.nv == 0:
+        raise RobotError(f"{path}: the robot has no movable joint", path=str(path))
+
+
+def urdf_limits(
+    model: pin.Model, description: Any
+) -> tuple[dict[str, np.ndarray], list[tuple[int, str, str]]]:
+    """Limits read from the URDF, NaN marking "not given" (filled or refused by
+    :func:`~excite.limits.merge_limits`), and the non-positive placeholders read as
+    inf: (DOF index, limit field, description)."""
+    joints = {j.name: j for j in description.joints}
+    n = model.nv
+    out = {key: np.full(n, np.nan) for key in LIMIT_FIELDS}
+    placeholders: list[tuple[int, str, str]] = []
+    for k, name in enumerate(model.names[1:]):
+        joint = joints[name]
+        limit = joint.limit
+        if joint.type == "continuous":
+            out["q_min"][k], out["q_max"][k] = -np.pi, np.pi
+        elif limit is not None:
+            if limit.lower is not None:
+                out["q_min"][k] = limit.lower
+            if limit.upper is not None:
+                out["q_max"][k] = limit.upper
+        for key, attribute in (("qd_max", "velocity"), ("tau_max", "effort")):
+            value = None if limit is None else getattr(limit, attribute)
+            if value is None or not np.isfinite(value) or value >= UNLIMITED:
+                out[key][k] = np.inf
+            elif value <= 0:  # a placeholder some exporters write: no limit known
+                out[key][k] = np.inf
+                placeholders.append((k, key, f"{name}: {attribute}={value}"))
+            else:
+                out[key][k] = value
+    return out, placeholders
+
+
+def write_inertials(
+    xml: str,
+    path: Path,
+    bodies: Mapping[str, tuple[float, np.ndarray, np.ndarray]],
+    welded: set[str],
+    *,
+    urdf_path: Path,
+    package_dirs: Sequence[str],
+    absolute_meshes: bool,
+) -> Path:
+    """Write a copy of the URDF whose joints' child links carry new inertials.
+
+    Parameters
+    ----------
+    xml
+        The URDF text.
+    path
+        Where to write the copy.
+    bodies
+        ``{joint name: (mass, centre of mass, inertia about it)}`` in the child link's
+        frame: that link gets this ``<inertial>``.
+    welded
+        Names of the fixed and locked joints: links welded to an identified body, whose
+        inertia Pinocchio had merged into it, lose their ``<inertial>``.
+    urdf_path, package_dirs
+        Where the URDF and its ``package://`` folders are, to rewrite mesh references.
+    absolute_meshes
+        Rewrite mesh references (``package://`` or relative) as absolute paths, so that
+        the copy loads from any folder.
+    """
+    import yourdfpy
+
+    try:
+        urdf = yourdfpy_urdf(xml)
+    except Exception as exc:  # it parsed at load time; be explicit anyway
+        raise RobotError(
+            f"{urdf_path}: cannot re-read the URDF: {exc}", path=str(urdf_path)
+        ) from None
+    joints = {j.name: j for j in urdf.robot.joints}
+    links = {link.name: link for link in urdf.robot.links}
+    children: dict[str, list[str]] = {}
+    for joint in urdf.robot.joints:
+        if joint.name in welded or joint.type == "fixed":
+            children.setdefault(joint.parent, []).append(joint.child)
+    for name, (mass, com, inertia) in bodies.items():
+        child = joints[name].child
+        origin = np.eye(4)
+        origin[:3, 3] = com
+        links[child].inertial = yourdfpy.Inertial(origin=origin, mass=float(mass), inertia=inertia)
+        stack = list(children.get(child, []))
+        while stack:
+            link = stack.pop()
+            links[link].inertial = None
+            stack.extend(children.get(link, []))
+    if absolute_meshes:
+        _absolute_meshes(urdf, urdf_path, package_dirs)
+    urdf.write_xml_file(path)
+    return path
+
+
+def _absolute_meshes(urdf: Any, urdf_path: Path, package_dirs: Sequence[str]) -> None:
+    """Rewrite mesh references (package:// or relative) as absolute paths."""
+    for link in urdf.robot.links:
+        for item in (*link.visuals, *link.collisions):
+            mesh = item.geometry.mesh if item.geometry is not None else None
+            if mesh is None or not mesh.filename:
+                continue
+            name = mesh.filename
+            if name.startswith("package://"):
+                relative = name[len("package://") :]
+                for folder in package_dirs:
+                    candidate = Path(folder, relative)
+                    if candidate.is_file():
+                        mesh.filename = str(candidate.resolve())
+                        break
+            elif not name.startswith(("/", "file://")):
+                candidate = urdf_path.parent / name
+                if candidate.is_file():
+                    mesh.filename = str(candidate.resolve())

@@ -1,0 +1,102 @@
+"""The exciting trajectory: sections 4 and 5 together, with the retry of section 5.2.
+
+:func:`exciting_trajectory` optimises the points (:mod:`excite.excitation`), orients
+their velocities and joins them with time-optimal quintics
+(:mod:`excite.interpolation`); while the positions leave the robot's limits between
+points, it optimises again within shrunk limits.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from ._tolerances import LIMIT_RTOL
+from .errors import OptionError
+from .excitation import optimize_excitation
+from .interpolation import (
+    check_positions,
+    make_trajectory,
+    orient_velocities,
+    overshoot,
+    segments,
+    with_rest_points,
+)
+from .robot import Robot
+from .trajectory import Trajectory
+
+__all__ = ["exciting_trajectory"]
+
+
+def exciting_trajectory(
+    robot: Robot,
+    rows: int,
+    *,
+    shrink: float | None = None,
+    retries: int = 10,
+    start: ArrayLike | None = None,
+    end: ArrayLike | None = None,
+    **optimize_options: Any,
+) -> Trajectory:
+    """Sections 4 and 5 together, with the retry loop of section 5.2.
+
+    The points are optimised (:func:`~excite.excitation.optimize_excitation`, with
+    ``optimize_options``) within the robot's limits, their velocities oriented
+    (:func:`~excite.interpolation.orient_velocities`, which leaves W unchanged) and
+    interpolated. While some
+    joint's positions overshoot its limits, the points are optimised again (from the
+    same seeded starts) with that joint's position range (about its middle) multiplied
+    by a factor f and its velocity limit by sqrt(f) (distances travelled while the
+    velocity reverses grow as q̇²), at most ``retries`` times (section 5.2 shrinks the
+    limits; shrinking only the joints that overshoot keeps the others' excitation).
+    f is ``shrink`` when given, else h / (h + overshoot) with h half the joint's range,
+    clipped to [0.5, 0.9]: one retry usually suffices. The
+    trajectory is always checked against the robot's own limits; the limits the points
+    were optimised within are recorded as ``design_limits``.
+
+    Raises
+    ------
+    LimitError
+        Still overshooting after ``retries`` retries (the overshoot is named).
+    """
+    if shrink is not None and not (isinstance(shrink, (int, float)) and 0 < shrink < 1):
+        raise OptionError(
+            f"shrink: expected a number in (0, 1) or None, got {shrink!r}", argument="shrink"
+        )
+    if isinstance(retries, bool) or not isinstance(retries, int) or retries < 0:
+        raise OptionError(f"retries: expected an integer >= 0, got {retries!r}", argument="retries")
+    if "initial" in optimize_options:
+        raise OptionError(
+            "initial: not accepted here; every retry starts from the seeded starts",
+            argument="initial",
+        )
+    limits = robot.limits
+    middle = limits.middle
+    position_factor = np.ones(robot.n)
+    velocity_factor = np.ones(robot.n)
+    design = robot
+    for _ in range(retries + 1):
+        result = optimize_excitation(design, rows, **optimize_options)
+        signs = orient_velocities(robot, result.q, result.qd, start=start, end=end)
+        qd = signs[:, None] * result.qd
+        p, v = with_rest_points(robot, result.q, qd, start, end)
+        durations, coefficients, q_lo, q_hi = segments(robot, p, v)
+        over = overshoot(limits, q_lo, q_hi).max(axis=0)
+        overshooting = over > LIMIT_RTOL * limits.q_range
+        if not overshooting.any():
+            return make_trajectory(
+                robot, p, v, durations, coefficients, design.limits, result.record
+            )
+        half = 0.5 * limits.q_range
+        step = np.clip(half / (half + over), 0.5, 0.9) if shrink is None else shrink
+        position_factor = np.where(overshooting, position_factor * step, position_factor)
+        velocity_factor = np.where(overshooting, velocity_factor * np.sqrt(step), velocity_factor)
+        half = half * position_factor
+        design = robot.with_limits(
+            q_min=middle - half, q_max=middle + half, qd_max=limits.qd_max * velocity_factor
+        )
+    # still overshooting: the LimitError of the last attempt's worst overshoot
+    check_positions(limits, q_lo, q_hi)
+    raise AssertionError("unreachable: the last attempt overshoots")  # pragma: no cover

@@ -1,0 +1,287 @@
+"""The optimisation problem of section 4: its variables, points and cost.
+
+Find r+1 points (q, q̇) within the joint limits that make the observation matrix W
+(eq. 9, shared points of eq. 23a) well conditioned and well scaled, minimising
+f = λ1 Cond(W) + λ2 S(W) (eq. 18, :mod:`excite.criteria`). :func:`build_problem`
+builds it; :func:`excite.excitation.optimize_excitation` solves it.
+
+Variables (section 4.2). Each point k has one variable per velocity and one per
+position of the joints that affect W:
+
+* q̇ = q̇_M sin(x), so |q̇| <= q̇_M;
+* q = lo + (hi - lo) sin²(x), with [lo, hi] the position range shrunk on both sides by
+  the stopping distance q̇² / (2 q̈_M) (capped at ``MARGIN_CAP`` = 45 % of the range).
+  The quintics of section 5 have zero acceleration at every point, so a point closer
+  to a limit than that, with its velocity towards it, overshoots it whatever the
+  segment duration; the margin keeps every optimised point usable by the interpolation
+  whichever way its velocity points: the kinetic energy is even in q̇, so
+  h(q, -q̇) = h(q, q̇) and the interpolation may reverse the velocity of a point
+  without changing W (:func:`excite.interpolation.orient_velocities`).
+  ``margin=False`` gives the paper's plain change of variables.
+
+Joints that have no effect on W (q1 of a robot whose first axis is vertical) are
+detected numerically (:func:`inert_joints`) and left out of the variables (eq. 23b);
+their positions are drawn uniformly within the (margin-shrunk) range, as in section
+6.2. For the paper robot at r = 30 this gives the paper's n_d = 155.
+
+Gradient: dW/dx is assembled sparsely, each point moving only the two rows it belongs
+to; the per-point derivatives of h come from
+:func:`~excite.regressor.energy_regressor_jacobians` (exact in q̇ and in the potential
+part, central differences for the kinetic part in q).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from . import criteria
+from ._sampling import random_states
+from ._tolerances import INERT_RTOL
+from .base import BaseParameters, base_parameters
+from .errors import OptionError
+from .observation import base_rows, observation_matrix
+from .regressor import energy_regressor_jacobians
+from .robot import Robot
+
+__all__ = ["MARGIN_CAP", "ExcitationProblem", "build_problem", "inert_joints"]
+
+#: The stopping margin never takes more than this share of a range.
+MARGIN_CAP = 0.45
+
+#: States at which inert_joints tests each joint.
+_INERT_STATES = 20
+
+
+def inert_joints(robot: Robot, base: BaseParameters, *, seed: int = 0) -> tuple[int, ...]:
+    """Indices of the joints whose position has no effect on the energy rows h (hence
+    on W).
+
+    Numerically: at 20 random states, h (base columns) changes by less than
+    ``INERT_RTOL`` (1e-10) of its size when the joint's position moves by a random
+    amount within its range.
+    """
+    rng = np.random.default_rng(seed)
+    limits = robot.limits
+    q, qd = random_states(limits, _INERT_STATES, rng)
+    h = base_rows(robot, base, q, qd)
+    scale = np.abs(h).max()
+    out = []
+    for j in range(robot.n):
+        moved = q.copy()
+        moved[:, j] = rng.uniform(limits.q_min[j], limits.q_max[j], size=_INERT_STATES)
+        change = np.abs(base_rows(robot, base, moved, qd) - h).max()
+        if change <= INERT_RTOL * scale:
+            out.append(j)
+    return tuple(out)
+
+
+@dataclass(frozen=True, eq=False)
+class ExcitationProblem:
+    """The optimisation problem of section 4, built by :func:`build_problem`.
+
+    Attributes
+    ----------
+    robot, base
+        The robot (its limits are the constraints, eq. 20) and its base parameters.
+    rows
+        r, the number of rows of W (r+1 points).
+    criterion
+        ``"frobenius"``, ``"svd"`` or ``"qr"``.
+    weights
+        (λ1, λ2) of eq. (18).
+    free
+        Indices of the joints whose positions are variables.
+    inert
+        Indices of the joints left out (no effect on W).
+    inert_fraction
+        (r+1, len(inert)) fixed values u in [0, 1): the inert joints sit at
+        lo + (hi - lo) u.
+    margin
+        Whether positions keep the stopping distance q̇²/(2 q̈_M) from both limits.
+    """
+
+    robot: Robot
+    base: BaseParameters
+    rows: int
+    criterion: str
+    weights: tuple[float, float]
+    free: tuple[int, ...]
+    inert: tuple[int, ...]
+    inert_fraction: np.ndarray
+    margin: bool
+    _columns: list[int] = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_columns", list(self.base.indices))
+
+    @property
+    def n_points(self) -> int:
+        """r + 1."""
+        return self.rows + 1
+
+    @property
+    def n_d(self) -> int:
+        """Number of variables: (r+1)(n_free + n) (eq. 23a/23b)."""
+        return self.n_points * (len(self.free) + self.robot.n)
+
+    # -- variables -> points --------------------------------------------------------
+    def _split(self, x: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+        x = np.asarray(x, dtype=float).reshape(self.n_points, len(self.free) + self.robot.n)
+        return x[:, : len(self.free)], x[:, len(self.free) :]
+
+    def _bounds(self, qd: np.ndarray) -> tuple[np.ndarray, ...]:
+        """lo, hi and their derivatives with respect to q̇ (stopping margin)."""
+        limits = self.robot.limits
+        lo = np.broadcast_to(limits.q_min, qd.shape).copy()
+        hi = np.broadcast_to(limits.q_max, qd.shape).copy()
+        dlo = np.zeros_like(qd)
+        dhi = np.zeros_like(qd)
+        if self.margin:
+            cap = MARGIN_CAP * limits.q_range
+            stop = qd**2 / (2.0 * limits.qdd_max)
+            dstop = qd / limits.qdd_max
+            capped = stop >= cap
+            stop = np.where(capped, cap, stop)
+            dstop = np.where(capped, 0.0, dstop)
+            hi, dhi = hi - stop, -dstop
+            lo, dlo = lo + stop, dstop
+        return lo, hi, dlo, dhi
+
+    def points(self, x: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+        """The (r+1, n) positions and velocities of the variables x (section 4.2)."""
+        xq, xqd = self._split(x)
+        qd = self.robot.limits.qd_max * np.sin(xqd)
+        lo, hi, _, _ = self._bounds(qd)
+        q = np.empty_like(qd)
+        free, inert = list(self.free), list(self.inert)
+        q[:, free] = lo[:, free] + (hi - lo)[:, free] * np.sin(xq) ** 2
+        q[:, inert] = lo[:, inert] + (hi - lo)[:, inert] * self.inert_fraction
+        return q, qd
+
+    def variables(self, q: ArrayLike, qd: ArrayLike) -> np.ndarray:
+        """Variables x that give these points (inverse of :meth:`points` on free joints;
+        velocities are clipped to ±q̇_M and positions into the margin-shrunk ranges)."""
+        qd = np.asarray(qd, dtype=float)
+        xqd = np.arcsin(np.clip(qd / self.robot.limits.qd_max, -1.0, 1.0))
+        lo, hi, _, _ = self._bounds(self.robot.limits.qd_max * np.sin(xqd))
+        free = list(self.free)
+        fraction = (np.asarray(q, dtype=float)[:, free] - lo[:, free]) / (hi - lo)[:, free]
+        xq = np.arcsin(np.sqrt(np.clip(fraction, 0.0, 1.0)))
+        return np.hstack([xq, xqd]).ravel()
+
+    def initial(self, rng: np.random.Generator) -> np.ndarray:
+        """Normal random variables, as the paper initialises them (section 4.3)."""
+        return rng.normal(size=self.n_d)
+
+    # -- cost -------------------------------------------------------------------------
+    def matrix(self, x: ArrayLike) -> np.ndarray:
+        """W (r, b) at the variables x."""
+        return observation_matrix(self.robot, self.base, *self.points(x))
+
+    def cost(self, x: ArrayLike, *, smooth: bool = False) -> float:
+        """f = λ1 Cond(W) + λ2 S(W) (eq. 18); ``smooth`` uses the smooth S_τ."""
+        return criteria.cost(self.matrix(x), self.criterion, self.weights, smooth=smooth)
+
+    def cost_of_matrix(self, w: np.ndarray) -> float:
+        """f of eq. (18) for a given W (with the true S)."""
+        return criteria.cost(w, self.criterion, self.weights)
+
+    def cost_and_gradient(self, x: ArrayLike) -> tuple[float, np.ndarray]:
+        """f (with the smooth S_τ) and its exact gradient with respect to x."""
+        value, grad, _ = self.cost_gradient_matrix(x)
+        return value, grad
+
+    def cost_gradient_matrix(self, x: ArrayLike) -> tuple[float, np.ndarray, np.ndarray]:
+        """f, its gradient with respect to x, and W (to reuse W without a second pass)."""
+        q, qd = self.points(x)
+        h, dh_dq, dh_dqd = self._rows_and_jacobians(q, qd)
+        w = np.diff(h, axis=0)  # the observation matrix of eq. 23a from these rows
+        value, g_w = criteria.cost_and_gradient(w, self.criterion, self.weights)
+        g_h = np.zeros_like(h)
+        g_h[1:] += g_w
+        g_h[:-1] -= g_w
+        g_q = np.einsum("kb,kbj->kj", g_h, dh_dq)
+        g_qd = np.einsum("kb,kbj->kj", g_h, dh_dqd)
+
+        xq, xqd = self._split(x)
+        limits = self.robot.limits
+        lo, hi, dlo, dhi = self._bounds(qd)
+        free = list(self.free)
+        s2 = np.zeros_like(qd)
+        s2[:, free] = np.sin(xq) ** 2
+        # q = lo + (hi - lo) s2 depends on q̇ through the margin
+        g_qd_total = g_qd + g_q * (dlo + (dhi - dlo) * s2)
+        g_xqd = g_qd_total * limits.qd_max * np.cos(xqd)
+        g_xq = g_q[:, free] * (hi - lo)[:, free] * np.sin(2.0 * xq)
+        return value, np.hstack([g_xq, g_xqd]).ravel(), w
+
+    def _rows_and_jacobians(
+        self, q: np.ndarray, qd: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """h (N, b) and its derivatives (N, b, n) in q and q̇, along the free joints
+        only in q (the inert ones have no effect on h)."""
+        h, dh_dq, dh_dqd = energy_regressor_jacobians(self.robot, q, qd, free=list(self.free))
+        columns = self._columns
+        return (
+            h[:, columns],
+            dh_dq[:, :, columns].transpose(0, 2, 1),
+            dh_dqd[:, :, columns].transpose(0, 2, 1),
+        )
+
+
+def build_problem(
+    robot: Robot,
+    rows: int,
+    *,
+    base: BaseParameters | None = None,
+    criterion: str = "frobenius",
+    weights: Sequence[float] = (1.0, 0.0),
+    margin: bool = True,
+    seed: int = 0,
+) -> ExcitationProblem:
+    """Build the problem of section 4 (see
+    :func:`~excite.excitation.optimize_excitation` for the arguments)."""
+    if base is None:
+        base = base_parameters(robot)
+    if isinstance(rows, bool) or not isinstance(rows, (int, np.integer)) or rows < base.count:
+        raise OptionError(
+            f"rows: expected an integer r >= b = {base.count} (W must have at least as many "
+            f"rows as base parameters), got {rows!r}",
+            argument="rows",
+        )
+    if criterion not in criteria.CRITERIA:
+        raise OptionError(
+            f"criterion: unknown {criterion!r}; accepted: {criteria.CRITERIA}",
+            argument="criterion",
+        )
+    try:
+        l1, l2 = (float(v) for v in weights)
+    except (TypeError, ValueError):
+        raise OptionError(
+            f"weights: expected two numbers (λ1, λ2), got {weights!r}", argument="weights"
+        ) from None
+    if not (l1 >= 0 and l2 >= 0 and l1 + l2 > 0):
+        raise OptionError(
+            f"weights: expected λ1, λ2 >= 0, not both zero, got {weights!r}", argument="weights"
+        )
+    robot.limits.require_finite("qd_max", *(("qdd_max",) if margin else ()))
+    inert = inert_joints(robot, base, seed=seed)
+    free = tuple(j for j in range(robot.n) if j not in inert)
+    rng = np.random.default_rng([seed, 1])
+    fraction = rng.uniform(size=(int(rows) + 1, len(inert)))
+    fraction.setflags(write=False)
+    return ExcitationProblem(
+        robot=robot,
+        base=base,
+        rows=int(rows),
+        criterion=criterion,
+        weights=(l1, l2),
+        free=free,
+        inert=inert,
+        inert_fraction=fraction,
+        margin=bool(margin),
+    )
