@@ -88,7 +88,11 @@ def test_torque_regressor_times_parameters_is_rnea(ur5):
     [
         (np.zeros((4, 2)), np.zeros((4, 2)), r"q: expected shape \(3,\) or \(N, 3\)"),
         (np.zeros((4, 3)), np.zeros((5, 3)), "q and qd: shapes differ"),
-        ([[0, 0, np.nan]], [[0, 0, 0]], "q: non-finite value nan at sample 0 \\(0-based\\), joint3"),
+        (
+            [[0, 0, np.nan]],
+            [[0, 0, 0]],
+            "q: non-finite value nan at sample 0 \\(0-based\\), joint3",
+        ),
         ("abc", [0, 0, 0], "q: expected numbers"),
     ],
 )

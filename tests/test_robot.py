@@ -16,7 +16,6 @@ from excite.robot import robots_dir, shipped_robots
 from conftest import PANDA_FINGERS
 
 
-
 def urdf(tmp_path, joints: str, name: str = "arm.urdf") -> str:
     """A two-link URDF around the given joint elements (parent base, child link1...)."""
     link = """<link name="{0}"><inertial><origin xyz="0.1 0 0"/><mass value="1"/>
@@ -315,7 +314,7 @@ def test_load_arguments_give_the_same_robot_from_any_folder(tmp_path, monkeypatc
 def test_package_dirs_are_searched_first(tmp_path):
     robot = excite.load_robot("gautier_khalil_3r", package_dirs=[tmp_path])
     assert robot.package_dirs[0] == str(tmp_path.resolve())
-    with pytest.raises(excite.OptionError, match="package_dirs: .* is not a folder"):
+    with pytest.raises(excite.OptionError, match=r"package_dirs: .* is not a folder"):
         excite.load_robot("gautier_khalil_3r", package_dirs=[tmp_path / "none"])
     with pytest.raises(excite.OptionError, match="package_dirs: expected a sequence"):
         excite.load_robot("gautier_khalil_3r", package_dirs=str(tmp_path))

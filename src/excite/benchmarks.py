@@ -39,6 +39,8 @@ import sys
 import time
 import warnings
 from collections.abc import Callable
+from functools import partial
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -60,7 +62,7 @@ from .studies import noise_study, random_points, table2_rows
 __all__ = ["main"]
 
 
-def _median_seconds(function: Callable[[], object], repeats: int) -> float:
+def _median_seconds(function: Callable[[], Any], repeats: int) -> float:
     times = []
     for _ in range(repeats):
         start = time.perf_counter()
@@ -93,9 +95,7 @@ def bench_regressor(repeats: int = 7) -> None:
                 pin.computeKineticEnergyRegressor(model, data, config, velocity)
                 pin.computePotentialEnergyRegressor(model, data, config)
 
-        ours = _median_seconds(
-            lambda robot=robot, q=q, qd=qd: energy_regressor(robot, q, qd), repeats
-        )
+        ours = _median_seconds(partial(energy_regressor, robot, q, qd), repeats)
         base = _median_seconds(bare, repeats)
         print(
             f"{robot.name:<20} {robot.n:>2} {ours * 1e3:>16.2f} {base * 1e3:>18.2f} "
@@ -110,8 +110,8 @@ def bench_base(repeats: int = 5) -> None:
     for robot in _robots():
         rows = max(8 * 10 * robot.n, 200)
         delta = sample_rows(robot, rows, seed=0)
-        ours = _median_seconds(lambda robot=robot: base_parameters(robot), repeats)
-        svd = _median_seconds(lambda delta=delta: scipy.linalg.svdvals(delta), repeats)
+        ours = _median_seconds(partial(base_parameters, robot), repeats)
+        svd = _median_seconds(partial(scipy.linalg.svdvals, delta), repeats)
         count = base_parameters(robot).count
         shape = f"{delta.shape[0]}x{delta.shape[1]}"
         print(
@@ -165,12 +165,12 @@ def bench_excitation() -> None:
             q, qd = problem.points(x)
             w = problem.matrix(x)
             free = list(problem.free)
-            grad = _median_seconds(lambda p=problem, x=x: p.cost_and_gradient(x), 20)
+            grad = _median_seconds(partial(problem.cost_and_gradient, x), 20)
             rows_time = _median_seconds(
-                lambda r=robot, q=q, qd=qd, f=free: energy_regressor_jacobians(r, q, qd, free=f),
+                partial(energy_regressor_jacobians, robot, q, qd, free=free),
                 20,
             )
-            svd = _median_seconds(lambda w=w: scipy.linalg.svd(w, full_matrices=False), 20)
+            svd = _median_seconds(partial(scipy.linalg.svd, w, full_matrices=False), 20)
             print(
                 f"{robot.name:<20} {robot.n:>2} {rows:>4} {grad * 1e3:>12.2f} "
                 f"{rows_time * 1e3:>9.2f} {svd * 1e3:>12.3f} {rows_time / grad:>12.0%}"
@@ -190,7 +190,7 @@ def bench_table2() -> None:
         f"{'paper min':>9} {'mean':>8} {'max':>8} {'optimum':>8}"
     )
     for rows, low, mean, high, optimum, seconds in table2_rows(paper, tuple(paper_table)):
-        p_low, p_mean, p_high, p_opt = paper_table[rows]
+        p_low, p_mean, p_high, p_opt = paper_table[int(rows)]
         p_opt_text = f"{p_opt:>8.0f}" if p_opt is not None else f"{'failed':>8}"
         print(
             f"{rows:>4} | {low:>8.1f} {mean:>8.1f} {high:>8.1f} {optimum:>8.2f} "

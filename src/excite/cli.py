@@ -16,6 +16,7 @@ import argparse
 import sys
 import warnings
 from collections.abc import Sequence
+from typing import NoReturn
 
 from .base import BaseParameters, base_parameters
 from .design import exciting_trajectory
@@ -29,7 +30,7 @@ __all__ = ["main", "print_base", "print_trajectory"]
 
 
 class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:  # one line, status 2
+    def error(self, message: str) -> NoReturn:  # one line, status 2
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 

@@ -27,7 +27,7 @@ from __future__ import annotations
 import concurrent.futures
 import contextlib
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -266,7 +266,8 @@ def _solve_start(
         # log f has the minimisers of f and a far better scale for the line search
         options.setdefault("maxiter", 5000)
         options.update(maxcor=30, ftol=LBFGS_FTOL, gtol=1e-10)
-        fun, jac = log_cost, True
+        fun: Callable[[np.ndarray], Any] = log_cost
+        jac = True
     else:
         if method == "powell":
             options.update(xtol=1e-4, ftol=POWELL_FTOL)
@@ -274,7 +275,7 @@ def _solve_start(
             options.setdefault("maxiter", 200 * problem.n_d)
             options.setdefault("maxfev", 200 * problem.n_d)
             options.update(adaptive=True, xatol=1e-6, fatol=1e-9)
-        fun, jac = problem.cost, None
+        fun, jac = problem.cost, False
     context = threadpool_limits(1) if threadpool_limits is not None else contextlib.nullcontext()
     with context:
         solution = scipy.optimize.minimize(

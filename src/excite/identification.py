@@ -27,6 +27,7 @@ URDF).
 
 from __future__ import annotations
 
+import dataclasses
 import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -187,7 +188,7 @@ def energy_observations(
         inside = span["inside"]
         starts.append(_at_bound(meas.t, state, span["a"], inside[:4]))
         ends.append(_at_bound(meas.t, state, span["b"], inside[-4:]))
-        if friction:
+        if friction_integrands is not None:
             extra.append(_integrate(meas, span, friction_integrands))
     n = robot.n
     a, b = np.array(starts), np.array(ends)
@@ -386,21 +387,21 @@ def identify(
         names += [f"FV{j}" for j in range(1, robot.n + 1)]
         names += [f"FS{j}" for j in range(1, robot.n + 1)]
     fit = solve(w, y)
-    common = dict(
-        std=fit.std, names=tuple(names), cond=fit.cond, W=w, Y=y, model=model,
-        friction=friction, robot=robot, base=base,
+    plain = Identification(
+        estimate=fit.x, std=fit.std, names=tuple(names), cond=fit.cond, residual=fit.residual,
+        W=w, Y=y, model=model, friction=friction, robot=robot, base=base,
     )  # fmt: skip
     if not physical:
-        return Identification(estimate=fit.x, residual=fit.residual, **common)
+        return plain
     standard, estimate, consistent = _physical(robot, base, w, y, fit.x, friction)
     residual = float(np.linalg.norm(y - w @ estimate) / np.linalg.norm(y))
-    return Identification(
+    return dataclasses.replace(
+        plain,
         estimate=estimate,
         residual=residual,
         standard=standard,
         consistent=consistent,
         unconstrained=fit.x,
-        **common,
     )
 
 

@@ -31,12 +31,13 @@ from __future__ import annotations
 import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from ._checks import per_joint
-from .errors import ExciteWarning, LimitError, OptionError, RobotError
+from .errors import ExciteError, ExciteWarning, LimitError, OptionError, RobotError
 
 __all__ = [
     "DEFAULT_TIME_TO_FULL_SPEED",
@@ -118,13 +119,13 @@ class Limits:
                     bound=hi,
                 )
             for name in ("qd_max", "qdd_max", "tau_max"):
-                value = float(getattr(self, name)[j])
-                if np.isnan(value) or value <= 0:
+                rate = float(getattr(self, name)[j])
+                if np.isnan(rate) or rate <= 0:
                     raise LimitError(
                         f"joint {joint!r}: {name} must be positive (inf for none), "
-                        f"got {value}; pass {name}=",
+                        f"got {rate}; pass {name}=",
                         joint=joint,
-                        value=value,
+                        value=rate,
                     )
 
     @property
@@ -203,9 +204,9 @@ def merge_limits(
     urdf: Mapping[str, np.ndarray],
     placeholders: Sequence[tuple[int, str, str]],
     *,
-    metadata: Mapping[str, object],
+    metadata: Mapping[str, Any],
     metadata_path: str | None,
-    keywords: Mapping[str, object],
+    keywords: Mapping[str, Any],
     label: str,
 ) -> Limits:
     """The robot's limits from keywords, metadata and URDF, in that order of precedence.
@@ -236,13 +237,13 @@ def merge_limits(
         raise RobotError(
             f"{metadata_path}: unknown entries {sorted(unknown)} in [limits]", path=metadata_path
         )
-    if "joints" in metadata and tuple(metadata["joints"]) != tuple(joint_names):  # type: ignore[call-overload]
+    listed = metadata.get("joints")
+    if listed is not None and tuple(listed) != tuple(joint_names):
         raise RobotError(
-            f"{metadata_path}: [limits] joints {metadata['joints']} differ from the "
-            f"URDF's {list(joint_names)}",
+            f"{metadata_path}: [limits] joints {listed} differ from the URDF's {list(joint_names)}",
             path=metadata_path,
         )
-    sources: list[tuple[Mapping[str, object], str, type[Exception]]] = [
+    sources: list[tuple[Mapping[str, Any], str, type[ExciteError]]] = [
         (metadata, f"{metadata_path}: ", RobotError),
         (keywords, "", OptionError),
     ]
@@ -251,7 +252,7 @@ def merge_limits(
             value = table.get(key)
             if value is None:
                 continue
-            new = per_joint(value, n, f"{prefix}{key}", joint_names, error=error)  # type: ignore[arg-type]
+            new = per_joint(value, n, f"{prefix}{key}", joint_names, error=error)
             known = ~np.isnan(new)
             limits[key] = np.where(known, new, limits[key])
             given[key] |= known

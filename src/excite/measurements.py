@@ -183,19 +183,19 @@ class Measurements:
             raise DataError(f"{path}: {nqd} velocity columns for {n} positions")
         body = numbered[1:]
         data = np.empty((len(body), len(header)))
-        for i, (line, row) in enumerate(body):
+        for i, (number, row) in enumerate(body):
             if len(row) != len(header):
                 raise DataError(
-                    f"{path}: line {line} has {len(row)} values for {len(header)} columns",
-                    row=line,
+                    f"{path}: line {number} has {len(row)} values for {len(header)} columns",
+                    row=number,
                 )
             for j, cell in enumerate(row):
                 try:
                     data[i, j] = float(cell)
                 except ValueError:
                     raise DataError(
-                        f"{path}: line {line}, column {header[j]!r}: not a number: {cell!r}",
-                        row=line,
+                        f"{path}: line {number}, column {header[j]!r}: not a number: {cell!r}",
+                        row=number,
                         column=header[j],
                     ) from None
 
@@ -211,7 +211,7 @@ class Measurements:
             return cls(probe.t, probe.q, estimate_velocity(probe.t, probe.q), probe.tau, True)
         except DataError as exc:
             # the array's 0-based sample index is the file's line of that data row
-            line = None if exc.row is None else body[exc.row][0]
+            line: int | None = None if exc.row is None else body[exc.row][0]
             message = str(exc)
             if line is not None:
                 message = message.replace(f"sample {exc.row} (0-based)", f"line {line}")

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .errors import OptionError
 from .identification import Identification
@@ -14,7 +16,7 @@ from .trajectory import Trajectory
 __all__ = ["plot_condition_vs_rows", "plot_identification", "plot_trajectory"]
 
 
-def _pyplot():
+def _pyplot() -> Any:
     try:
         import matplotlib.pyplot as plt
     except ImportError:
@@ -24,7 +26,7 @@ def _pyplot():
     return plt
 
 
-def plot_trajectory(traj: Trajectory, limits: Limits | None = None, *, samples: int = 2000):
+def plot_trajectory(traj: Trajectory, limits: Limits | None = None, *, samples: int = 2000) -> Any:
     """q, q̇, q̈ of each joint against time with the limits dashed (Figs. 3-5).
 
     Returns the matplotlib Figure: one row per joint, columns q, q̇, q̈; the point
@@ -62,11 +64,11 @@ def plot_condition_vs_rows(
     random_mean: Sequence[float],
     random_max: Sequence[float],
     optimum: Sequence[float] | None = None,
-):
+) -> Any:
     """Cond(W) against r (Fig. 2): random sequences (min, mean, max) and the optimum.
 
     The inputs are the columns of Table 2, e.g. from
-    ``excite.benchmarks.table2_rows(robot)``. Returns the Figure.
+    ``excite.studies.table2_rows(robot, rows)``. Returns the Figure.
     """
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(6, 4))
@@ -84,7 +86,7 @@ def plot_condition_vs_rows(
     return fig
 
 
-def plot_identification(ident: Identification, truth: Sequence[float] | None = None):
+def plot_identification(ident: Identification, truth: ArrayLike | None = None) -> Any:
     """Estimates with 2σ bars, beside the true values when given. Returns the Figure."""
     plt = _pyplot()
     count = len(ident.names)
@@ -92,10 +94,10 @@ def plot_identification(ident: Identification, truth: Sequence[float] | None = N
     fig, ax = plt.subplots(figsize=(max(6, 0.45 * count), 4))
     ax.errorbar(x, ident.estimate, yerr=2 * ident.std, fmt="o", capsize=3, label="estimate ± 2σ")
     if truth is not None:
-        truth = np.asarray(truth, dtype=float)
-        if truth.shape != (count,) and truth.shape[0] <= count:
-            truth = np.concatenate([truth, np.full(count - truth.shape[0], np.nan)])
-        ax.plot(x, truth, "x", color="C3", label="truth")
+        values = np.asarray(truth, dtype=float)
+        if values.shape != (count,) and values.shape[0] <= count:
+            values = np.concatenate([values, np.full(count - values.shape[0], np.nan)])
+        ax.plot(x, values, "x", color="C3", label="truth")
     ax.set_xticks(x, ident.names, rotation=60)
     ax.axhline(0.0, color="k", lw=0.5)
     ax.set_title(f"{ident.model} model, Cond(W) = {ident.cond:.3g}")

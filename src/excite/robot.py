@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import dataclasses
 import os
+import sys
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -34,10 +35,10 @@ from ._checks import as_points, per_joint
 from .errors import OptionError, RobotError
 from .limits import LIMIT_FIELDS, Limits, merge_limits
 
-try:  # Python >= 3.11
+if sys.version_info >= (3, 11):
     import tomllib
-except ModuleNotFoundError:  # pragma: no cover - Python 3.10
-    import tomli as tomllib  # type: ignore[no-redef]
+else:  # pragma: no cover - Python 3.10
+    import tomli as tomllib
 
 __all__ = [
     "PARAMETER_KINDS",
@@ -347,14 +348,14 @@ def load_robot(
     overrides = {}
     for key in LIMIT_FIELDS:
         if keywords[key] is not None:
-            values = per_joint(keywords[key], len(joint_names), key, joint_names)  # type: ignore[arg-type]
+            given = per_joint(keywords[key], len(joint_names), key, joint_names)  # type: ignore[arg-type]
             overrides[key] = {
                 joint: float(v)
-                for joint, v in zip(joint_names, values, strict=True)
+                for joint, v in zip(joint_names, given, strict=True)
                 if not np.isnan(v)
             }
     reference = metadata.get("reference_values", {})
-    values = {str(k): float(v) for k, v in reference.get("values", {}).items()}
+    reference_values = {str(k): float(v) for k, v in reference.get("values", {}).items()}
     return Robot(
         name=name,
         source=label,
@@ -366,7 +367,7 @@ def load_robot(
         limits=limits,
         locked_joints=dict(locks),
         limit_overrides=overrides,
-        reference_values=values,
+        reference_values=reference_values,
         reference_source=str(reference.get("source", "")),
     )
 

@@ -42,7 +42,7 @@ def table2_rows(
     random sequences (seeds 0, 1, ...), the optimum of one start with ``seed``, and its
     seconds)."""
     base = base_parameters(robot)
-    out = []
+    out: list[tuple[float, ...]] = []
     for rows in rows_list:
         conds = []
         for s in range(sequences):
@@ -144,7 +144,7 @@ def _points(item: object) -> tuple[np.ndarray, np.ndarray]:
         return np.asarray(item.q), np.asarray(item.qd)
     try:
         q, qd = item  # type: ignore[misc]
-        return np.asarray(q, dtype=float), np.asarray(qd, dtype=float)
+        return np.asarray(q, dtype=float), np.asarray(qd, dtype=float)  # type: ignore[has-type]
     except (TypeError, ValueError):
         raise OptionError(
             "trajectories: expected Trajectory, ExcitationResult or (q, qd) items, "

@@ -312,7 +312,17 @@ class Trajectory:
             if key in ("locked_joints", "package_dirs")
         }
         # every limit is given, so no default rule stands in for one (and none warns)
-        robot = load_robot(self.robot_source, **arguments, **self.limits.as_dict())
+        limits = self.limits
+        robot = load_robot(
+            self.robot_source,
+            locked_joints=arguments.get("locked_joints", {}),
+            package_dirs=arguments.get("package_dirs", ()),
+            q_min=limits.q_min,
+            q_max=limits.q_max,
+            qd_max=limits.qd_max,
+            qdd_max=limits.qdd_max,
+            tau_max=limits.tau_max,
+        )
         if robot.joint_names != self.joint_names:
             raise DataError(
                 f"{self.robot_source}: the robot's joints {list(robot.joint_names)} differ "
