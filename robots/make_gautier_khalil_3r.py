@@ -14,7 +14,8 @@ Inertials: Table 6's base parameters X cannot come from rigid bodies (|XY3| = 0.
 ZZ3 / 2 = 0.4823). The URDF gets the standard parameters whose base parameters are
 closest to Table 6 in least squares, subject to every link's pseudo-inertia
 J = [[0.5 tr(I) 1 - I, m c], [m c^T, m]] being at least MARGIN * identity (SI units):
-physically consistent bodies with some room (Wensing, Kim & Slotine 2017). A small
+physically consistent bodies with some room (Wensing, Kim & Slotine 2017; the map and
+the semidefinite fit are excite.physical's, as identify(physical=True) uses). A small
 ridge on the standard parameters makes the solution unique (the parameters that the
 base parameters do not see would otherwise be free). The deviation table is written
 into robots/README.md between its markers.
@@ -31,6 +32,8 @@ from pathlib import Path
 import numpy as np
 import tomllib
 import yourdfpy
+
+from excite.physical import bodies, consistent_fit
 
 HERE = Path(__file__).resolve().parent
 NAME = "gautier_khalil_3r"
@@ -111,13 +114,10 @@ def _inertial(x: np.ndarray | None) -> yourdfpy.Inertial:
     """URDF inertial (about the centre of mass) from paper-order parameters about the origin."""
     if x is None:  # placeholder used to compute the base parameters
         return yourdfpy.Inertial(origin=np.eye(4), mass=1.0, inertia=np.eye(3) * 0.1)
-    xx, xy, xz, yy, yz, zz, mx, my, mz, m = x
-    inertia_origin = np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
-    c = np.array([mx, my, mz]) / m
-    inertia_com = inertia_origin - m * (c @ c * np.eye(3) - np.outer(c, c))
+    ((mass, com, inertia),) = bodies(x)
     origin = np.eye(4)
-    origin[:3, 3] = c
-    return yourdfpy.Inertial(origin=origin, mass=float(m), inertia=inertia_com)
+    origin[:3, 3] = com
+    return yourdfpy.Inertial(origin=origin, mass=mass, inertia=inertia)
 
 
 def build_urdf(parameters: np.ndarray | None) -> yourdfpy.URDF:
@@ -147,40 +147,10 @@ def build_urdf(parameters: np.ndarray | None) -> yourdfpy.URDF:
 
 
 def fit_inertials(matrix: np.ndarray, target: np.ndarray) -> np.ndarray:
-    """Physically consistent standard parameters (3, 10) with K X closest to target."""
-    import cvxpy as cp
-
-    blocks, pseudo = [], []
-    for _ in DH:
-        j = cp.Variable((4, 4), symmetric=True)
-        sigma = j[:3, :3]
-        inertia = cp.trace(sigma) * np.eye(3) - sigma
-        h = j[:3, 3]
-        blocks.append(
-            cp.hstack(
-                [
-                    inertia[0, 0],
-                    inertia[0, 1],
-                    inertia[0, 2],
-                    inertia[1, 1],
-                    inertia[1, 2],
-                    inertia[2, 2],
-                    h[0],
-                    h[1],
-                    h[2],
-                    j[3, 3],
-                ]
-            )
-        )
-        pseudo.append(j)
-    x = cp.hstack(blocks)
-    objective = cp.sum_squares(matrix @ x - target) + RIDGE * cp.sum_squares(x)
-    constraints = [j >> MARGIN * np.eye(4) for j in pseudo]
-    problem = cp.Problem(cp.Minimize(objective), constraints)
-    problem.solve(solver=cp.CLARABEL)
-    if problem.status != cp.OPTIMAL:
-        raise RuntimeError(f"inertial fit failed: {problem.status}")
-    return np.asarray(x.value).reshape(3, 10)
+    """Physically consistent standard parameters (3, 10) with K X closest to target:
+    min ||K X - target||² + RIDGE ||X||², every pseudo-inertia >= MARGIN * identity."""
+    fit = consistent_fit(matrix, target, len(DH), ridge=RIDGE, margin=MARGIN)
+    return fit.standard.reshape(len(DH), 10)
 
 
 def deviation_table(names, target, fitted) -> str:

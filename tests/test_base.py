@@ -2,40 +2,28 @@
 
 from __future__ import annotations
 
+import re
 import warnings
 
 import numpy as np
 import pytest
 
 import excite
+from excite import paper
 from excite.base import _KIND_GROUP, DEFAULT_TOLERANCE
 from excite.regressor import torque_regressor
+from excite.robot import robots_dir
 
 from conftest import random_states
-
-PAPER_NAMES = ("ZZR1 XXR2 XY2 XZR2 YZ2 ZZR2 MXR2 MY2 XXR3 XY3 XZ3 YZ3 ZZ3 MX3 MY3").split()
 
 
 def test_paper_names(paper_base):
     assert paper_base.count == 15
-    assert paper_base.names == tuple(PAPER_NAMES)
+    assert paper_base.names == paper.BASE_NAMES
     assert paper_base.rank == 15
 
 
-@pytest.mark.parametrize(
-    "relation",
-    [
-        # Khalil's regrouping rules with Table 1 (D3 = 0.5, R3 = 0.2):
-        "ZZR1 = ZZ1 + YY2 + YY3 + 0.4 MZ3 + 0.29 M3",  # 2 R3 MZ3 + (D3² + R3²) M3
-        "XXR2 = XX2 - YY2 - 0.25 M3",  # - D3² M3
-        "XZR2 = XZ2 - 0.5 MZ3 - 0.1 M3",  # - D3 MZ3 - D3 R3 M3
-        "ZZR2 = ZZ2 + 0.25 M3",
-        "MXR2 = MX2 + 0.5 M3",
-        "XXR3 = XX3 - YY3",
-        "XY2 = XY2",
-        "MY3 = MY3",
-    ],
-)
+@pytest.mark.parametrize("relation", [*paper.RELATIONS, "XY2 = XY2", "MY3 = MY3"])
 def test_paper_relations(paper_base, relation):
     assert relation in paper_base.relations
 
@@ -63,12 +51,17 @@ def test_regrouping_matrix_structure(paper_base):
     assert not k.flags.writeable
 
 
-def test_paper_base_values_are_close_to_table_6(paper_robot, paper_base):
-    """The URDF is the closest consistent robot; robots/README.md documents 4.96 %."""
+def test_paper_base_values_deviate_from_table_6_as_documented(paper_robot, paper_base):
+    """The URDF is the closest consistent robot; robots/README.md documents by how much."""
+    readme = (robots_dir() / "README.md").read_text()
+    documented = float(re.search(r"\|\| / \|\|X\|\| = ([\d.]+)\.", readme).group(1))
     reference = np.array([paper_robot.reference_values[name] for name in paper_base.names])
     values = paper_base.values(paper_robot)
     deviation = np.linalg.norm(values - reference) / np.linalg.norm(reference)
-    assert 0.03 < deviation < 0.06  # Table 6 itself is not physically consistent
+    assert deviation == pytest.approx(documented, abs=5e-5)  # printed to 4 decimals
+    assert (
+        abs(reference[paper_base.names.index("XY3")]) > reference[paper_base.names.index("ZZ3")] / 2
+    )  # why Table 6 cannot be matched: |XY3| > ZZ3/2 is no rigid body
 
 
 @pytest.mark.parametrize("seed", [1, 2, 3, 17])

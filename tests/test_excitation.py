@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import excite
+from excite.excitation import optimize_excitation
 from excite.problem import build_problem, inert_joints
 from excite.studies import random_points
 
@@ -105,7 +106,7 @@ def test_gradient_on_a_ur5(ur5):
 
 
 def test_optimisation_beats_random_points(paper_robot, paper_base):
-    result = excite.optimize_excitation(paper_robot, 30, base=paper_base, seed=0)
+    result = optimize_excitation(paper_robot, 30, base=paper_base, seed=0)
     assert result.q.shape == result.qd.shape == (31, 3)
     assert result.W.shape == (30, 15)
     assert result.n_d == 155 and result.inert_joints == ("joint1",)
@@ -121,21 +122,20 @@ def test_optimisation_beats_random_points(paper_robot, paper_base):
 
 
 def test_same_seed_same_result_and_best_of_starts(paper_robot, paper_base):
-    a = excite.optimize_excitation(paper_robot, 20, base=paper_base, seed=3, starts=2, maxiter=60)
-    b = excite.optimize_excitation(paper_robot, 20, base=paper_base, seed=3, starts=2, maxiter=60)
+    a = optimize_excitation(paper_robot, 20, base=paper_base, seed=3, starts=2, maxiter=60)
+    b = optimize_excitation(paper_robot, 20, base=paper_base, seed=3, starts=2, maxiter=60)
     np.testing.assert_array_equal(a.q, b.q)
     assert len(a.start_conds) == len(a.start_costs) == 2
     best = int(np.argmin(a.start_costs))
     assert a.cond == a.start_conds[best]
     assert a.problem.cost(a.problem.variables(a.q, a.qd)) == pytest.approx(a.start_costs[best])
+    assert (a.seed, a.starts) == (3, 2)
 
 
 def test_process_pool_gives_the_serial_result(paper_robot, paper_base):
-    serial = excite.optimize_excitation(
-        paper_robot, 20, base=paper_base, seed=5, starts=2, maxiter=80
-    )
+    serial = optimize_excitation(paper_robot, 20, base=paper_base, seed=5, starts=2, maxiter=80)
     with concurrent.futures.ProcessPoolExecutor(max_workers=2) as pool:
-        parallel = excite.optimize_excitation(
+        parallel = optimize_excitation(
             paper_robot, 20, base=paper_base, seed=5, starts=2, maxiter=80, executor=pool
         )
     np.testing.assert_allclose(parallel.q, serial.q, rtol=0, atol=1e-9)
@@ -143,24 +143,31 @@ def test_process_pool_gives_the_serial_result(paper_robot, paper_base):
     assert parallel.start_conds == pytest.approx(serial.start_conds, rel=1e-9)
 
 
-@pytest.mark.parametrize("method", ["powell", "nelder-mead", "bfgs-fd"])
-def test_paper_methods_run_and_improve(paper_robot, paper_base, method):
-    result = excite.optimize_excitation(
-        paper_robot, 15, base=paper_base, method=method, maxiter=30, seed=1
-    )
-    assert result.method == method
-    assert result.history[-1, 1] <= result.history[0, 1]
-
-
-def test_qr_criterion_with_powell(paper_robot, paper_base):
-    result = excite.optimize_excitation(
-        paper_robot, 15, base=paper_base, criterion="qr", method="powell", maxiter=5
-    )
-    assert result.criterion == "qr" and np.isfinite(result.cond)
+@pytest.mark.parametrize(
+    ("method", "criterion", "maxiter"),
+    [("powell", "frobenius", 1), ("nelder-mead", "svd", 40), ("bfgs-fd", "frobenius", 2),
+     ("powell", "qr", 1)],
+)  # fmt: skip
+def test_paper_methods_minimise_the_true_cost(paper_robot, paper_base, method, criterion, maxiter):
+    """The paper's methods minimise f with the true S (eq. 19), not the smooth S_τ of the
+    gradient method, and honour maxiter; the result is what the problem says it is."""
+    weights = (1.0, 0.05)
+    result = optimize_excitation(paper_robot, 15, base=paper_base, method=method, seed=1,
+                                 criterion=criterion, weights=weights, maxiter=maxiter)  # fmt: skip
+    assert (result.method, result.criterion) == (method, criterion)
+    w = excite.observation_matrix(paper_robot, paper_base, result.q, result.qd)
+    true = excite.condition_number(w, criterion) + 0.05 * excite.scaling(w)
+    assert result.start_costs[0] == pytest.approx(true, rel=1e-12)
+    problem = build_problem(paper_robot, 15, base=paper_base, criterion=criterion,
+                            weights=weights, seed=1)  # fmt: skip
+    assert problem.cost(problem.variables(result.q, result.qd)) == pytest.approx(true, rel=1e-9)
+    assert problem.cost(problem.variables(result.q, result.qd), smooth=True) > true  # S_τ > S
+    assert len(result.history) - 1 <= maxiter + 1  # the start, then at most maxiter steps
+    assert result.history[-1, 1] < result.history[0, 1]
 
 
 def test_progress_bar(paper_robot, paper_base, capsys):
-    excite.optimize_excitation(paper_robot, 15, base=paper_base, maxiter=5, progress=True)
+    optimize_excitation(paper_robot, 15, base=paper_base, maxiter=5, progress=True)
     assert "cond=" in capsys.readouterr().err
 
 
@@ -181,7 +188,7 @@ def test_progress_bar(paper_robot, paper_base, capsys):
 def test_bad_options(paper_robot, paper_base, kwargs, match):
     options = {"rows": 30, **kwargs}
     with pytest.raises(excite.OptionError, match=match):
-        excite.optimize_excitation(paper_robot, base=paper_base, **options)
+        optimize_excitation(paper_robot, base=paper_base, **options)
 
 
 def test_infinite_velocity_limit_is_refused(pendulum):
@@ -192,7 +199,7 @@ def test_infinite_velocity_limit_is_refused(pendulum):
 
 def test_large_r_does_not_fail(paper_robot, paper_base):
     """The paper's optimiser failed for r >= 50 (Table 2); this one improves on random."""
-    result = excite.optimize_excitation(paper_robot, 100, base=paper_base, seed=0)
+    result = optimize_excitation(paper_robot, 100, base=paper_base, seed=0)
     random = [
         excite.condition_number(
             excite.observation_matrix(
@@ -206,12 +213,10 @@ def test_large_r_does_not_fail(paper_robot, paper_base):
 
 
 def test_initial_points_start_the_first_start(paper_robot, paper_base):
-    first = excite.optimize_excitation(paper_robot, 20, base=paper_base, seed=4, maxiter=30)
-    again = excite.optimize_excitation(
+    first = optimize_excitation(paper_robot, 20, base=paper_base, seed=4, maxiter=30)
+    again = optimize_excitation(
         paper_robot, 20, base=paper_base, seed=4, maxiter=30, initial=(first.q, first.qd)
     )
     assert again.history[0, 1] == pytest.approx(first.history[-1, 1], rel=1e-9)
     with pytest.raises(excite.OptionError, match=r"initial: expected \(q, qd\) of shape \(21, 3\)"):
-        excite.optimize_excitation(
-            paper_robot, 20, base=paper_base, initial=(first.q[:5], first.qd)
-        )
+        optimize_excitation(paper_robot, 20, base=paper_base, initial=(first.q[:5], first.qd))

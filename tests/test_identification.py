@@ -201,3 +201,26 @@ def test_noise_study_sigma_uses_the_known_noise_at_r_equal_b(paper_robot, paper_
     expected = 0.001 / 4 * np.abs(y).max() * np.sqrt(np.diag(np.linalg.inv(w.T @ w)))
     np.testing.assert_allclose(study.cases[0].parameters[:, 4], expected, rtol=1e-8)
     assert "optimised" not in study.format() and "W1: r = 15" in study.format()
+
+
+def test_noise_study_on_a_robot_without_reference_values(ur5, ur5_trajectory):
+    """X = the URDF's base values, 19 of which are exactly zero on a UR5: their relative
+    errors are NaN, said so in the table, and nothing divides by zero."""
+    import warnings
+
+    base = excite.base_parameters(ur5)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no RuntimeWarning from a division by zero
+        study = excite.noise_study(ur5, base, [ur5_trajectory], k=(0.01,), parameter_k=0.01)
+    x = base.values(ur5)
+    np.testing.assert_array_equal(study.reference, x)
+    negligible = np.abs(x) <= 1e-9 * np.abs(x).max()
+    assert np.count_nonzero(negligible) == 19
+    np.testing.assert_array_equal(study.negligible, negligible)
+    table = study.cases[0].parameters
+    assert np.isnan(table[negligible, 3]).all()
+    kept = ~negligible
+    np.testing.assert_allclose(table[kept, 3], (x[kept] - table[kept, 1]) / x[kept], rtol=1e-12)
+    assert np.isfinite(table[:, [0, 1, 2, 4]]).all()
+    text = study.format()
+    assert "n/a: 19 of 36 parameters have |X| below 1e-09 max|X|" in text

@@ -65,7 +65,9 @@ def test_time_optimal_segments_within_limits(paper_robot, seed, points, speed, a
     try:
         traj = excite.interpolate(robot, q, qd)
     except excite.LimitError as exc:
-        assume("overshoots" not in str(exc))  # a rightful refusal: positions leave limits
+        # a rightful refusal: a segment's position leaves the limits (read off the fields)
+        positions = {*limits.q_min.tolist(), *limits.q_max.tolist()}
+        assume(not (exc.segment is not None and exc.bound in positions))
         raise
     _, vel, acc = traj.sample(dense_times(traj))
     assert np.all(np.abs(vel) <= limits.qd_max * (1 + 1e-9))
@@ -158,8 +160,14 @@ def test_rest_position_when_zero_is_outside(paper_robot):
 
 def test_constructed_overshoot_is_refused(paper_robot):
     q_max = paper_robot.limits.q_max[2]
-    with pytest.raises(excite.LimitError, match=r"segment 1 .*joint 'joint3'.*overshoots q_max by"):
+    with pytest.raises(
+        excite.LimitError, match=r"segment 1 .*joint 'joint3'.*overshoots q_max by"
+    ) as error:
         excite.interpolate(paper_robot, [[0.0, 0.0, q_max - 0.01]], [[0.0, 0.0, 2.0]])
+    assert (error.value.segment, error.value.joint, error.value.bound) == (1, "joint3", q_max)
+    assert error.value.value > q_max
+    by = float(str(error.value).split("overshoots q_max by ")[1].split(";")[0])
+    assert error.value.value - q_max == pytest.approx(by, rel=1e-5)
 
 
 @pytest.mark.parametrize(

@@ -1,4 +1,5 @@
-"""The README's main job: ``python -m excite`` prints the paper robot's base parameters."""
+"""The README's main job: ``python -m excite`` prints the paper robot's base parameters,
+designs its exciting trajectory and writes the replay page (one run, one start)."""
 
 from __future__ import annotations
 
@@ -9,8 +10,9 @@ import numpy as np
 from excite.__main__ import main
 
 
-def test_main_prints_paper_base_parameters(capsys):
-    assert main(["--html", ""]) == 0
+def test_main_job(capsys, tmp_path):
+    page = tmp_path / "replay.html"
+    assert main(["--starts", "1", "--html", str(page)]) == 0
     out = capsys.readouterr().out
     assert "gautier_khalil_3r: 3 joints, 15 base parameters of 30" in out
     assert "Table 6" in out
@@ -18,19 +20,13 @@ def test_main_prints_paper_base_parameters(capsys):
     assert re.match(
         r"ZZR1\s+-?\d+\.\d{4}\s+5\.0186\s+ZZR1 = ZZ1 \+ YY2 \+ YY3 \+ 0\.4 MZ3 \+ 0\.29 M3", line
     )
-
-
-def test_main_prints_the_exciting_trajectory(capsys, tmp_path):
-    page = tmp_path / "replay.html"
-    assert main(["--html", str(page)]) == 0
-    out = capsys.readouterr().out
-    assert page.stat().st_size > 100_000 and f"open {page}" in out
     assert re.search(r"r = 30, Cond\(W\) = [\d.]+, S = ", out)
     assert re.search(r"32 segments \(31 points and 2 rest points\), duration [\d.]+ s", out)
     rows = [line.split() for line in out.splitlines() if line.startswith("joint")][1:]
     assert len(rows) == 3
     ratios = np.array([[float(v) for v in row[1:]] for row in rows])
     assert np.all(ratios <= 1.0) and ratios[:, 1:].max() == 1.0  # time-optimal segments
+    assert page.stat().st_size > 100_000 and f"open {page}" in out
 
 
 def test_main_reports_bad_robot_in_one_line(capsys):

@@ -14,7 +14,8 @@ import excite
 
 
 def test_import_excite_imports_neither_meshcat_nor_matplotlib():
-    code = "import sys, excite; print([m for m in ('meshcat', 'matplotlib') if m in sys.modules])"
+    heavy = "('meshcat', 'matplotlib', 'cvxpy')"
+    code = f"import sys, excite; print([m for m in {heavy} if m in sys.modules])"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"
 

@@ -85,6 +85,32 @@ def as_points(
     return array, single
 
 
+def as_states(
+    width: int, columns: Sequence[str], **arrays: ArrayLike
+) -> tuple[list[np.ndarray], bool]:
+    """Each of the named arrays (e.g. ``q=..., qd=...``) as a finite ``(N, width)``
+    array by :func:`as_points`, all of the same N; and whether all were single points.
+
+    Raises
+    ------
+    OptionError
+        One array is malformed, or their shapes differ (all are named).
+    """
+    out, singles = [], []
+    for name, value in arrays.items():
+        array, single = as_points(value, width, name, columns=columns)
+        out.append(array)
+        singles.append(single)
+    shapes = {name: np.shape(value) for name, value in arrays.items()}
+    if len({array.shape for array in out}) > 1:
+        names = " and ".join(shapes)
+        raise OptionError(
+            f"{names}: shapes differ, " + ", ".join(f"{s}" for s in shapes.values()),
+            argument=list(shapes)[-1],
+        )
+    return out, all(singles)
+
+
 def per_joint(
     value: ArrayLike | Mapping[str, float],
     n: int,

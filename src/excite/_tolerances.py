@@ -47,7 +47,12 @@ Clocks
 ------
 * ``CLOCK_RTOL`` (relative to the span, 1e-9): a time this close to either end of a
   trajectory or a log counts as inside it; window times are sums of durations plus a
-  shift, rounded to ~1e-15 relative, while a genuine miss is a whole sample away.
+  shift, rounded to ~1e-15 relative, while a genuine miss is a whole sample away. A
+  sample within this share of the shortest sampling step from a window's bound is on
+  the bound, not inside the window.
+* ``UNIFORM_CLOCK_RTOL`` (relative, 1e-6): a log whose steps all agree to this share is
+  uniformly sampled (a controller's clock written in decimal: rounding of ~1e-12 at
+  most), and gets the Savitzky-Golay differentiator; a jittery clock does not.
 
 Physical consistency
 --------------------
@@ -86,6 +91,7 @@ REAL_ROOT_IMAG = 1e-6
 ROOT_WINDOW = 1e-7
 NEWTON_STEPS = 3
 CLOCK_RTOL = 1e-9
+UNIFORM_CLOCK_RTOL = 1e-6
 PSD_RTOL = 1e-12
 CONSISTENT_GAP = 1e-6
 NEGLIGIBLE_RTOL = 1e-9

@@ -29,6 +29,10 @@ tables
 base
     ``base_parameters`` on the paper robot, a UR5 and a Panda, against one SVD of the
     same Δh matrix (the linear-algebra floor of the method).
+readme
+    Every row of the README's "Measured" table (:mod:`excite._measured`), printed and
+    written into README.md between its markers (in a source checkout);
+    tests/test_readme.py checks the fast, deterministic figures against the code.
 """
 
 from __future__ import annotations
@@ -36,49 +40,32 @@ from __future__ import annotations
 import argparse
 import statistics
 import sys
-import time
-import warnings
 from collections.abc import Callable
 from functools import partial
-from typing import Any
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 import scipy.linalg
 
+from . import _measured
 from . import paper as published
+from ._measured import _median_seconds, _robot
 from ._sampling import random_states
 from .base import base_parameters, sample_rows
-from .criteria import condition_number
 from .design import exciting_trajectory
 from .excitation import optimize_excitation
 from .interpolation import interpolate
-from .observation import observation_matrix
 from .problem import build_problem
 from .regressor import energy_regressor, energy_regressor_jacobians
-from .robot import Robot, load_robot
-from .studies import noise_study, random_points, table2_rows
+from .robot import Robot
+from .studies import median_random_points, noise_study, table2_rows
 
 __all__ = ["main"]
 
 
-def _median_seconds(function: Callable[[], Any], repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        function()
-        times.append(time.perf_counter() - start)
-    return statistics.median(times)
-
-
 def _robots() -> list[Robot]:
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # the default acceleration rule is irrelevant here
-        return [
-            load_robot("gautier_khalil_3r"),
-            load_robot("ur5"),
-            load_robot("panda", locked_joints=["panda_finger_joint1", "panda_finger_joint2"]),
-        ]
+    return [_robot(name) for name in ("gautier_khalil_3r", "ur5", "panda")]
 
 
 def bench_regressor(repeats: int = 7) -> None:
@@ -202,6 +189,16 @@ def bench_table2() -> None:
     )
 
 
+def bench_readme() -> None:
+    """Every row of the README's "Measured" table, written into README.md when found."""
+    text = _measured.table(timed=True)
+    print(text)
+    readme = Path(__file__).resolve().parents[2] / "README.md"
+    if readme.is_file():
+        _measured.write(readme, text)
+        print(f"\nwrote the table into {readme}")
+
+
 def bench_interpolation(repeats: int = 30) -> None:
     """interpolate on the paper robot's exciting points against a 1 kHz sampled check."""
     paper = _robots()[0]
@@ -226,9 +223,7 @@ def bench_tables() -> None:
     base = base_parameters(paper)
     for rows, parameter_k, tables in ((30, 0.01, "3-7"), (15, 0.001, "8-12")):
         traj = exciting_trajectory(paper, rows, base=base, seed=0)
-        randoms = [random_points(paper, rows, np.random.default_rng(s)) for s in range(10)]
-        conds = [condition_number(observation_matrix(paper, base, *p)) for p in randoms]
-        random = randoms[int(np.argsort(conds)[len(conds) // 2])]  # the median one
+        random = median_random_points(paper, base, rows)
         study = noise_study(paper, base, [traj, random], labels=["optimised", "random"],
                             seed=0, parameter_k=parameter_k)  # fmt: skip
         print(
@@ -254,6 +249,7 @@ BENCHMARKS: dict[str, Callable[[], None]] = {
     "regressor": bench_regressor,
     "base": bench_base,
     "excitation": bench_excitation,
+    "readme": bench_readme,
 }
 
 

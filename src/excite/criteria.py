@@ -76,7 +76,7 @@ def _from_singular_values(sigma: np.ndarray, kind: str) -> float:
     singular values: σ1/σb, or sqrt(Σσ⁴ Σσ⁻⁴)."""
     if kind == "svd":
         return float(sigma[0] / sigma[-1])
-    return float(np.sqrt(np.sum(sigma**4)) * np.sqrt(np.sum(sigma**-4.0)))
+    return float(np.sqrt(np.sum(sigma**4) * np.sum(sigma**-4.0)))
 
 
 def _derivative_in_singular_values(sigma: np.ndarray, kind: str) -> np.ndarray:

@@ -18,8 +18,8 @@ when f has improved by less than ``STALL_RTOL`` = 0.1 % over the last ``STALL_WI
 below 1e-4 along a sweep of directions).
 
 The result always reports the true S and the 2-norm condition, whatever the criterion.
-:class:`ExcitationRecord` is what a trajectory keeps of it: points and figures, not the
-problem and its Pinocchio model.
+A trajectory keeps :class:`~excite.trajectory.ExcitationRecord` of it: points and
+figures, not the problem and its Pinocchio model.
 """
 
 from __future__ import annotations
@@ -44,7 +44,6 @@ from .robot import Robot
 
 __all__ = [
     "METHODS",
-    "ExcitationRecord",
     "ExcitationResult",
     "optimize_excitation",
 ]
@@ -62,98 +61,6 @@ STALL_WINDOW = 50
 STALL_RTOL = 1e-3
 #: Powell stops when f changes by less than this (relative), scipy's default.
 POWELL_FTOL = 1e-4
-
-
-@dataclass(frozen=True, eq=False)
-class ExcitationRecord:
-    """What a trajectory keeps of the optimisation of section 4: its points and figures.
-
-    Attributes
-    ----------
-    q, qd
-        (r+1, n) positions and velocities of the optimised points.
-    cond
-        The 2-norm condition of W (eq. 16) at the points.
-    scaling
-        S of eq. (19).
-    rows
-        r.
-    criterion, method, weights
-        As given to :func:`optimize_excitation`.
-    seed, starts
-        The seed and the number of seeded starts.
-    seconds
-        Wall time of the whole optimisation (all starts).
-    n_d
-        Number of variables.
-    inert_joints
-        Names of the joints left out of the variables.
-    start_conds, start_costs
-        The final 2-norm condition and cost f of each start, in seed order.
-    """
-
-    q: np.ndarray
-    qd: np.ndarray
-    cond: float
-    scaling: float
-    rows: int
-    criterion: str
-    method: str
-    weights: tuple[float, float]
-    seed: int
-    starts: int
-    seconds: float
-    n_d: int
-    inert_joints: tuple[str, ...]
-    start_conds: tuple[float, ...]
-    start_costs: tuple[float, ...]
-
-    def __post_init__(self) -> None:
-        for name in ("q", "qd"):
-            value = np.array(getattr(self, name), dtype=float)
-            value.setflags(write=False)
-            object.__setattr__(self, name, value)
-
-    def as_dict(self) -> dict[str, Any]:
-        """Plain JSON-able values."""
-        return {
-            "q": self.q.tolist(),
-            "qd": self.qd.tolist(),
-            "cond": self.cond,
-            "scaling": self.scaling,
-            "rows": self.rows,
-            "criterion": self.criterion,
-            "method": self.method,
-            "weights": list(self.weights),
-            "seed": self.seed,
-            "starts": self.starts,
-            "seconds": self.seconds,
-            "n_d": self.n_d,
-            "inert_joints": list(self.inert_joints),
-            "start_conds": list(self.start_conds),
-            "start_costs": list(self.start_costs),
-        }
-
-    @classmethod
-    def from_dict(cls, document: dict[str, Any]) -> ExcitationRecord:
-        """The inverse of :meth:`as_dict` (KeyError or TypeError on a bad document)."""
-        return cls(
-            q=np.array(document["q"], dtype=float),
-            qd=np.array(document["qd"], dtype=float),
-            cond=float(document["cond"]),
-            scaling=float(document["scaling"]),
-            rows=int(document["rows"]),
-            criterion=str(document["criterion"]),
-            method=str(document["method"]),
-            weights=tuple(float(v) for v in document["weights"]),  # type: ignore[arg-type]
-            seed=int(document["seed"]),
-            starts=int(document["starts"]),
-            seconds=float(document["seconds"]),
-            n_d=int(document["n_d"]),
-            inert_joints=tuple(str(v) for v in document["inert_joints"]),
-            start_conds=tuple(float(v) for v in document["start_conds"]),
-            start_costs=tuple(float(v) for v in document["start_costs"]),
-        )
 
 
 @dataclass(frozen=True, eq=False)
@@ -186,7 +93,7 @@ class ExcitationResult:
         The seed and the number of seeded starts.
     problem
         The problem that was solved (with its robot and Pinocchio model); a trajectory
-        keeps :attr:`record` instead.
+        keeps an :class:`~excite.trajectory.ExcitationRecord` instead.
     """
 
     q: np.ndarray
@@ -210,27 +117,6 @@ class ExcitationResult:
     def rows(self) -> int:
         """r, the number of rows of W."""
         return int(self.W.shape[0])
-
-    @property
-    def record(self) -> ExcitationRecord:
-        """The points and figures, without W, the history and the problem."""
-        return ExcitationRecord(
-            q=self.q,
-            qd=self.qd,
-            cond=self.cond,
-            scaling=self.scaling,
-            rows=self.rows,
-            criterion=self.criterion,
-            method=self.method,
-            weights=self.problem.weights,
-            seed=self.seed,
-            starts=self.starts,
-            seconds=self.seconds,
-            n_d=self.n_d,
-            inert_joints=self.inert_joints,
-            start_conds=self.start_conds,
-            start_costs=self.start_costs,
-        )
 
 
 def _solve_start(

@@ -131,7 +131,7 @@ def _windows(meas: Measurements, times: np.ndarray) -> list[dict[str, Any]]:
     out = []
     for i in range(times.size - 1):
         a, b = times[i], times[i + 1]
-        inside = np.flatnonzero((t > a + 1e-9 * dt) & (t < b - 1e-9 * dt))
+        inside = np.flatnonzero((t > a + CLOCK_RTOL * dt) & (t < b - CLOCK_RTOL * dt))
         if inside.size < 4:
             raise DataError(
                 f"windows: window {i} [{a:.6g}, {b:.6g}] s holds {inside.size} samples; "

@@ -14,14 +14,13 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ._checks import as_points
+from ._checks import as_points, as_states
 from ._tolerances import LIMIT_RTOL
-from .errors import LimitError, OptionError
-from .excitation import ExcitationRecord
+from .errors import LimitError
 from .limits import Limits
 from .quintic import quintics
 from .robot import Robot
-from .trajectory import Trajectory
+from .trajectory import ExcitationLike, Trajectory
 
 __all__ = ["interpolate", "orient_velocities", "rest_position"]
 
@@ -42,7 +41,7 @@ def interpolate(
     start: ArrayLike | None = None,
     end: ArrayLike | None = None,
     design_limits: Limits | None = None,
-    excitation: ExcitationRecord | None = None,
+    excitation: ExcitationLike | None = None,
 ) -> Trajectory:
     """Join points with time-optimal quintic segments (section 5).
 
@@ -128,7 +127,7 @@ def make_trajectory(
     durations: np.ndarray,
     coefficients: np.ndarray,
     design_limits: Limits | None,
-    excitation: ExcitationRecord | None,
+    excitation: ExcitationLike | None,
 ) -> Trajectory:
     """The Trajectory record of these segments, for this robot."""
     return Trajectory(
@@ -156,12 +155,7 @@ def with_rest_points(
     both ends (``start``/``end`` or :func:`rest_position`, at zero velocity)."""
     limits = robot.limits
     names = robot.joint_names
-    points, _ = as_points(q, robot.n, "q", columns=names)
-    velocities, _ = as_points(qd, robot.n, "qd", columns=names)
-    if points.shape != velocities.shape:
-        raise OptionError(
-            f"q and qd: shapes differ, {np.shape(q)} and {np.shape(qd)}", argument="qd"
-        )
+    (points, velocities), _ = as_states(robot.n, names, q=q, qd=qd)
     first = rest_position(limits) if start is None else as_points(start, robot.n, "start")[0][0]
     last = rest_position(limits) if end is None else as_points(end, robot.n, "end")[0][0]
     points = np.vstack([first, points, last])

@@ -19,6 +19,7 @@ import numpy as np
 import scipy.signal
 from numpy.typing import ArrayLike
 
+from ._tolerances import UNIFORM_CLOCK_RTOL
 from .errors import DataError, OptionError
 
 __all__ = ["MIN_SAMPLES", "Measurements", "estimate_velocity"]
@@ -43,7 +44,7 @@ def estimate_velocity(t: ArrayLike, q: ArrayLike) -> np.ndarray:
     t = np.asarray(t, dtype=float)
     q = np.asarray(q, dtype=float)
     steps = np.diff(t)
-    if np.allclose(steps, steps[0], rtol=1e-6, atol=0):
+    if np.allclose(steps, steps[0], rtol=UNIFORM_CLOCK_RTOL, atol=0):
         dt = float(np.mean(steps))
         window = max(5, round(SAVGOL_WINDOW / dt) | 1)
         if window > len(t):

@@ -10,7 +10,7 @@ from numpy.typing import ArrayLike
 
 from .errors import OptionError
 from .identification import Identification
-from .robot import Limits
+from .limits import Limits
 from .trajectory import Trajectory
 
 __all__ = ["plot_condition_vs_rows", "plot_identification", "plot_trajectory"]

@@ -122,6 +122,8 @@ def _candidates(
         numerator = sign * vlim[..., None] - evaluate(alpha[..., None, :], s)
         with np.errstate(invalid="ignore", divide="ignore"):
             w = numerator / (a[..., None] * b)
+        # β(s) = 30 s²(1 - s)² vanishes at the ends, where the velocity does not depend
+        # on w: no candidate there (the end-point candidates below cover it)
         out.append(np.where((b > 1e-12) & (a[..., None] != 0), w, np.nan))
         # acceleration: ±A q̈_M β''² + α'' (α' β'' - α'' β') = 0, w = ±q̈_M β'' / (α' β'' - α'' β')
         cross = add(mul(alpha1, beta2), -mul(alpha2, beta1))
@@ -213,6 +215,8 @@ def segment_durations(
     hi = np.where(
         index >= 0, tests[rows, np.minimum(index + 1, tests.shape[1] - 1)], 0.5 * first[:, 0]
     )
+    # without a feasible test, the bracket's low end is a w so small (a duration 1e9
+    # times the longest candidate) that only end velocities beyond q̇_M make it infeasible
     lo = np.where(index >= 0, tests[rows, np.maximum(index, 0)], 1e-9 * first[:, 0])
     if np.any(ratio(lo[:, None])[:, 0] > 1 + PEAK_SLACK):
         segment = int(np.argmax(ratio(lo[:, None])[:, 0] > 1 + PEAK_SLACK))

@@ -15,9 +15,8 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
-from ._checks import as_points
+from ._checks import as_states
 from ._tolerances import FD_STEP_Q
-from .errors import OptionError
 from .robot import PIN_TO_PAPER, Robot
 
 __all__ = [
@@ -56,12 +55,7 @@ def energy_regressor(robot: Robot, q: ArrayLike, qd: ArrayLike) -> np.ndarray:
     OptionError
         Arrays of the wrong shape, of different lengths, or with non-finite values.
     """
-    qs, single = as_points(q, robot.n, "q", columns=robot.joint_names)
-    vs, single_v = as_points(qd, robot.n, "qd", columns=robot.joint_names)
-    if qs.shape != vs.shape:
-        raise OptionError(
-            f"q and qd: shapes differ, {np.shape(q)} and {np.shape(qd)}", argument="qd"
-        )
+    (qs, vs), single = as_states(robot.n, robot.joint_names, q=q, qd=qd)
     configurations = robot.configuration(qs)
     model = robot.model
     data = model.createData()
@@ -70,7 +64,7 @@ def energy_regressor(robot: Robot, q: ArrayLike, qd: ArrayLike) -> np.ndarray:
         out[i] = pin.computeKineticEnergyRegressor(model, data, config, velocity)
         out[i] += pin.computePotentialEnergyRegressor(model, data, config)
     out = out[:, _paper_order(robot.n)]
-    return out[0] if single and single_v else out
+    return out[0] if single else out
 
 
 def torque_regressor(robot: Robot, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike) -> np.ndarray:
@@ -79,14 +73,7 @@ def torque_regressor(robot: Robot, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike) 
     Returns ``(n, 10n)`` for one state or ``(N n, 10n)`` for N states stacked (the n
     joint rows of each state together), from ``pinocchio.computeJointTorqueRegressor``.
     """
-    qs, _ = as_points(q, robot.n, "q", columns=robot.joint_names)
-    vs, _ = as_points(qd, robot.n, "qd", columns=robot.joint_names)
-    accs, _ = as_points(qdd, robot.n, "qdd", columns=robot.joint_names)
-    if not qs.shape == vs.shape == accs.shape:
-        raise OptionError(
-            f"q, qd and qdd: shapes differ, {np.shape(q)}, {np.shape(qd)}, {np.shape(qdd)}",
-            argument="qdd",
-        )
+    (qs, vs, accs), _ = as_states(robot.n, robot.joint_names, q=q, qd=qd, qdd=qdd)
     configurations = robot.configuration(qs)
     model = robot.model
     data = model.createData()

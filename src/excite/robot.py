@@ -31,7 +31,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike
 
 from . import _urdf
-from ._checks import as_points, per_joint
+from ._checks import as_points, as_states, per_joint
 from .errors import OptionError, RobotError
 from .limits import LIMIT_FIELDS, Limits, merge_limits
 
@@ -222,14 +222,7 @@ class Robot:
     def inverse_dynamics(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike) -> np.ndarray:
         """Joint torques τ = M(q) q̈ + C(q, q̇) q̇ + g(q) by Pinocchio's RNEA, (N, n) for
         N states (one coordinate per DOF), with this robot's URDF inertials."""
-        qs, _ = as_points(q, self.n, "q", columns=self.joint_names)
-        vs, _ = as_points(qd, self.n, "qd", columns=self.joint_names)
-        accs, _ = as_points(qdd, self.n, "qdd", columns=self.joint_names)
-        if not qs.shape == vs.shape == accs.shape:
-            raise OptionError(
-                f"q, qd and qdd: shapes differ, {qs.shape}, {vs.shape}, {accs.shape}",
-                argument="qd",
-            )
+        (qs, vs, accs), _ = as_states(self.n, self.joint_names, q=q, qd=qd, qdd=qdd)
         data = self.model.createData()
         configurations = self.configuration(qs)
         tau = np.empty_like(vs)

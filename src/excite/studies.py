@@ -19,12 +19,19 @@ from ._tolerances import NEGLIGIBLE_RTOL
 from .base import BaseParameters, base_parameters
 from .criteria import condition_number, scaling
 from .errors import OptionError
-from .excitation import ExcitationRecord, ExcitationResult, optimize_excitation
+from .excitation import ExcitationResult, optimize_excitation
 from .observation import observation_matrix
 from .robot import Robot
-from .trajectory import Trajectory
+from .trajectory import ExcitationRecord, Trajectory
 
-__all__ = ["NoiseCase", "NoiseStudy", "noise_study", "random_points", "table2_rows"]
+__all__ = [
+    "NoiseCase",
+    "NoiseStudy",
+    "median_random_points",
+    "noise_study",
+    "random_points",
+    "table2_rows",
+]
 
 
 def random_points(
@@ -33,6 +40,16 @@ def random_points(
     """r+1 random points as in section 6.1: q uniform within the position limits and q̇
     uniform within ±q̇_M (which must be finite)."""
     return random_states(robot.limits, rows + 1, rng, unlimited_speed=None)
+
+
+def median_random_points(
+    robot: Robot, base: BaseParameters, rows: int, *, count: int = 10
+) -> tuple[np.ndarray, np.ndarray]:
+    """Of ``count`` random sequences (seeds 0, 1, ...), the one whose Cond(W) is the
+    median: the "random" W that the noise study compares the optimised one with."""
+    randoms = [random_points(robot, rows, np.random.default_rng(s)) for s in range(count)]
+    conds = [condition_number(observation_matrix(robot, base, *p)) for p in randoms]
+    return randoms[int(np.argsort(conds)[len(conds) // 2])]
 
 
 def table2_rows(

@@ -1,0 +1,233 @@
+"""The README's "Measured" table, computed (private).
+
+``python -m excite.benchmarks readme`` runs every row, timings included, and writes the
+table into README.md between its markers; ``tests/test_readme.py`` recomputes the
+figures of the fast, deterministic rows (``Row.checked``) and compares them with the
+README. A figure is what the code computes for a seed (deterministic on a platform);
+a time is what this run measured (medians where repeated), never checked.
+"""
+
+from __future__ import annotations
+
+import functools
+import re
+import statistics
+import time
+import warnings
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import scipy.linalg
+
+from . import paper as published
+from .base import base_parameters, sample_rows
+from .design import exciting_trajectory
+from .excitation import optimize_excitation
+from .identification import identify
+from .interpolation import interpolate
+from .robot import Robot, load_robot
+from .simulation import simulate
+from .studies import median_random_points, noise_study, table2_rows
+from .trajectory import Trajectory
+
+__all__ = ["BEGIN", "END", "ROWS", "Row", "table", "write"]
+
+BEGIN = "<!-- BEGIN measured (python -m excite.benchmarks readme) -->"
+END = "<!-- END measured -->"
+HEADER = "| what | figure | time in this run | baseline in the same run |\n|---|---|---|---|"
+
+
+@dataclass(frozen=True)
+class Row:
+    """One row: ``compute(timed)`` gives (figure, time, baseline); without ``timed``
+    only the figure, fast. ``checked`` rows are compared with the README by the tests."""
+
+    what: str
+    compute: Callable[[bool], tuple[str, str, str]]
+    checked: bool
+
+
+def _median_seconds(function: Callable[[], Any], repeats: int) -> float:
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        function()
+        times.append(time.perf_counter() - start)
+    return statistics.median(times)
+
+
+@functools.cache
+def _robot(name: str) -> Robot:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the default acceleration rule is irrelevant here
+        if name == "panda":
+            return load_robot("panda", locked_joints=["panda_finger_joint1", "panda_finger_joint2"])
+        return load_robot(name)
+
+
+@functools.cache
+def _paper_trajectory() -> tuple[Trajectory, float]:
+    robot = _robot("gautier_khalil_3r")
+    started = time.perf_counter()
+    traj = exciting_trajectory(robot, 30, base=base_parameters(robot), seed=0)
+    return traj, time.perf_counter() - started
+
+
+def _base(timed: bool) -> tuple[str, str, str]:
+    robots = [_robot(name) for name in ("gautier_khalil_3r", "ur5", "panda")]
+    figure = ", ".join(str(base_parameters(robot).count) for robot in robots)
+    if not timed:
+        return figure, "", ""
+    ours, svd = [], []
+    for robot in robots:
+        delta = sample_rows(robot, max(80 * robot.n, 200), seed=0)
+        ours.append(_median_seconds(functools.partial(base_parameters, robot), 5))
+        svd.append(_median_seconds(functools.partial(scipy.linalg.svdvals, delta), 5))
+    return (
+        figure,
+        " / ".join(f"{s * 1e3:.1f}" for s in ours) + " ms",
+        "one SVD of the same Δh: " + " / ".join(f"{s * 1e3:.1f}" for s in svd) + " ms",
+    )
+
+
+def _section_4(timed: bool) -> tuple[str, str, str]:
+    robot = _robot("gautier_khalil_3r")
+    base = base_parameters(robot)
+    result = optimize_excitation(robot, 30, base=base, seed=0)
+    if not timed:
+        return f"{result.cond:.2f}", "", ""
+    powell = optimize_excitation(robot, 30, base=base, seed=0, method="powell")
+    return (
+        f"{result.cond:.2f}",
+        f"{result.seconds:.2f} s (L-BFGS-B, exact gradient)",
+        f"scipy Powell, same start: Cond {powell.cond:.2f} in {powell.seconds:.1f} s "
+        "(the paper: 11 in 30 min of VAX 8700)",
+    )
+
+
+def _seeds(timed: bool) -> tuple[str, str, str]:
+    robot = _robot("gautier_khalil_3r")
+    base = base_parameters(robot)
+    runs = [optimize_excitation(robot, 30, base=base, seed=s) for s in range(10)]
+    conds = [run.cond for run in runs]
+    figure = f"{min(conds):.2f} / {statistics.median(conds):.2f} / {max(conds):.2f}"
+    seconds = statistics.median(run.seconds for run in runs)
+    return figure, f"{seconds:.2f} s per start (median)" if timed else "", ""
+
+
+def _sections_4_5(timed: bool) -> tuple[str, str, str]:
+    traj, seconds = _paper_trajectory()
+    assert traj.excitation is not None
+    figure = f"Cond {traj.excitation.cond:.2f}, {traj.segments} segments, {traj.duration:.2f} s"
+    if not timed:
+        return figure, "", ""
+    robot = _robot("gautier_khalil_3r")
+    q, qd = traj.q[1:-1], traj.qd[1:-1]
+    joining = _median_seconds(functools.partial(interpolate, robot, q, qd), 30)
+    grid = np.arange(0.0, traj.duration, 1e-3)
+    sampled = _median_seconds(functools.partial(traj.sample, grid), 30)
+    return (
+        figure,
+        f"{seconds:.2f} s in all; interpolating its points {joining * 1e3:.1f} ms "
+        "(exact u_f and extrema)",
+        f"sampling the trajectory at 1 kHz: {sampled * 1e3:.1f} ms",
+    )
+
+
+def _larger(name: str) -> Callable[[bool], tuple[str, str, str]]:
+    def compute(timed: bool) -> tuple[str, str, str]:
+        robot = _robot(name)
+        base = base_parameters(robot)
+        result = optimize_excitation(robot, 2 * base.count, base=base, seed=0)
+        return f"Cond {result.cond:.2f}", f"{result.seconds:.1f} s" if timed else "", ""
+
+    return compute
+
+
+def _table_2(timed: bool) -> tuple[str, str, str]:
+    rows = table2_rows(_robot("gautier_khalil_3r"), (50, 100, 200, 300, 500))
+    optima = [row[4] for row in rows]
+    seconds = sum(row[5] for row in rows)
+    return (
+        f"optimum {min(optima):.2f} to {max(optima):.2f}",
+        f"{seconds:.1f} s for the five" if timed else "",
+        "the paper's optimiser failed for r >= 50",
+    )
+
+
+def _noise(timed: bool) -> tuple[str, str, str]:
+    robot = _robot("gautier_khalil_3r")
+    base = base_parameters(robot)
+    traj, _ = _paper_trajectory()
+    median = median_random_points(robot, base, 30)
+    study = noise_study(robot, base, [traj, median], k=(0.01,), seed=0)
+    ours = [case.on_y[0, 2] for case in study.cases]
+    theirs = [values[1] for values in published.DX[(30, "on_y")]]
+    return (
+        f"{ours[0]:.3g} vs {ours[1]:.3g}",
+        "",
+        f"the paper: {theirs[0]:g} vs {theirs[1]:g}",
+    )
+
+
+def _noise_free(timed: bool) -> tuple[str, str, str]:
+    robot = _robot("gautier_khalil_3r")
+    base = base_parameters(robot)
+    traj, _ = _paper_trajectory()
+    log = simulate(robot, traj, rate=1000.0)
+    started = time.perf_counter()
+    ident = identify(robot, base, log, traj)
+    seconds = time.perf_counter() - started
+    truth = base.values(robot)
+    error = np.linalg.norm(ident.estimate - truth) / np.linalg.norm(truth)
+    return f"β to {error:.0e}", f"{seconds * 1e3:.0f} ms (identify)" if timed else "", ""
+
+
+ROWS = (
+    Row("base parameters b: paper robot, UR5, Panda (fingers locked)", _base, True),
+    Row("paper robot, r = 30: Cond(W) after section 4 (seed 0)", _section_4, True),
+    Row("paper robot, r = 30: Cond(W), seeds 0-9 (min / median / max)", _seeds, False),
+    Row("paper robot, r = 30: exciting trajectory, sections 4 + 5 (seed 0)", _sections_4_5, True),
+    Row("UR5, r = 2b = 72, one start", _larger("ur5"), False),
+    Row("Panda, fingers locked, r = 2b = 86, one start", _larger("panda"), False),
+    Row("Table 2, r = 50 ... 500, one start each", _table_2, False),
+    Row("Table 3, k = 0.01, δW = 0: ‖δX‖/‖X‖ optimised vs random (median of 10)", _noise, True),
+    Row(
+        "noise-free identification, simulated 1 kHz log of the r = 30 trajectory",
+        _noise_free,
+        False,
+    ),
+)
+
+
+def table(timed: bool = True) -> str:
+    """The Markdown table of every row."""
+    lines = [HEADER]
+    for row in ROWS:
+        figure, seconds, baseline = row.compute(timed)
+        lines.append(f"| {row.what} | {figure} | {seconds} | {baseline} |")
+    return "\n".join(lines)
+
+
+def readme_figures(text: str) -> dict[str, str]:
+    """``{what: figure}`` of the table between the markers of a README's text."""
+    match = re.search(re.escape(BEGIN) + r"\n(.*?)\n" + re.escape(END), text, flags=re.S)
+    if match is None:
+        return {}
+    out = {}
+    for line in match.group(1).splitlines()[2:]:
+        cells = [cell.strip() for cell in line.strip().strip("|").split(" | ")]
+        out[cells[0]] = cells[1]
+    return out
+
+
+def write(path: Path, text: str) -> None:
+    """Put the table between the markers of the README at ``path``."""
+    readme = path.read_text()
+    pattern = re.escape(BEGIN) + r".*?" + re.escape(END)
+    if not re.search(pattern, readme, flags=re.S):
+        raise SystemExit(f"{path}: no markers {BEGIN!r} ... {END!r}")
+    path.write_text(re.sub(pattern, lambda _: f"{BEGIN}\n{text}\n{END}", readme, flags=re.S))
