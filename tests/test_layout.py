@@ -72,25 +72,104 @@ def test_modules_are_small(module):
     assert lines <= MAX_LINES, f"{module}.py has {lines} lines"
 
 
+def closure(module: str) -> set[str]:
+    """Every excite module that importing ``module`` imports, directly or not."""
+    seen: set[str] = set()
+    stack = [module]
+    while stack:
+        for name in GRAPH[stack.pop()] - seen:
+            seen.add(name)
+            stack.append(name)
+    return seen
+
+
+@pytest.mark.parametrize(
+    ("module", "never"),
+    [
+        ("interpolation", {"excitation", "problem", "criteria", "observation", "design"}),
+        ("trajectory", {"excitation", "problem", "base", "regressor"}),
+        ("quintic", {"robot", "limits"}),
+        ("record", set(MODULES) - {"errors"}),
+        ("base", {"observation", "problem", "excitation"}),
+    ],
+)
+def test_nothing_is_reached_against_the_pipeline(module, never):
+    assert not closure(module) & never, f"{module} reaches {sorted(closure(module) & never)}"
+
+
 def test_small_public_face():
     assert len(excite.__all__) <= MAX_PUBLIC
+    homes = {}
     for name in excite.__all__:
-        assert getattr(excite, name) is not None
+        value = getattr(excite, name)
+        if name != "__version__":
+            homes[name] = value.__module__
+            assert getattr(importlib.import_module(value.__module__), name) is value
+    assert all(home.startswith("excite.") for home in homes.values())
     verbs = {"load_robot", "base_parameters", "optimize_excitation", "interpolate",
              "exciting_trajectory", "simulate", "identify", "write_urdf"}  # fmt: skip
     assert verbs <= set(excite.__all__)
     assert not set(excite.__all__) & set(excite._MOVED)
 
 
-@pytest.mark.parametrize("name", sorted(excite._MOVED))
-def test_moved_names_still_resolve_with_their_new_path(name):
+@pytest.mark.parametrize("name", sorted(set(excite._MOVED) - {"validate"}))
+def test_top_level_names_that_moved_still_resolve(name):
     module = f"excite.{excite._MOVED[name]}"
-    hint = "ident.predict" if name == "validate" else rf"from {module} import {name}"
-    with pytest.warns(DeprecationWarning, match=rf"excite\.{name} has left the top level.*{hint}"):
+    match = rf"excite\.{name} has moved: use {module}\.{name} \(from {module} import {name}\)"
+    with pytest.warns(DeprecationWarning, match=match):
         value = getattr(excite, name)
     assert value is getattr(importlib.import_module(module), name)
+
+
+#: Names excite 0.1's modules had that live elsewhere now: (module, name, new home).
+MODULE_MOVES = [
+    ("benchmarks", "PAPER_TABLE_2", "paper:TABLE_2"),
+    ("benchmarks", "PAPER_COND", "paper:COND"),
+    ("benchmarks", "PAPER_DX", "paper:DX"),
+    ("cli", "robot_of", "trajectory:Trajectory.load_robot"),
+    ("excitation", "CRITERIA", "criteria:CRITERIA"),
+    ("excitation", "inert_joints", "problem:inert_joints"),
+    ("excitation", "random_points", "studies:random_points"),
+    ("identification", "pseudo_inertias", "physical:pseudo_inertias"),
+    ("identification", "write_urdf", "physical:write_urdf"),
+    ("interpolation", "LimitCheck", "trajectory:LimitCheck"),
+    ("interpolation", "PeakTorques", "trajectory:PeakTorques"),
+    ("interpolation", "exciting_trajectory", "design:exciting_trajectory"),
+    ("interpolation", "segment_durations", "quintic:segment_durations"),
+    ("regressor", "observation_matrix", "observation:observation_matrix"),
+    ("robot", "DEFAULT_TIME_TO_FULL_SPEED", "limits:DEFAULT_TIME_TO_FULL_SPEED"),
+    ("robot", "yourdfpy_urdf", "_urdf:yourdfpy_urdf"),
+    ("simulation", "NoiseCase", "studies:NoiseCase"),
+    ("simulation", "NoiseStudy", "studies:NoiseStudy"),
+    ("simulation", "noise_study", "studies:noise_study"),
+]
+
+
+@pytest.mark.parametrize(("module", "name", "home"), MODULE_MOVES)
+def test_module_names_that_moved_still_resolve(module, name, home):
+    target, _, attribute = home.partition(":")
+    with pytest.warns(DeprecationWarning, match=rf"excite\.{module}\.{name} has moved: use "
+                      rf"excite\.{target}\.{attribute}"):  # fmt: skip
+        value = getattr(importlib.import_module(f"excite.{module}"), name)
+    expected = importlib.import_module(f"excite.{target}")
+    for part in attribute.split("."):
+        expected = getattr(expected, part)
+    assert value is expected
+
+
+def test_validate_warns_once_with_its_replacement(paper_robot, paper_base, paper_trajectory):
+    log = excite.simulate(paper_robot, paper_trajectory, rate=200.0)
+    ident = excite.identify(paper_robot, paper_base, log, paper_trajectory)
+    with pytest.warns(
+        DeprecationWarning, match=r"ident\.predict\(meas, windows\)\.residual"
+    ) as seen:
+        value = excite.validate(ident, log, paper_trajectory)
+    assert len(seen) == 1
+    assert value == ident.predict(log, paper_trajectory).residual
 
 
 def test_unknown_name_is_an_attribute_error():
     with pytest.raises(AttributeError, match="no attribute 'frobnicate'"):
         excite.frobnicate  # noqa: B018
+    with pytest.raises(AttributeError, match="no attribute 'frobnicate'"):
+        excite.interpolation.frobnicate  # noqa: B018

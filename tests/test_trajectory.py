@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -43,9 +44,19 @@ def test_locked_panda_reloads_from_another_folder(tmp_path, monkeypatch, panda_t
     np.testing.assert_array_equal(again.standard_parameters, robot.standard_parameters)
     for name in ("q_min", "q_max", "qd_max", "qdd_max", "tau_max"):
         np.testing.assert_array_equal(getattr(again.limits, name), getattr(robot.limits, name))
-    # the CLI's export of it failed in excite 0.1 (the mimic-joint error)
-    assert cli(["export", str(path), "--csv", "panda.csv", "--rate", "50"]) == 0
-    assert (elsewhere / "panda.csv").read_text().startswith("t,q1,")
+    # the CLI's export of it, which loads the robot, failed in excite 0.1 (mimic joints)
+    assert cli(["export", str(path), "--html", "panda.html", "--fps", "2"]) == 0
+    assert (elsewhere / "panda.html").stat().st_size > 100_000
+
+
+def test_found_mesh_folders_are_not_recorded(tmp_path, paper_robot, panda_trajectory):
+    """Only the folders given to load_robot go into the JSON: the ones found beside a
+    URDF or in a registry are found again where the trajectory is reloaded."""
+    _, traj = panda_trajectory
+    assert json.loads(traj.to_json())["robot"]["package_dirs"] == []
+    given = excite.load_robot("gautier_khalil_3r", package_dirs=[tmp_path])
+    moved = excite.interpolate(given, [[0.1, 0.2, 0.3]], [[0.0, 0.1, 0.0]])
+    assert json.loads(moved.to_json())["robot"]["package_dirs"] == [str(tmp_path.resolve())]
 
 
 def test_urdf_path_is_recorded_absolute(tmp_path, monkeypatch, paper_robot):
@@ -81,17 +92,18 @@ def test_a_result_given_to_interpolate_is_kept_as_its_record(paper_robot, paper_
     assert not hasattr(traj.excitation, "problem")
 
 
-def test_format_1_files_still_read(paper_robot, paper_trajectory):
-    """What excite 0.1 wrote: robot source, joints and limits; an excitation summary."""
-    document = json.loads(paper_trajectory.to_json())
-    document["format"] = "excite.trajectory/1"
-    document["robot"] = {key: document["robot"][key] for key in ("source", "joints", "limits")}
-    document["excitation"] = {"cond": 4.6, "scaling": 10.0, "rows": 30, "method": "lbfgs",
-                              "criterion": "frobenius"}  # fmt: skip
-    back = excite.Trajectory.from_json(json.dumps(document))
-    assert back.excitation is None  # a summary only
-    np.testing.assert_array_equal(back.coefficients, paper_trajectory.coefficients)
-    assert back.load_robot().joint_names == paper_robot.joint_names
+def test_format_1_files_still_read(paper_robot):
+    """tests/data/trajectory_v1.json was written by excite 0.1 (commit 9c73da8)."""
+    path = Path(__file__).parent / "data" / "trajectory_v1.json"
+    assert json.loads(path.read_text())["format"] == "excite.trajectory/1"
+    back = excite.Trajectory.from_json(path)
+    assert back.excitation is None  # format 1 kept a summary only
+    assert back.segments == 17 and back.robot_source == "gautier_khalil_3r"
+    assert back.check_limits().ok
+    robot = back.load_robot()
+    assert robot.joint_names == paper_robot.joint_names
+    again = excite.interpolate(robot, back.q[1:-1], back.qd[1:-1])
+    np.testing.assert_allclose(again.times, back.times, rtol=1e-12)
 
 
 def test_unknown_format_is_refused(paper_trajectory):

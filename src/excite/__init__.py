@@ -15,9 +15,9 @@ from its module (see the README's "Layout"), e.g. ``excite.problem.build_problem
 from __future__ import annotations
 
 import importlib
-import warnings
 from typing import Any
 
+from ._moved import forward
 from .base import BaseParameters, base_parameters
 from .criteria import condition_number, scaling
 from .design import exciting_trajectory
@@ -79,24 +79,15 @@ _MOVED = {
     "validate": "identification",
 }
 
+_forward = forward(__name__, {name: f"excite.{module}:{name}" for name, module in _MOVED.items()})
+
 
 def __getattr__(name: str) -> Any:
     if name in _LAZY:
         return getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
-    if name in _MOVED:
-        module = f"excite.{_MOVED[name]}"
-        hint = (
-            "use ident.predict(meas, windows).residual"
-            if name == "validate"
-            else f"import it from {module} (from {module} import {name})"
-        )
-        warnings.warn(
-            f"excite.{name} has left the top level of excite; {hint}",
-            DeprecationWarning,
-            stacklevel=2,
-        )
-        return getattr(importlib.import_module(module), name)
-    raise AttributeError(f"module 'excite' has no attribute {name!r}")
+    if name == "validate":  # the function itself warns, with its replacement
+        return importlib.import_module(".identification", __name__).validate
+    return _forward(name)
 
 
 def __dir__() -> list[str]:

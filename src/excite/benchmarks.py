@@ -51,6 +51,7 @@ import scipy.linalg
 from . import _measured
 from . import paper as published
 from ._measured import _median_seconds, _robot
+from ._moved import forward
 from ._sampling import random_states
 from .base import base_parameters, sample_rows
 from .design import exciting_trajectory
@@ -273,3 +274,14 @@ def main(argv: list[str] | None = None) -> int:
 
 if __name__ == "__main__":
     sys.exit(main())
+
+
+#: Names excite 0.1 had here (DeprecationWarning, then the object from its new home).
+__getattr__ = forward(
+    __name__,
+    {
+        "PAPER_TABLE_2": "excite.paper:TABLE_2",
+        "PAPER_COND": "excite.paper:COND",
+        "PAPER_DX": "excite.paper:DX",
+    },
+)

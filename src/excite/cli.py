@@ -18,6 +18,7 @@ import warnings
 from collections.abc import Sequence
 from typing import NoReturn
 
+from ._moved import forward
 from .base import BaseParameters, base_parameters
 from .design import exciting_trajectory
 from .errors import ExciteError
@@ -169,3 +170,12 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 if __name__ == "__main__":  # pragma: no cover
     sys.exit(main())
+
+
+#: Names excite 0.1 had here (DeprecationWarning, then the object from its new home).
+__getattr__ = forward(
+    __name__,
+    {
+        "robot_of": "excite.trajectory:Trajectory.load_robot",
+    },
+)

@@ -25,7 +25,7 @@ from .interpolation import (
     with_rest_points,
 )
 from .robot import Robot
-from .trajectory import ExcitationRecord, Trajectory
+from .trajectory import Trajectory
 
 __all__ = ["exciting_trajectory"]
 
@@ -87,7 +87,7 @@ def exciting_trajectory(
         overshooting = over > LIMIT_RTOL * limits.q_range
         if not overshooting.any():
             return make_trajectory(
-                robot, p, v, durations, coefficients, design.limits, ExcitationRecord.of(result)
+                robot, p, v, durations, coefficients, design.limits, result.record
             )
         half = 0.5 * limits.q_range
         step = np.clip(half / (half + over), 0.5, 0.9) if shrink is None else shrink

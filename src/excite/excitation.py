@@ -18,7 +18,7 @@ when f has improved by less than ``STALL_RTOL`` = 0.1 % over the last ``STALL_WI
 below 1e-4 along a sweep of directions).
 
 The result always reports the true S and the 2-norm condition, whatever the criterion.
-A trajectory keeps :class:`~excite.trajectory.ExcitationRecord` of it: points and
+A trajectory keeps its :class:`~excite.record.ExcitationRecord`: points and
 figures, not the problem and its Pinocchio model.
 """
 
@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import concurrent.futures
 import contextlib
+import dataclasses
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -36,10 +37,12 @@ import scipy.optimize
 from numpy.typing import ArrayLike
 
 from ._checks import as_points
+from ._moved import forward
 from .base import BaseParameters
 from .criteria import condition_number, scaling
 from .errors import OptionError
 from .problem import ExcitationProblem, build_problem
+from .record import ExcitationRecord
 from .robot import Robot
 
 __all__ = [
@@ -93,7 +96,7 @@ class ExcitationResult:
         The seed and the number of seeded starts.
     problem
         The problem that was solved (with its robot and Pinocchio model); a trajectory
-        keeps an :class:`~excite.trajectory.ExcitationRecord` instead.
+        keeps :attr:`record` instead.
     """
 
     q: np.ndarray
@@ -117,6 +120,13 @@ class ExcitationResult:
     def rows(self) -> int:
         """r, the number of rows of W."""
         return int(self.W.shape[0])
+
+    @property
+    def record(self) -> ExcitationRecord:
+        """What a trajectory keeps: points and figures (no W, history or problem)."""
+        names = [item.name for item in dataclasses.fields(ExcitationRecord)]
+        values = {name: getattr(self, name) for name in names if name != "weights"}
+        return ExcitationRecord(weights=self.problem.weights, **values)
 
 
 def _solve_start(
@@ -342,3 +352,14 @@ def _progress_bar(total: int) -> Any:
     from tqdm.auto import tqdm
 
     return tqdm(total=total, desc="excitation starts", unit="start")
+
+
+#: Names excite 0.1 had here (DeprecationWarning, then the object from its new home).
+__getattr__ = forward(
+    __name__,
+    {
+        "CRITERIA": "excite.criteria:CRITERIA",
+        "inert_joints": "excite.problem:inert_joints",
+        "random_points": "excite.studies:random_points",
+    },
+)

@@ -39,6 +39,7 @@ import scipy.signal
 from numpy.typing import ArrayLike
 
 from ._lstsq import solve
+from ._moved import forward
 from ._tolerances import CLOCK_RTOL, CONSISTENT_GAP
 from .base import BaseParameters
 from .errors import DataError, OptionError
@@ -455,3 +456,13 @@ def validate(
         stacklevel=2,
     )
     return ident.predict(meas, windows, shift=shift).residual
+
+
+#: Names excite 0.1 had here (DeprecationWarning, then the object from its new home).
+__getattr__ = forward(
+    __name__,
+    {
+        "pseudo_inertias": "excite.physical:pseudo_inertias",
+        "write_urdf": "excite.physical:write_urdf",
+    },
+)

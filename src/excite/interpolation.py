@@ -15,12 +15,14 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ._checks import as_points, as_states
+from ._moved import forward
 from ._tolerances import LIMIT_RTOL
 from .errors import LimitError
 from .limits import Limits
 from .quintic import quintics
+from .record import ExcitationLike, as_record
 from .robot import Robot
-from .trajectory import ExcitationLike, Trajectory
+from .trajectory import Trajectory
 
 __all__ = ["interpolate", "orient_velocities", "rest_position"]
 
@@ -139,7 +141,7 @@ def make_trajectory(
         robot_source=robot.source,
         limits=robot.limits,
         design_limits=design_limits,
-        excitation=excitation,
+        excitation=as_record(excitation),
         robot_arguments=robot.load_arguments(),
     )
 
@@ -258,3 +260,15 @@ def orient_velocities(
     for i in range(m - 1, -1, -1):
         states[i] = back[i, states[i + 1]]
     return np.where(states[1:-1] == 0, 1.0, -1.0)
+
+
+#: Names excite 0.1 had here (DeprecationWarning, then the object from its new home).
+__getattr__ = forward(
+    __name__,
+    {
+        "LimitCheck": "excite.trajectory:LimitCheck",
+        "PeakTorques": "excite.trajectory:PeakTorques",
+        "exciting_trajectory": "excite.design:exciting_trajectory",
+        "segment_durations": "excite.quintic:segment_durations",
+    },
+)

@@ -16,6 +16,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike
 
 from ._checks import as_states
+from ._moved import forward
 from ._tolerances import FD_STEP_Q
 from .robot import PIN_TO_PAPER, Robot
 
@@ -149,3 +150,12 @@ def energy_regressor_jacobians(
             dh_dq[k, j] = (forward - backward) / (2.0 * step) + gravity[j]
     order = _paper_order(n)
     return h[:, order], dh_dq[:, :, order], dh_dqd[:, :, order]
+
+
+#: Names excite 0.1 had here (DeprecationWarning, then the object from its new home).
+__getattr__ = forward(
+    __name__,
+    {
+        "observation_matrix": "excite.observation:observation_matrix",
+    },
+)

@@ -32,6 +32,7 @@ from numpy.typing import ArrayLike
 
 from . import _urdf
 from ._checks import as_points, as_states, per_joint
+from ._moved import forward
 from .errors import OptionError, RobotError
 from .limits import LIMIT_FIELDS, Limits, merge_limits
 
@@ -99,7 +100,8 @@ class Robot:
     urdf
         The URDF's XML text (the source a replay rebuilds the model from).
     package_dirs
-        Folders searched for ``package://`` mesh files, those given first.
+        Folders searched for ``package://`` mesh files: those given to ``load_robot``
+        (``given_package_dirs``) first, then those found beside the URDF.
     model
         The Pinocchio model (reduced when joints are locked).
     visual_model
@@ -109,13 +111,15 @@ class Robot:
         The joint limits in use.
     locked_joints
         ``{joint name: position}`` of the joints removed from the model.
-    limit_overrides
-        The limit keywords ``load_robot`` was given, as ``{field: {joint: value}}``.
     reference_values
         ``{base parameter name: value}`` from the literature, where shipped (the paper
         robot: Table 6); empty otherwise.
     reference_source
         Where ``reference_values`` come from.
+    limit_overrides
+        The limit keywords ``load_robot`` was given, as ``{field: {joint: value}}``.
+    given_package_dirs
+        The mesh folders ``load_robot`` was given (absolute).
     """
 
     name: str
@@ -127,9 +131,10 @@ class Robot:
     visual_model: pin.GeometryModel | None
     limits: Limits
     locked_joints: Mapping[str, float] = field(default_factory=dict)
-    limit_overrides: Mapping[str, Mapping[str, float]] = field(default_factory=dict)
     reference_values: Mapping[str, float] = field(default_factory=dict)
     reference_source: str = ""
+    limit_overrides: Mapping[str, Mapping[str, float]] = field(default_factory=dict)
+    given_package_dirs: tuple[str, ...] = ()
     _idx_q: np.ndarray = field(init=False, repr=False)
     _continuous: np.ndarray = field(init=False, repr=False)
 
@@ -250,12 +255,15 @@ class Robot:
         return dataclasses.replace(self, limits=limits)
 
     def load_arguments(self) -> dict[str, Any]:
-        """The arguments of :func:`load_robot` that give this robot again, from any
-        folder, as plain JSON-able values (limits as loaded, before ``with_limits``)."""
+        """The arguments :func:`load_robot` was given, resolved (the source to a name or
+        an absolute path, relative folders to absolute ones), as plain JSON-able values:
+        they give this robot again from any folder (limits as loaded, before
+        ``with_limits``). The folders found beside the URDF are not recorded: they are
+        found again on the machine that loads it."""
         return {
             "source": self.source,
             "locked_joints": dict(self.locked_joints),
-            "package_dirs": list(self.package_dirs),
+            "package_dirs": list(self.given_package_dirs),
             **{key: dict(value) for key, value in self.limit_overrides.items()},
         }
 
@@ -314,7 +322,8 @@ def load_robot(
         A limit keyword of the wrong length or type.
     """
     urdf_path, name, metadata_path, found_dirs, label = _resolve(source)
-    dirs = _package_dirs(package_dirs, found_dirs)
+    given_dirs = _given_dirs(package_dirs)
+    dirs = tuple(dict.fromkeys([*given_dirs, *found_dirs]))
     xml = _urdf.read(urdf_path)
     description = _urdf.parse(urdf_path, xml)
     metadata = _read_metadata(metadata_path) if metadata_path is not None else {}
@@ -359,15 +368,14 @@ def load_robot(
         visual_model=visual,
         limits=limits,
         locked_joints=dict(locks),
-        limit_overrides=overrides,
         reference_values=reference_values,
         reference_source=str(reference.get("source", "")),
+        limit_overrides=overrides,
+        given_package_dirs=given_dirs,
     )
 
 
-def _package_dirs(
-    given: Sequence[str | os.PathLike[str]], found: tuple[str, ...]
-) -> tuple[str, ...]:
+def _given_dirs(given: Sequence[str | os.PathLike[str]]) -> tuple[str, ...]:
     if isinstance(given, (str, os.PathLike)):
         raise OptionError(
             f"package_dirs: expected a sequence of folders, got {given!r} (write [{given!r}])",
@@ -379,7 +387,7 @@ def _package_dirs(
         if not path.is_dir():
             raise OptionError(f"package_dirs: {path} is not a folder", argument="package_dirs")
         out.append(str(path.resolve()))
-    return tuple(dict.fromkeys([*out, *found]))
+    return tuple(dict.fromkeys(out))
 
 
 def _resolve(
@@ -446,3 +454,13 @@ def _read_metadata(path: Path) -> dict[str, Any]:
             return tomllib.load(handle)
     except (OSError, tomllib.TOMLDecodeError) as exc:
         raise RobotError(f"{path}: cannot read the metadata: {exc}", path=str(path)) from None
+
+
+#: Names excite 0.1 had here (DeprecationWarning, then the object from its new home).
+__getattr__ = forward(
+    __name__,
+    {
+        "DEFAULT_TIME_TO_FULL_SPEED": "excite.limits:DEFAULT_TIME_TO_FULL_SPEED",
+        "yourdfpy_urdf": "excite._urdf:yourdfpy_urdf",
+    },
+)

@@ -13,6 +13,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ._checks import positive
+from ._moved import forward
 from .errors import OptionError
 from .measurements import Measurements
 from .robot import Robot
@@ -96,3 +97,14 @@ def simulate(
     qdd = np.vstack([qdd, np.zeros((REST_SAMPLES, robot.n))])
     tau = robot.inverse_dynamics(q, qd, qdd) + friction_torques(qd, fv, fs)
     return Measurements(np.concatenate([moving, resting]), q, qd, tau)
+
+
+#: Names excite 0.1 had here (DeprecationWarning, then the object from its new home).
+__getattr__ = forward(
+    __name__,
+    {
+        "NoiseCase": "excite.studies:NoiseCase",
+        "NoiseStudy": "excite.studies:NoiseStudy",
+        "noise_study": "excite.studies:noise_study",
+    },
+)

@@ -21,8 +21,9 @@ from .criteria import condition_number, scaling
 from .errors import OptionError
 from .excitation import ExcitationResult, optimize_excitation
 from .observation import observation_matrix
+from .record import ExcitationRecord
 from .robot import Robot
-from .trajectory import ExcitationRecord, Trajectory
+from .trajectory import Trajectory
 
 __all__ = [
     "NoiseCase",

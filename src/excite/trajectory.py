@@ -13,13 +13,12 @@ and is written as CSV for a controller or as exact JSON (format
 from __future__ import annotations
 
 import csv
-import dataclasses
 import json
 import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Union
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -27,109 +26,16 @@ from numpy.typing import ArrayLike
 from ._checks import positive
 from ._tolerances import CLOCK_RTOL, LIMIT_RTOL
 from .errors import DataError, OptionError
-from .excitation import ExcitationResult
 from .limits import Limits
 from .quintic import extrema
+from .record import ExcitationRecord, as_record
 from .robot import Robot, load_robot
 
-__all__ = ["FORMAT", "ExcitationRecord", "LimitCheck", "PeakTorques", "Trajectory"]
+__all__ = ["FORMAT", "LimitCheck", "PeakTorques", "Trajectory"]
 
 #: The JSON format written by :meth:`Trajectory.to_json`.
 FORMAT = "excite.trajectory/2"
 _READABLE = ("excite.trajectory/1", FORMAT)
-
-#: What ``excitation=`` accepts: a record, or a result (kept as its record).
-ExcitationLike = Union["ExcitationRecord", ExcitationResult]
-
-
-@dataclass(frozen=True, eq=False)
-class ExcitationRecord:
-    """What a trajectory keeps of the optimisation of section 4: its points and figures.
-
-    Attributes
-    ----------
-    q, qd
-        (r+1, n) positions and velocities of the optimised points.
-    cond
-        The 2-norm condition of W (eq. 16) at the points.
-    scaling
-        S of eq. (19).
-    rows
-        r.
-    criterion, method, weights
-        As given to :func:`optimize_excitation`.
-    seed, starts
-        The seed and the number of seeded starts.
-    seconds
-        Wall time of the whole optimisation (all starts).
-    n_d
-        Number of variables.
-    inert_joints
-        Names of the joints left out of the variables.
-    start_conds, start_costs
-        The final 2-norm condition and cost f of each start, in seed order.
-    """
-
-    q: np.ndarray
-    qd: np.ndarray
-    cond: float
-    scaling: float
-    rows: int
-    criterion: str
-    method: str
-    weights: tuple[float, float]
-    seed: int
-    starts: int
-    seconds: float
-    n_d: int
-    inert_joints: tuple[str, ...]
-    start_conds: tuple[float, ...]
-    start_costs: tuple[float, ...]
-
-    def __post_init__(self) -> None:
-        # plain types whatever was given (numpy scalars, lists from JSON)
-        for item in dataclasses.fields(self):
-            value = getattr(self, item.name)
-            if item.name in ("q", "qd"):
-                value = np.array(value, dtype=float)
-                value.setflags(write=False)
-            elif item.name == "inert_joints":
-                value = tuple(str(v) for v in value)
-            elif item.name in ("weights", "start_conds", "start_costs"):
-                value = tuple(float(v) for v in value)
-            elif item.name in ("rows", "seed", "starts", "n_d"):
-                value = int(value)
-            elif item.name in ("criterion", "method"):
-                value = str(value)
-            else:
-                value = float(value)
-            object.__setattr__(self, item.name, value)
-
-    def as_dict(self) -> dict[str, Any]:
-        """Plain JSON-able values, one per field."""
-        out: dict[str, Any] = {}
-        for item in dataclasses.fields(self):
-            value = getattr(self, item.name)
-            if isinstance(value, np.ndarray):
-                value = value.tolist()
-            elif isinstance(value, tuple):
-                value = list(value)
-            out[item.name] = value
-        return out
-
-    @classmethod
-    def of(cls, result: ExcitationResult) -> ExcitationRecord:
-        """The record of an optimisation's result (without W, history and problem)."""
-        names = [item.name for item in dataclasses.fields(cls) if item.name != "weights"]
-        return cls(
-            weights=result.problem.weights, **{name: getattr(result, name) for name in names}
-        )
-
-    @classmethod
-    def from_dict(cls, document: dict[str, Any]) -> ExcitationRecord:
-        """The inverse of :meth:`as_dict` (KeyError, TypeError or ValueError on a bad
-        document)."""
-        return cls(**{item.name: document[item.name] for item in dataclasses.fields(cls)})
 
 
 @dataclass(frozen=True, eq=False)
@@ -196,10 +102,11 @@ class Trajectory:
         The limits the points were optimised within (the robot's own, or shrunk ones by
         a retry), or None.
     excitation
-        The :class:`ExcitationRecord` of the points the trajectory passes between its
+        The :class:`~excite.record.ExcitationRecord` of the points the trajectory passes between its
         rest points (velocities possibly reversed, which leaves W unchanged, see
         :func:`~excite.interpolation.orient_velocities`), or None. An
-        :class:`~excite.excitation.ExcitationResult` given here is kept as its record.
+        :class:`~excite.excitation.ExcitationResult` given here is kept as its
+        :attr:`~excite.excitation.ExcitationResult.record`.
     robot_arguments
         Everything :func:`~excite.robot.load_robot` was given for the robot
         (:meth:`Robot.load_arguments`): :meth:`load_robot` loads it again, from any
@@ -214,12 +121,11 @@ class Trajectory:
     robot_source: str
     limits: Limits
     design_limits: Limits | None = None
-    excitation: ExcitationLike | None = field(default=None, repr=False)
+    excitation: ExcitationRecord | None = field(default=None, repr=False)
     robot_arguments: Mapping[str, Any] = field(default_factory=dict, repr=False)
 
     def __post_init__(self) -> None:
-        if isinstance(self.excitation, ExcitationResult):
-            object.__setattr__(self, "excitation", ExcitationRecord.of(self.excitation))
+        object.__setattr__(self, "excitation", as_record(self.excitation))
         for name in ("q", "qd", "times", "coefficients"):
             value = np.array(getattr(self, name), dtype=float)
             value.setflags(write=False)
