@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import excite
+from excite.studies import random_points
 
 
 def test_appendix_example_1():
@@ -69,14 +70,11 @@ def test_bad_input(w, kind, match):
 
 def test_table_2_random_sequences(paper_robot, paper_base):
     """Cond(W) of random sequences falls with r and levels off beyond r = 50 (Table 2)."""
-    limits = paper_robot.limits
     mean = {}
     for rows in (15, 20, 30, 50, 500):
         conds = []
         for seed in range(10):
-            rng = np.random.default_rng(seed)
-            q = rng.uniform(limits.q_min, limits.q_max, size=(rows + 1, 3))
-            qd = rng.uniform(-limits.qd_max, limits.qd_max, size=(rows + 1, 3))
+            q, qd = random_points(paper_robot, rows, np.random.default_rng(seed))
             w = excite.observation_matrix(paper_robot, paper_base, q, qd)
             conds.append(excite.condition_number(w))
         mean[rows] = np.mean(conds)

@@ -173,3 +173,19 @@ def test_unknown_name_is_an_attribute_error():
         excite.frobnicate  # noqa: B018
     with pytest.raises(AttributeError, match="no attribute 'frobnicate'"):
         excite.interpolation.frobnicate  # noqa: B018
+
+
+def test_readme_layout_table_is_the_import_graph():
+    """README.md's "Layout" table names every module and exactly what it imports."""
+    text = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    section = text.split("## Layout", 1)[1].split("\n## ", 1)[0]
+    rows = [line for line in section.splitlines() if line.startswith("| `")]
+    listed = {}
+    for line in rows:
+        cells = [cell.strip() for cell in line.strip().strip("|").split("|")]
+        module = cells[0].strip("`")
+        listed[module] = {name.strip() for name in cells[2].split(",") if name.strip()}
+    assert set(listed) == set(MODULES)
+    trivial = {"errors", "_checks", "_tolerances", "_moved"}
+    for module in MODULES:
+        assert listed[module] == GRAPH[module] - trivial, module

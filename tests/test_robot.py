@@ -311,6 +311,38 @@ def test_load_arguments_give_the_same_robot_from_any_folder(tmp_path, monkeypatc
         np.testing.assert_array_equal(getattr(again.limits, name), getattr(robot.limits, name))
 
 
+@pytest.mark.parametrize(
+    ("locked", "error", "match"),
+    [
+        (5, excite.OptionError, "locked_joints: expected a sequence of joint names"),
+        ([3], excite.OptionError, "locked_joints: expected joint names, got 3"),
+        ({"joint3": "abc"}, excite.OptionError, r"locked_joints\['joint3'\]: expected a position"),
+        ({"joint3": np.nan}, excite.LimitError, r"'joint3'\]: nan is outside the joint's range"),
+        ({"joint3": 5.0}, excite.LimitError, r"'joint3'\]: 5 is outside the joint's range"),
+    ],
+)
+def test_bad_locked_joints(locked, error, match):
+    with pytest.raises(error, match=match) as raised:
+        excite.load_robot("gautier_khalil_3r", locked_joints=locked)
+    if error is excite.LimitError:
+        assert raised.value.joint == "joint3"
+
+
+def test_locking_a_joint_of_a_robot_with_metadata():
+    """robots/NAME.toml lists every joint; the locked one's limits are dropped."""
+    robot = excite.load_robot("gautier_khalil_3r", locked_joints={"joint3": 0.5})
+    assert robot.joint_names == ("joint1", "joint2")
+    np.testing.assert_array_equal(robot.limits.qdd_max, [5.0, 5.0])  # from the .toml
+    assert robot.locked_joints == {"joint3": 0.5}
+
+
+def test_nan_limit_is_a_limit_error_naming_the_joint():
+    for value in (np.nan, [1.0, np.nan, 1.0], {"joint2": np.nan}):
+        with pytest.raises(excite.LimitError, match="NaN given for joint 'joint") as error:
+            excite.load_robot("gautier_khalil_3r", qd_max=value)
+        assert error.value.joint in ("joint1", "joint2")
+
+
 def test_package_dirs_are_searched_first(tmp_path):
     robot = excite.load_robot("gautier_khalil_3r", package_dirs=[tmp_path])
     assert robot.package_dirs[0] == str(tmp_path.resolve())

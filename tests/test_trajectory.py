@@ -113,8 +113,25 @@ def test_unknown_format_is_refused(paper_trajectory):
         excite.Trajectory.from_json(json.dumps(document))
 
 
-def test_writing_into_a_missing_folder_is_a_data_error(tmp_path, paper_trajectory):
-    with pytest.raises(excite.DataError, match="cannot write the trajectory"):
-        paper_trajectory.to_json(tmp_path / "missing" / "t.json")
-    with pytest.raises(excite.DataError, match="cannot write the samples"):
-        paper_trajectory.to_csv(tmp_path / "missing" / "t.csv")
+def test_writing_into_a_missing_folder_is_an_option_error(tmp_path, paper_robot, paper_trajectory):
+    missing = tmp_path / "missing"
+    with pytest.raises(excite.OptionError, match="cannot write the trajectory") as error:
+        paper_trajectory.to_json(missing / "t.json")
+    assert error.value.argument == "path"
+    with pytest.raises(excite.OptionError, match="cannot write the samples"):
+        paper_trajectory.to_csv(missing / "t.csv")
+    log = excite.simulate(paper_robot, paper_trajectory, rate=100.0)
+    with pytest.raises(excite.OptionError, match="cannot write the log"):
+        log.to_csv(missing / "log.csv")
+    with pytest.raises(excite.OptionError, match="cannot write the URDF"):
+        excite.write_urdf(paper_robot, paper_robot.standard_parameters, missing / "x.urdf")
+    (tmp_path / "latin1.json").write_bytes('{ "é": 1 }'.encode("latin-1"))
+    with pytest.raises(excite.DataError, match="cannot read the trajectory"):
+        excite.Trajectory.from_json(tmp_path / "latin1.json")
+
+
+def test_methods_given_another_robot_say_so(ur5, paper_trajectory):
+    with pytest.raises(excite.OptionError, match=r"limits: joints .* was made for"):
+        paper_trajectory.check_limits(ur5.limits)
+    with pytest.raises(excite.OptionError, match=r"robot: joints .* was made for"):
+        paper_trajectory.peak_torques(ur5)

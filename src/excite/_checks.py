@@ -11,7 +11,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .errors import DataError, ExciteError, OptionError
+from .errors import DataError, ExciteError, LimitError, OptionError
 
 
 def _error(
@@ -121,8 +121,9 @@ def per_joint(
 ) -> np.ndarray:
     """Broadcast a scalar, a sequence of ``n`` values or a ``{joint: value}`` mapping.
 
-    A mapping may name some joints only; the others get NaN, meaning "not given".
-    NaN is never accepted from a scalar or a sequence.
+    A mapping may name some joints only; the others get NaN, meaning "not given". A
+    value of the wrong type or shape raises ``error``; a NaN value is a
+    :class:`~excite.errors.LimitError` naming the joint.
     """
     if isinstance(value, Mapping):
         out = np.full(n, np.nan)
@@ -132,7 +133,14 @@ def per_joint(
                 raise _error(
                     error, f"{name}: unknown joint {joint!r}; the joints are {known}", name
                 )
-            out[list(joint_names).index(joint)] = _scalar(item, f"{name}[{joint!r}]", error)
+            value = _scalar(item, f"{name}[{joint!r}]", error)
+            if np.isnan(value):
+                raise LimitError(
+                    f"{name}: NaN given for joint {joint!r}; a limit is a number (inf for none)",
+                    joint=joint,
+                    value=value,
+                )
+            out[list(joint_names).index(joint)] = value
         return out
     try:
         array = np.asarray(value, dtype=float)
@@ -153,7 +161,11 @@ def per_joint(
         )
     if np.isnan(array).any():
         joint = joint_names[int(np.argmax(np.isnan(array)))]
-        raise _error(error, f"{name}: NaN given for joint {joint!r}", name)
+        raise LimitError(
+            f"{name}: NaN given for joint {joint!r}; a limit is a number (inf for none)",
+            joint=joint,
+            value=float("nan"),
+        )
     return array
 
 
@@ -162,8 +174,6 @@ def _scalar(value: object, name: str, error: type[ExciteError]) -> float:
         out = float(value)  # type: ignore[arg-type]
     except (TypeError, ValueError):
         raise _error(error, f"{name}: expected a number, got {value!r}", name) from None
-    if np.isnan(out):
-        raise _error(error, f"{name}: NaN is not a limit", name)
     return out
 
 

@@ -10,6 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
+from .criteria import _from_singular_values, rank_deficient
 from .errors import DataError
 
 
@@ -36,10 +37,10 @@ def solve(w: np.ndarray, y: np.ndarray, sigma: float | None = None) -> Solution:
             "(more windows or samples)"
         )
     u, s, vt = scipy.linalg.svd(w, full_matrices=False, check_finite=False)
-    if s[-1] <= s[0] * np.finfo(float).eps * max(rows, cols):
+    if rank_deficient(s[0], s[-1], w.shape):
         raise DataError(
-            f"the observation matrix is rank-deficient (Cond = {s[0] / max(s[-1], 1e-300):.3g}): "
-            "the data do not excite every parameter"
+            "the observation matrix is rank-deficient (its smallest singular value is "
+            f"{s[-1]:.3g} of the largest {s[0]:.3g}): the data do not excite every parameter"
         )
     x = vt.T @ ((u.T @ y) / s)
     rho = y - w @ x
@@ -49,4 +50,5 @@ def solve(w: np.ndarray, y: np.ndarray, sigma: float | None = None) -> Solution:
     std = sigma * np.sqrt(np.sum((vt.T / s) ** 2, axis=1))
     norm_y = np.linalg.norm(y)
     residual = float(np.linalg.norm(rho) / norm_y) if norm_y > 0 else 0.0
-    return Solution(x=x, std=std, sigma=sigma, residual=residual, cond=float(s[0] / s[-1]))
+    cond = _from_singular_values(s, "svd")
+    return Solution(x=x, std=std, sigma=sigma, residual=residual, cond=cond)

@@ -43,6 +43,27 @@ Roots in [0, 1] (the extrema of quintics, eq. 24-28)
   an extremum's value errs by the square of its root's error, so ~1e-8 in s is
   ~1e-16 in value.
 
+Condition numbers
+-----------------
+* ``RANK_EPS`` (machine epsilon): a matrix is numerically rank-deficient when its
+  smallest singular value (or |rbb|) is at most max(r, b) · ``RANK_EPS`` times the
+  largest: LAPACK's rule, at which the singular values carry no digit.
+* ``SMOOTH_FLOOR`` (relative, 1e-12): the smooth scaling S_τ works on log|W_ij| with
+  |W_ij| floored at this share of max|W|, so that an exact zero gives a large but
+  finite value (S itself is then inf).
+
+Segment durations (excite.quintic)
+----------------------------------
+* ``BRACKET_RTOL`` (relative, 1e-7): the first bracket tried around a candidate
+  duration; the candidates come from roots polished far better than that, so the
+  crossing lies inside it unless rounding put the candidate on the wrong side.
+* ``BETA_FLOOR`` (1e-12): where β(s) = 30 s²(1 - s)² is below this, near the ends of a
+  segment, the velocity does not depend on the duration and gives no candidate (the
+  end-point candidates cover it).
+* ``LOWEST_RATE`` (relative, 1e-9): without a feasible candidate, the bisection's slow
+  end is this share of the lowest candidate rate 1/u_f, a duration so long that only end
+  velocities beyond q̇_M keep it infeasible.
+
 Clocks
 ------
 * ``CLOCK_RTOL`` (relative to the span, 1e-9): a time this close to either end of a
@@ -83,6 +104,13 @@ Excitation
 
 from __future__ import annotations
 
+import numpy as np
+
+RANK_EPS = float(np.finfo(float).eps)
+SMOOTH_FLOOR = 1e-12
+BRACKET_RTOL = 1e-7
+BETA_FLOOR = 1e-12
+LOWEST_RATE = 1e-9
 PEAK_SLACK = 1e-14
 LIMIT_RTOL = 1e-9
 DURATION_RTOL = 1e-12

@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from .errors import ExciteWarning, OptionError, RobotError
+from .errors import ExciteWarning, LimitError, OptionError, RobotError
 from .limits import LIMIT_FIELDS, UNLIMITED
 
 __all__ = [
@@ -145,15 +145,21 @@ def locks(
 ) -> dict[str, float]:
     """``{joint: position}`` of the joints to lock: a name alone is locked at 0, or at
     the middle of its range when 0 is outside it."""
-    if isinstance(locked, str):
+    if isinstance(locked, str) or not isinstance(locked, (Sequence, Mapping)):
+        hint = f" (write [{locked!r}])" if isinstance(locked, str) else ""
         raise OptionError(
-            f"locked_joints: expected a sequence or mapping of joint names, got the "
-            f"string {locked!r} (write [{locked!r}])",
+            "locked_joints: expected a sequence of joint names or a {name: position} "
+            f"mapping, got {locked!r}{hint}",
             argument="locked_joints",
         )
-    items: dict[str, float | None] = (
-        dict(locked) if isinstance(locked, Mapping) else dict.fromkeys(locked)
-    )
+    items: dict[str, object] = dict(locked) if isinstance(locked, Mapping) else {}
+    if not isinstance(locked, Mapping):
+        for name in locked:
+            if not isinstance(name, str):
+                raise OptionError(
+                    f"locked_joints: expected joint names, got {name!r}", argument="locked_joints"
+                )
+            items[name] = None
     joints = {j.name: j for j in description.joints}
     out: dict[str, float] = {}
     for name, value in items.items():
@@ -164,12 +170,28 @@ def locks(
                 path=str(path),
                 joint=name,
             )
+        joint = joints.get(name)
+        limit = joint.limit if joint is not None and joint.type != "continuous" else None
+        lo = limit.lower if limit is not None and limit.lower is not None else -np.inf
+        hi = limit.upper if limit is not None and limit.upper is not None else np.inf
         if value is None:
-            limit = joints[name].limit if name in joints else None
-            lo = limit.lower if limit is not None and limit.lower is not None else -np.inf
-            hi = limit.upper if limit is not None and limit.upper is not None else np.inf
-            value = 0.0 if lo <= 0.0 <= hi else 0.5 * (lo + hi)
-        out[name] = float(value)
+            out[name] = 0.0 if lo <= 0.0 <= hi else 0.5 * (lo + hi)
+            continue
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+            raise OptionError(
+                f"locked_joints[{name!r}]: expected a position (a number), got {value!r}",
+                argument="locked_joints",
+            )
+        position = float(value)
+        if not lo <= position <= hi:  # NaN included
+            raise LimitError(
+                f"locked_joints[{name!r}]: {position:g} is outside the joint's range "
+                f"[{lo:g}, {hi:g}]",
+                joint=name,
+                value=position,
+                bound=hi if position > hi else lo,
+            )
+        out[name] = position
     return out
 
 
@@ -316,7 +338,10 @@ def write_inertials(
             stack.extend(children.get(link, []))
     if absolute_meshes:
         _absolute_meshes(urdf, urdf_path, package_dirs)
-    urdf.write_xml_file(path)
+    try:
+        urdf.write_xml_file(path)
+    except OSError as exc:
+        raise OptionError(f"{path}: cannot write the URDF: {exc}", argument="path") from None
     return path
 
 

@@ -27,6 +27,7 @@ import scipy.linalg
 from numpy.typing import ArrayLike
 from scipy.special import logsumexp
 
+from ._tolerances import RANK_EPS, SMOOTH_FLOOR
 from .errors import OptionError
 
 __all__ = [
@@ -35,6 +36,7 @@ __all__ = [
     "condition_number",
     "cost",
     "cost_and_gradient",
+    "rank_deficient",
     "scaling",
     "smooth_scaling",
 ]
@@ -45,9 +47,6 @@ CONDITION_KINDS = ("svd", "qr", "frobenius", "1")
 CRITERIA = ("frobenius", "svd", "qr")
 #: Temperature of the smooth scaling stand-in S_τ.
 SMOOTH_TAU = 10.0
-
-# W is numerically rank-deficient below eps * max(r, b) * sigma_1 (LAPACK's rule).
-_RANK_EPS = np.finfo(float).eps
 
 
 def _matrix(w: ArrayLike) -> np.ndarray:
@@ -67,8 +66,10 @@ def _matrix(w: ArrayLike) -> np.ndarray:
     return array
 
 
-def _rank_deficient(largest: float, smallest: float, shape: tuple[int, ...]) -> bool:
-    return bool(smallest <= largest * _RANK_EPS * max(shape))
+def rank_deficient(largest: float, smallest: float, shape: tuple[int, ...]) -> bool:
+    """Whether a matrix of this shape is numerically rank-deficient: its smallest
+    singular value (or |rbb|) at most max(r, b) · eps times the largest (LAPACK's rule)."""
+    return bool(smallest <= largest * RANK_EPS * max(shape))
 
 
 def _from_singular_values(sigma: np.ndarray, kind: str) -> float:
@@ -129,11 +130,11 @@ def condition_number(w: ArrayLike, kind: str = "svd") -> float:
     if kind == "qr":
         r = scipy.linalg.qr(a, mode="r", pivoting=True, check_finite=False)[0]
         diagonal = np.abs(np.diag(r))
-        if _rank_deficient(diagonal[0], diagonal[-1], a.shape):
+        if rank_deficient(diagonal[0], diagonal[-1], a.shape):
             return float("inf")
         return float(diagonal[0] / diagonal[-1])
     sigma = scipy.linalg.svdvals(a, check_finite=False)
-    if _rank_deficient(sigma[0], sigma[-1], a.shape):
+    if rank_deficient(sigma[0], sigma[-1], a.shape):
         return float("inf")
     return _from_singular_values(sigma, kind)
 
@@ -150,7 +151,7 @@ def scaling(w: ArrayLike) -> float:
 
 def smooth_scaling(w: np.ndarray) -> tuple[float, np.ndarray]:
     """S_τ (see the module docstring) and its gradient with respect to W."""
-    floor = 1e-12 * np.abs(w).max()  # keeps log|W_ij| finite at an exact zero
+    floor = SMOOTH_FLOOR * np.abs(w).max()  # keeps log|W_ij| finite at an exact zero
     a = 0.5 * np.log(w**2 + floor**2)
     top, bottom = logsumexp(SMOOTH_TAU * a), logsumexp(-SMOOTH_TAU * a)
     value = np.exp((top + bottom) / SMOOTH_TAU)

@@ -13,7 +13,9 @@ same facts for a caller that needs them (``None`` where they do not apply):
 * :class:`DataError`: measurements or logs are malformed. Fields ``row`` and
   ``column``: for a CSV file, ``row`` is the file's line number (1 = the first line)
   and the message says "line"; for an array, ``row`` is the 0-based sample index and
-  the message says "sample"; ``column`` is the column's name.
+  the message says "sample"; for identification windows (``column="windows"``),
+  ``row`` is the 0-based window or bound index, as the message says; ``column`` is
+  the column's name.
 * :class:`OptionError`: an argument has a wrong value, type or shape. Field
   ``argument``.
 """

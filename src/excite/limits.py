@@ -156,8 +156,8 @@ class Limits:
             for joint, value in zip(self.joint_names, values, strict=True):
                 if not np.isfinite(value):
                     raise LimitError(
-                        f"joint {joint!r} has no finite {name} (the URDF gives none); "
-                        f"pass {name}= to load_robot or Robot.with_limits",
+                        f"joint {joint!r} has no finite {name} (none in the URDF, or inf "
+                        f"given); pass {name}= to load_robot or Robot.with_limits",
                         joint=joint,
                         value=float(value),
                     )
@@ -239,10 +239,13 @@ def merge_limits(
         )
     listed = metadata.get("joints")
     if listed is not None and tuple(listed) != tuple(joint_names):
-        raise RobotError(
-            f"{metadata_path}: [limits] joints {listed} differ from the URDF's {list(joint_names)}",
-            path=metadata_path,
-        )
+        if not set(joint_names) <= set(listed):
+            raise RobotError(
+                f"{metadata_path}: [limits] joints {listed} differ from the URDF's "
+                f"{list(joint_names)}",
+                path=metadata_path,
+            )
+        metadata = _without_locked(metadata, list(listed), joint_names)
     sources: list[tuple[Mapping[str, Any], str, type[ExciteError]]] = [
         (metadata, f"{metadata_path}: ", RobotError),
         (keywords, "", OptionError),
@@ -285,3 +288,18 @@ def merge_limits(
                 joint=joint,
             )
     return Limits(tuple(joint_names), **limits)
+
+
+def _without_locked(
+    metadata: Mapping[str, Any], listed: list[str], joint_names: Sequence[str]
+) -> dict[str, Any]:
+    """The metadata's per-joint lists, given for every joint ``listed``, as mappings of
+    the joints still in the model (the others are locked)."""
+    out: dict[str, Any] = {}
+    for key, value in metadata.items():
+        if key in LIMIT_FIELDS and isinstance(value, list):
+            if len(value) != len(listed):
+                raise RobotError(f"[limits] {key}: {len(value)} values for joints {listed}")
+            value = {j: v for j, v in zip(listed, value, strict=True) if j in joint_names}
+        out[key] = value
+    return out

@@ -138,11 +138,14 @@ class Measurements:
         names += [f"tau{j}" for j in range(1, n + 1)]
         blocks.append(self.tau)
         path = Path(path)
-        with path.open("w", newline="") as handle:
-            writer = csv.writer(handle)
-            writer.writerow(names)
-            for row in np.hstack(blocks):
-                writer.writerow([repr(float(v)) for v in row])
+        try:
+            with path.open("w", newline="") as handle:
+                writer = csv.writer(handle)
+                writer.writerow(names)
+                for row in np.hstack(blocks):
+                    writer.writerow([repr(float(v)) for v in row])
+        except OSError as exc:
+            raise OptionError(f"{path}: cannot write the log: {exc}", argument="path") from None
         return path
 
     @classmethod

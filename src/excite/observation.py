@@ -17,13 +17,23 @@ from .errors import OptionError
 from .regressor import energy_regressor
 from .robot import Robot
 
-__all__ = ["base_rows", "observation_matrix", "window_matrix"]
+__all__ = ["base_rows", "in_base", "observation_matrix", "shared_differences", "window_matrix"]
+
+
+def in_base(base: BaseParameters | None, rows: np.ndarray) -> np.ndarray:
+    """The base parameters' columns of rows (or derivatives of rows) over the 10n
+    standard columns, along the last axis; all of them when ``base`` is None."""
+    return rows if base is None else rows[..., list(base.indices)]
+
+
+def shared_differences(rows: np.ndarray) -> np.ndarray:
+    """W of eq. (23a) from the rows h of r+1 shared points: row i = h_{i+1} - h_i."""
+    return np.diff(rows, axis=0)
 
 
 def base_rows(robot: Robot, base: BaseParameters | None, q: ArrayLike, qd: ArrayLike) -> np.ndarray:
     """h(q, q̇) in the base columns, (N, b) (all 10n columns when ``base`` is None)."""
-    rows = energy_regressor(robot, q, qd)
-    return rows if base is None else rows[..., list(base.indices)]
+    return in_base(base, energy_regressor(robot, q, qd))
 
 
 def observation_matrix(
@@ -53,7 +63,7 @@ def observation_matrix(
         raise OptionError(
             f"q and qd: need at least 2 points (r+1 rows), got shape {np.shape(q)}", argument="q"
         )
-    return np.diff(rows, axis=0)
+    return shared_differences(rows)
 
 
 def window_matrix(

@@ -33,7 +33,7 @@ part, central differences for the kinetic part in q).
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -43,7 +43,7 @@ from ._sampling import random_states
 from ._tolerances import INERT_RTOL
 from .base import BaseParameters, base_parameters
 from .errors import OptionError
-from .observation import base_rows, observation_matrix
+from .observation import base_rows, in_base, observation_matrix, shared_differences
 from .regressor import energy_regressor_jacobians
 from .robot import Robot
 
@@ -113,10 +113,6 @@ class ExcitationProblem:
     inert: tuple[int, ...]
     inert_fraction: np.ndarray
     margin: bool
-    _columns: list[int] = field(init=False, repr=False)
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "_columns", list(self.base.indices))
 
     @property
     def n_points(self) -> int:
@@ -199,7 +195,7 @@ class ExcitationProblem:
         """f, its gradient with respect to x, and W (to reuse W without a second pass)."""
         q, qd = self.points(x)
         h, dh_dq, dh_dqd = self._rows_and_jacobians(q, qd)
-        w = np.diff(h, axis=0)  # the observation matrix of eq. 23a from these rows
+        w = shared_differences(h)
         value, g_w = criteria.cost_and_gradient(w, self.criterion, self.weights)
         g_h = np.zeros_like(h)
         g_h[1:] += g_w
@@ -225,11 +221,10 @@ class ExcitationProblem:
         """h (N, b) and its derivatives (N, b, n) in q and q̇, along the free joints
         only in q (the inert ones have no effect on h)."""
         h, dh_dq, dh_dqd = energy_regressor_jacobians(self.robot, q, qd, free=list(self.free))
-        columns = self._columns
         return (
-            h[:, columns],
-            dh_dq[:, :, columns].transpose(0, 2, 1),
-            dh_dqd[:, :, columns].transpose(0, 2, 1),
+            in_base(self.base, h),
+            in_base(self.base, dh_dq).transpose(0, 2, 1),
+            in_base(self.base, dh_dqd).transpose(0, 2, 1),
         )
 
 

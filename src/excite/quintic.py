@@ -37,13 +37,10 @@ from collections.abc import Sequence
 import numpy as np
 
 from ._poly import add, der, evaluate, mul, quadratic_roots_in_unit, unit_roots
-from ._tolerances import DURATION_RTOL, PEAK_SLACK
+from ._tolerances import BETA_FLOOR, BRACKET_RTOL, DURATION_RTOL, LOWEST_RATE, PEAK_SLACK
 from .errors import LimitError, OptionError
 
 __all__ = ["coefficients", "extrema", "quintics", "segment_durations"]
-
-#: Relative half-width of the first bracket tried around a candidate duration.
-_BRACKET = 1e-7
 
 # Polynomials in s, ascending powers: α = q̇_a ALPHA_A + q̇_b ALPHA_B, β = BETA.
 _ALPHA_A = np.array([1.0, 0.0, -18.0, 32.0, -15.0])
@@ -122,9 +119,8 @@ def _candidates(
         numerator = sign * vlim[..., None] - evaluate(alpha[..., None, :], s)
         with np.errstate(invalid="ignore", divide="ignore"):
             w = numerator / (a[..., None] * b)
-        # β(s) = 30 s²(1 - s)² vanishes at the ends, where the velocity does not depend
-        # on w: no candidate there (the end-point candidates below cover it)
-        out.append(np.where((b > 1e-12) & (a[..., None] != 0), w, np.nan))
+        # β(s) vanishes at the ends, where the velocity does not depend on w
+        out.append(np.where((b > BETA_FLOOR) & (a[..., None] != 0), w, np.nan))
         # acceleration: ±A q̈_M β''² + α'' (α' β'' - α'' β') = 0, w = ±q̈_M β'' / (α' β'' - α'' β')
         cross = add(mul(alpha1, beta2), -mul(alpha2, beta1))
         poly = add(sign * (a * alim)[..., None] * mul(beta2, beta2), mul(alpha2, cross))
@@ -215,9 +211,7 @@ def segment_durations(
     hi = np.where(
         index >= 0, tests[rows, np.minimum(index + 1, tests.shape[1] - 1)], 0.5 * first[:, 0]
     )
-    # without a feasible test, the bracket's low end is a w so small (a duration 1e9
-    # times the longest candidate) that only end velocities beyond q̇_M make it infeasible
-    lo = np.where(index >= 0, tests[rows, np.maximum(index, 0)], 1e-9 * first[:, 0])
+    lo = np.where(index >= 0, tests[rows, np.maximum(index, 0)], LOWEST_RATE * first[:, 0])
     if np.any(ratio(lo[:, None])[:, 0] > 1 + PEAK_SLACK):
         segment = int(np.argmax(ratio(lo[:, None])[:, 0] > 1 + PEAK_SLACK))
         vmax0, _ = _peaks(va[segment], vb[segment], a[segment], np.zeros(a.shape[1]))
@@ -240,8 +234,8 @@ def segment_durations(
     # bisect (in log scale) to a relative width of DURATION_RTOL. The feasible end is
     # kept: every limit holds by construction.
     inner = candidates[rows, np.maximum(index, 0)]
-    tight_lo = np.clip(inner * (1 - _BRACKET), lo, hi)
-    tight_hi = np.clip(inner * (1 + _BRACKET), lo, hi)
+    tight_lo = np.clip(inner * (1 - BRACKET_RTOL), lo, hi)
+    tight_hi = np.clip(inner * (1 + BRACKET_RTOL), lo, hi)
     tight = (
         (index >= 0)
         & (ratio(tight_lo[:, None])[:, 0] <= 1 + PEAK_SLACK)

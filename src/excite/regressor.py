@@ -32,6 +32,14 @@ def _paper_order(n: int) -> np.ndarray:
     return (PIN_TO_PAPER[None, :] + 10 * np.arange(n)[:, None]).ravel()
 
 
+def _energy_row(
+    model: pin.Model, data: pin.Data, config: np.ndarray, velocity: np.ndarray
+) -> np.ndarray:
+    """h = kinetic + potential energy regressor rows, Pinocchio's order (eq. 4-6)."""
+    row = pin.computeKineticEnergyRegressor(model, data, config, velocity)
+    return row + pin.computePotentialEnergyRegressor(model, data, config)
+
+
 def energy_regressor(robot: Robot, q: ArrayLike, qd: ArrayLike) -> np.ndarray:
     """The energy regressor row h(q, q̇) of eq. (4)-(6), in the paper's order.
 
@@ -62,8 +70,7 @@ def energy_regressor(robot: Robot, q: ArrayLike, qd: ArrayLike) -> np.ndarray:
     data = model.createData()
     out = np.empty((qs.shape[0], 10 * robot.n))
     for i, (config, velocity) in enumerate(zip(configurations, vs, strict=True)):
-        out[i] = pin.computeKineticEnergyRegressor(model, data, config, velocity)
-        out[i] += pin.computePotentialEnergyRegressor(model, data, config)
+        out[i] = _energy_row(model, data, config, velocity)
     out = out[:, _paper_order(robot.n)]
     return out[0] if single else out
 
@@ -140,8 +147,7 @@ def energy_regressor_jacobians(
     torque = pin.computeJointTorqueRegressor
     for k in range(count):
         config, velocity = configs[k], qd[k]
-        h[k] = kinetic(model, data, config, velocity)
-        h[k] += pin.computePotentialEnergyRegressor(model, data, config)
+        h[k] = _energy_row(model, data, config, velocity)
         gravity = torque(model, data, config, zero, zero).copy()
         dh_dqd[k] = torque(model, data, config, zero, velocity) - gravity
         for i, j in enumerate(free):

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import paper as published
 from ._lstsq import solve
 from ._sampling import random_states
 from ._tolerances import NEGLIGIBLE_RTOL
@@ -54,11 +55,15 @@ def median_random_points(
 
 
 def table2_rows(
-    robot: Robot, rows_list: Sequence[int], *, sequences: int = 10, seed: int = 0
+    robot: Robot,
+    rows_list: Sequence[int] = tuple(published.TABLE_2),
+    *,
+    sequences: int = 10,
+    seed: int = 0,
 ) -> list[tuple[float, ...]]:
-    """Table 2 for this robot: per r, (r, min, mean, max of Cond(W) over ``sequences``
-    random sequences (seeds 0, 1, ...), the optimum of one start with ``seed``, and its
-    seconds)."""
+    """Table 2 for this robot: per r (default the paper's, 15 to 500), (r, min, mean,
+    max of Cond(W) over ``sequences`` random sequences (seeds 0, 1, ...), the optimum of
+    one start with ``seed``, and its seconds)."""
     base = base_parameters(robot)
     out: list[tuple[float, ...]] = []
     for rows in rows_list:
@@ -227,6 +232,7 @@ def noise_study(
             f"labels: {len(labels)} labels for {len(trajectories)} trajectories", argument="labels"
         )
     limits = robot.limits
+    limits.require_finite("qd_max")  # the noise on q̇ is k/4 q̇_M
     cases = []
     for index, (item, label) in enumerate(zip(trajectories, labels, strict=True)):
         q, qd = _points(item)

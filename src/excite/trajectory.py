@@ -54,8 +54,11 @@ class LimitCheck:
 
     @property
     def ok(self) -> bool:
-        """Whether every ratio is at most 1 (to ``LIMIT_RTOL``, see excite._tolerances)."""
-        return bool(max(self.q.max(), self.qd.max(), self.qdd.max()) <= 1 + LIMIT_RTOL)
+        """Whether every ratio is at most 1, to ``LIMIT_RTOL`` (excite._tolerances) of the
+        limit, or of the range for positions (whose ratio is over half the range): the
+        slack of interpolate's and exciting_trajectory's checks."""
+        rates = max(self.qd.max(), self.qdd.max())
+        return bool(self.q.max() <= 1 + 2 * LIMIT_RTOL and rates <= 1 + LIMIT_RTOL)
 
     def table(self) -> str:
         """A plain-text table of the ratios."""
@@ -188,8 +191,10 @@ class Trajectory:
         return q, qd, qdd
 
     def check_limits(self, limits: Limits | None = None) -> LimitCheck:
-        """Largest ratio to each limit per joint (exact extrema, not sampling)."""
+        """Largest ratio to each limit per joint (exact extrema, not sampling), against
+        the trajectory's own limits or ``limits`` of the same joints."""
         limits = self.limits if limits is None else limits
+        self._same_joints(limits.joint_names, "limits")
         durations = self.durations
         q_lo, q_hi = extrema(self.coefficients, durations, 0)
         v_lo, v_hi = extrema(self.coefficients, durations, 1)
@@ -204,11 +209,20 @@ class Trajectory:
         """Peak |τ| per joint by Pinocchio's RNEA (:meth:`Robot.inverse_dynamics`),
         sampled at ``rate`` Hz and at every point, compared with
         ``robot.limits.tau_max``."""
+        self._same_joints(robot.joint_names, "robot")
         times = self._sample_times(rate)
         peak = np.abs(robot.inverse_dynamics(*self.sample(times))).max(axis=0)
         tau_max = robot.limits.tau_max
         ratio = np.where(np.isfinite(tau_max), peak / tau_max, 0.0)
         return PeakTorques(self.joint_names, peak, ratio, times)
+
+    def _same_joints(self, joints: tuple[str, ...], argument: str) -> None:
+        if tuple(joints) != self.joint_names:
+            raise OptionError(
+                f"{argument}: joints {list(joints)}, but the trajectory was made for "
+                f"{list(self.joint_names)}",
+                argument=argument,
+            )
 
     def _sample_times(self, rate: float) -> np.ndarray:
         rate = positive(rate, "rate", "a positive number of samples per second")
@@ -234,7 +248,7 @@ class Trajectory:
                 for row in np.column_stack([times, q, qd, qdd]):
                     writer.writerow([repr(float(v)) for v in row])
         except OSError as exc:
-            raise DataError(f"{path}: cannot write the samples: {exc}") from None
+            raise OptionError(f"{path}: cannot write the samples: {exc}", argument="path") from None
         return path
 
     def to_json(self, path: str | os.PathLike[str] | None = None) -> str:
@@ -264,7 +278,9 @@ class Trajectory:
             try:
                 target.write_text(text)
             except OSError as exc:
-                raise DataError(f"{target}: cannot write the trajectory: {exc}") from None
+                raise OptionError(
+                    f"{target}: cannot write the trajectory: {exc}", argument="path"
+                ) from None
         return text
 
     @classmethod
@@ -275,7 +291,7 @@ class Trajectory:
         if isinstance(source, os.PathLike) or not text.lstrip().startswith("{"):
             try:
                 text = Path(source).read_text()
-            except OSError as exc:
+            except (OSError, UnicodeDecodeError) as exc:
                 raise DataError(f"{source}: cannot read the trajectory: {exc}") from None
         try:
             document = json.loads(text)
