@@ -92,6 +92,30 @@ def test_gradient_matches_finite_differences(paper_robot, paper_base, criterion,
     np.testing.assert_allclose(grad, numeric, rtol=0, atol=1e-6 * np.abs(numeric).max())
 
 
+def test_rest_rows_are_part_of_w_and_of_its_gradient(paper_robot, paper_base):
+    """With rest points, W has the rows to and from them (r + 2) and the gradient sees
+    them (the rest points themselves are fixed)."""
+    rest = np.array([[0.0, 0.0, 0.0], [0.3, -0.2, 0.1]])
+    problem = build_problem(paper_robot, 20, base=paper_base, rest=rest)
+    x = problem.initial(np.random.default_rng(11))
+    q, qd = problem.points(x)
+    whole = excite.observation_matrix(
+        paper_robot, paper_base, np.vstack([rest[:1], q, rest[1:]]),
+        np.vstack([np.zeros((1, 3)), qd, np.zeros((1, 3))]),
+    )  # fmt: skip
+    np.testing.assert_array_equal(problem.matrix(x), whole)
+    assert whole.shape == (22, 15)
+    value, grad = problem.cost_and_gradient(x)
+    assert value == pytest.approx(excite.condition_number(whole, "frobenius"), rel=1e-12)
+    step = 1e-6
+    numeric = np.array(
+        [(problem.cost(x + e) - problem.cost(x - e)) / (2 * step) for e in np.eye(x.size) * step]
+    )
+    np.testing.assert_allclose(grad, numeric, rtol=0, atol=1e-6 * np.abs(numeric).max())
+    with pytest.raises(excite.OptionError, match=r"rest: expected the 2 rest positions"):
+        build_problem(paper_robot, 20, base=paper_base, rest=rest[:1])
+
+
 def test_gradient_on_a_ur5(ur5):
     problem = build_problem(ur5, 40)
     x = problem.initial(np.random.default_rng(7))

@@ -203,7 +203,14 @@ def test_paper_exciting_trajectory_within_limits(paper_robot, paper_base, paper_
     w = excite.observation_matrix(paper_robot, paper_base, traj.q[1:-1], traj.qd[1:-1])
     optimised = excite.observation_matrix(paper_robot, paper_base, result.q, result.qd)
     np.testing.assert_allclose(w, optimised, rtol=0, atol=1e-12 * np.abs(w).max())
-    assert result.cond == pytest.approx(excite.condition_number(w), rel=1e-12)
+    # the optimised W is the identification's: rows to and from the rest points included
+    assert result.rest_rows and result.attempts >= 1
+    whole = excite.observation_matrix(paper_robot, paper_base, traj.q, traj.qd)
+    assert whole.shape == (traj.segments, paper_base.count)
+    assert result.cond == pytest.approx(excite.condition_number(whole), rel=1e-12)
+    log = excite.simulate(paper_robot, traj, rate=500.0)
+    ident = excite.identify(paper_robot, paper_base, log, traj)
+    assert ident.cond == pytest.approx(result.cond, rel=1e-6)
     assert traj.design_limits is not None
     assert np.all(traj.design_limits.qd_max <= paper_robot.limits.qd_max)
 
@@ -299,7 +306,8 @@ def test_peak_torques(paper_robot, paper_trajectory):
     [
         ({"shrink": 1.0}, r"shrink: expected a number in \(0, 1\)"),
         ({"retries": -1}, "retries: expected an integer >= 0"),
-        ({"initial": ([0], [0])}, "initial: not accepted here"),
+        ({"initial": ([0], [0])}, "initial, rest: not accepted here"),
+        ({"rest": [[0, 0, 0]] * 2}, "initial, rest: not accepted here"),
     ],
 )
 def test_exciting_trajectory_options(paper_robot, kwargs, match):

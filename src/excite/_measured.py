@@ -190,7 +190,12 @@ ROWS = (
     Row("base parameters b: paper robot, UR5, Panda (fingers locked)", _base, True),
     Row("paper robot, r = 30: Cond(W) after section 4 (seed 0)", _section_4, True),
     Row("paper robot, r = 30: Cond(W), seeds 0-9 (min / median / max)", _seeds, False),
-    Row("paper robot, r = 30: exciting trajectory, sections 4 + 5 (seed 0)", _sections_4_5, True),
+    Row(
+        "paper robot, r = 30: exciting trajectory, sections 4 + 5 (seed 0), "
+        "Cond of the W identify gets",
+        _sections_4_5,
+        True,
+    ),
     Row("UR5, r = 2b = 72, one start", _larger("ur5"), False),
     Row("Panda, fingers locked, r = 2b = 86, one start", _larger("panda"), False),
     Row("Table 2, r = 50 ... 500, one start each", _table_2, False),

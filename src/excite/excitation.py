@@ -79,7 +79,7 @@ class ExcitationResult:
     scaling
         S of eq. (19).
     W
-        The observation matrix (r, b) at the points.
+        The observation matrix at the points: (r, b), or (r+2, b) with the rest rows.
     history
         (iteration, cost, cond) rows of the best start, the first at the initial point.
     seconds
@@ -118,14 +118,22 @@ class ExcitationResult:
 
     @property
     def rows(self) -> int:
-        """r, the number of rows of W."""
-        return int(self.W.shape[0])
+        """r, the number of rows between the r+1 optimised points (W has two more with
+        the rest rows)."""
+        return self.problem.rows
+
+    @property
+    def rest_rows(self) -> bool:
+        """Whether W includes the rows to and from the rest points."""
+        return self.problem.rest is not None
 
     @property
     def record(self) -> ExcitationRecord:
         """What a trajectory keeps: points and figures (no W, history or problem)."""
         names = [item.name for item in dataclasses.fields(ExcitationRecord)]
-        values = {name: getattr(self, name) for name in names if name != "weights"}
+        values = {
+            name: getattr(self, name) for name in names if name not in ("weights", "attempts")
+        }
         return ExcitationRecord(weights=self.problem.weights, **values)
 
 
@@ -198,6 +206,7 @@ def optimize_excitation(
     margin: bool = True,
     progress: bool = False,
     initial: tuple[ArrayLike, ArrayLike] | None = None,
+    rest: ArrayLike | None = None,
 ) -> ExcitationResult:
     """Optimise r+1 exciting points (section 4).
 
@@ -240,6 +249,11 @@ def optimize_excitation(
         variables (e.g. an optimum found within wider limits, as in the retry of
         section 5.2): velocities are clipped to ±q̇_M and positions into the
         margin-shrunk ranges. The other starts stay random.
+    rest
+        The (2, n) rest positions the trajectory will start and end at (zero velocity):
+        W then includes the two rows to and from them, (r+2, b), which is what an
+        identification from the whole trajectory sees; None (default) gives the paper's
+        W of the r+1 points alone (r, b).
 
     Returns
     -------
@@ -267,8 +281,9 @@ def optimize_excitation(
             argument="criterion",
         )
     problem = build_problem(
-        robot, rows, base=base, criterion=criterion, weights=weights, margin=margin, seed=seed
-    )
+        robot, rows, base=base, criterion=criterion, weights=weights, margin=margin, seed=seed,
+        rest=rest,
+    )  # fmt: skip
     x0 = [problem.initial(np.random.default_rng([seed, 0, i])) for i in range(starts)]
     if initial is not None:
         q0, _ = as_points(initial[0], robot.n, "initial q", columns=robot.joint_names)

@@ -18,21 +18,13 @@ from ._checks import as_points, as_states
 from ._moved import forward
 from ._tolerances import LIMIT_RTOL
 from .errors import LimitError
-from .limits import Limits
+from .limits import Limits, rest_position
 from .quintic import quintics
 from .record import ExcitationLike, as_record
 from .robot import Robot
 from .trajectory import Trajectory
 
 __all__ = ["interpolate", "orient_velocities", "rest_position"]
-
-
-def rest_position(limits: Limits) -> np.ndarray:
-    """The default rest point of section 6.2: q = 0, or the middle of the range where 0
-    is outside the limits."""
-    middle = 0.5 * (limits.q_min + limits.q_max)
-    inside = (limits.q_min <= 0) & (limits.q_max >= 0)
-    return np.where(inside, 0.0, middle)
 
 
 def interpolate(
@@ -146,6 +138,17 @@ def make_trajectory(
     )
 
 
+def rest_points(
+    robot: Robot, start: ArrayLike | None = None, end: ArrayLike | None = None
+) -> np.ndarray:
+    """The (2, n) rest positions a trajectory starts and ends at: ``start`` and ``end``,
+    or :func:`~excite.limits.rest_position` (section 6.2)."""
+    limits = robot.limits
+    first = rest_position(limits) if start is None else as_points(start, robot.n, "start")[0][0]
+    last = rest_position(limits) if end is None else as_points(end, robot.n, "end")[0][0]
+    return np.vstack([first, last])
+
+
 def with_rest_points(
     robot: Robot,
     q: ArrayLike,
@@ -158,8 +161,7 @@ def with_rest_points(
     limits = robot.limits
     names = robot.joint_names
     (points, velocities), _ = as_states(robot.n, names, q=q, qd=qd)
-    first = rest_position(limits) if start is None else as_points(start, robot.n, "start")[0][0]
-    last = rest_position(limits) if end is None else as_points(end, robot.n, "end")[0][0]
+    first, last = rest_points(robot, start, end)
     points = np.vstack([first, points, last])
     velocities = np.vstack([np.zeros(robot.n), velocities, np.zeros(robot.n)])
     _check_points(points, velocities, limits, offset=-1)

@@ -45,6 +45,7 @@ __all__ = [
     "UNLIMITED",
     "Limits",
     "merge_limits",
+    "rest_position",
 ]
 
 #: The limit fields, in this order everywhere (JSON, keywords, metadata).
@@ -197,6 +198,13 @@ class Limits:
     def as_dict(self) -> dict[str, list[float]]:
         """The limits as plain lists (for JSON; ``inf`` stays a float)."""
         return {name: getattr(self, name).tolist() for name in LIMIT_FIELDS}
+
+
+def rest_position(limits: Limits) -> np.ndarray:
+    """The default rest point of section 6.2: q = 0, or the middle of the range where 0
+    is outside the limits."""
+    inside = (limits.q_min <= 0) & (limits.q_max >= 0)
+    return np.where(inside, 0.0, limits.middle)
 
 
 def merge_limits(

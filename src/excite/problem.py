@@ -33,12 +33,13 @@ part, central differences for the kinetic part in q).
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from . import criteria
+from ._checks import as_points
 from ._sampling import random_states
 from ._tolerances import INERT_RTOL
 from .base import BaseParameters, base_parameters
@@ -102,6 +103,12 @@ class ExcitationProblem:
         lo + (hi - lo) u.
     margin
         Whether positions keep the stopping distance q̇²/(2 q̈_M) from both limits.
+    rest
+        None (the paper's problem: W has r rows between the r+1 points), or the (2, n)
+        positions of the rest points a trajectory starts and ends at (section 6.2),
+        at zero velocity: W then also has the rows from the first rest point to point
+        0 and from point r to the last rest point, (r+2, b), the matrix an
+        identification from the whole trajectory gets.
     """
 
     robot: Robot
@@ -113,6 +120,16 @@ class ExcitationProblem:
     inert: tuple[int, ...]
     inert_fraction: np.ndarray
     margin: bool
+    rest: np.ndarray | None = None
+    _rest_rows: np.ndarray | None = field(init=False, repr=False, default=None)
+
+    def __post_init__(self) -> None:
+        if self.rest is not None:
+            rest = np.array(self.rest, dtype=float)
+            rest.setflags(write=False)
+            rows = base_rows(self.robot, self.base, rest, np.zeros_like(rest))
+            object.__setattr__(self, "rest", rest)
+            object.__setattr__(self, "_rest_rows", rows)
 
     @property
     def n_points(self) -> int:
@@ -173,10 +190,17 @@ class ExcitationProblem:
         """Normal random variables, as the paper initialises them (section 4.3)."""
         return rng.normal(size=self.n_d)
 
+    def with_rest(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The points with the rest points (zero velocity) at both ends, if any."""
+        if self.rest is None:
+            return q, qd
+        zero = np.zeros((1, self.robot.n))
+        return (np.vstack([self.rest[:1], q, self.rest[1:]]), np.vstack([zero, qd, zero]))
+
     # -- cost -------------------------------------------------------------------------
     def matrix(self, x: ArrayLike) -> np.ndarray:
-        """W (r, b) at the variables x."""
-        return observation_matrix(self.robot, self.base, *self.points(x))
+        """W at the variables x: (r, b), or (r+2, b) with the rest rows."""
+        return observation_matrix(self.robot, self.base, *self.with_rest(*self.points(x)))
 
     def cost(self, x: ArrayLike, *, smooth: bool = False) -> float:
         """f = λ1 Cond(W) + λ2 S(W) (eq. 18); ``smooth`` uses the smooth S_τ."""
@@ -195,11 +219,17 @@ class ExcitationProblem:
         """f, its gradient with respect to x, and W (to reuse W without a second pass)."""
         q, qd = self.points(x)
         h, dh_dq, dh_dqd = self._rows_and_jacobians(q, qd)
-        w = shared_differences(h)
+        rows = (
+            h
+            if self._rest_rows is None
+            else np.vstack([self._rest_rows[:1], h, self._rest_rows[1:]])
+        )
+        w = shared_differences(rows)
         value, g_w = criteria.cost_and_gradient(w, self.criterion, self.weights)
-        g_h = np.zeros_like(h)
-        g_h[1:] += g_w
-        g_h[:-1] -= g_w
+        g_rows = np.zeros_like(rows)
+        g_rows[1:] += g_w
+        g_rows[:-1] -= g_w
+        g_h = g_rows if self._rest_rows is None else g_rows[1:-1]  # the rest points are fixed
         g_q = np.einsum("kb,kbj->kj", g_h, dh_dq)
         g_qd = np.einsum("kb,kbj->kj", g_h, dh_dqd)
 
@@ -237,6 +267,7 @@ def build_problem(
     weights: Sequence[float] = (1.0, 0.0),
     margin: bool = True,
     seed: int = 0,
+    rest: ArrayLike | None = None,
 ) -> ExcitationProblem:
     """Build the problem of section 4 (see
     :func:`~excite.excitation.optimize_excitation` for the arguments)."""
@@ -264,6 +295,15 @@ def build_problem(
             f"weights: expected λ1, λ2 >= 0, not both zero, got {weights!r}", argument="weights"
         )
     robot.limits.require_finite("qd_max", *(("qdd_max",) if margin else ()))
+    ends = None
+    if rest is not None:
+        ends, _ = as_points(rest, robot.n, "rest", columns=robot.joint_names)
+        if ends.shape != (2, robot.n):
+            raise OptionError(
+                f"rest: expected the 2 rest positions (start, end), shape (2, {robot.n}), "
+                f"got {np.shape(rest)}",
+                argument="rest",
+            )
     inert = inert_joints(robot, base, seed=seed)
     free = tuple(j for j in range(robot.n) if j not in inert)
     rng = np.random.default_rng([seed, 1])
@@ -279,4 +319,5 @@ def build_problem(
         inert=inert,
         inert_fraction=fraction,
         margin=bool(margin),
+        rest=ends,
     )

@@ -52,6 +52,12 @@ class ExcitationRecord:
         Names of the joints left out of the variables.
     start_conds, start_costs
         The final 2-norm condition and cost f of each start, in seed order.
+    rest_rows
+        Whether W included the rows to and from the rest points (then ``cond`` is that
+        of the matrix an identification from the whole trajectory gets).
+    attempts
+        How many optimisations :func:`~excite.design.exciting_trajectory` ran (1 for a
+        plain :func:`~excite.excitation.optimize_excitation`); ``seconds`` covers them all.
     """
 
     q: np.ndarray
@@ -69,6 +75,8 @@ class ExcitationRecord:
     inert_joints: tuple[str, ...]
     start_conds: tuple[float, ...]
     start_costs: tuple[float, ...]
+    rest_rows: bool = False
+    attempts: int = 1
 
     def __post_init__(self) -> None:
         # plain types whatever was given (numpy scalars, lists from JSON)
@@ -81,8 +89,10 @@ class ExcitationRecord:
                 value = tuple(str(v) for v in value)
             elif item.name in ("weights", "start_conds", "start_costs"):
                 value = tuple(float(v) for v in value)
-            elif item.name in ("rows", "seed", "starts", "n_d"):
+            elif item.name in ("rows", "seed", "starts", "n_d", "attempts"):
                 value = int(value)
+            elif item.name == "rest_rows":
+                value = bool(value)
             elif item.name in ("criterion", "method"):
                 value = str(value)
             else:
@@ -105,7 +115,13 @@ class ExcitationRecord:
     def from_dict(cls, document: dict[str, Any]) -> ExcitationRecord:
         """The inverse of :meth:`as_dict` (KeyError, TypeError or ValueError on a bad
         document)."""
-        return cls(**{item.name: document[item.name] for item in dataclasses.fields(cls)})
+        return cls(
+            **{
+                item.name: document[item.name]
+                for item in dataclasses.fields(cls)
+                if item.name in document or item.default is dataclasses.MISSING
+            }
+        )
 
     def __getattr__(self, name: str) -> Any:
         # what ExcitationResult has and the record does not keep (excite 0.1's
