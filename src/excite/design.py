@@ -16,7 +16,7 @@ from numpy.typing import ArrayLike
 
 from ._tolerances import LIMIT_RTOL
 from .errors import OptionError
-from .excitation import optimize_excitation
+from .excitation import ExcitationResult, optimize_excitation, solve
 from .interpolation import (
     check_positions,
     make_trajectory,
@@ -29,7 +29,7 @@ from .interpolation import (
 from .robot import Robot
 from .trajectory import Trajectory
 
-__all__ = ["exciting_trajectory"]
+__all__ = ["FEASIBILITY", "exciting_trajectory"]
 
 
 def exciting_trajectory(
@@ -40,6 +40,7 @@ def exciting_trajectory(
     retries: int = 10,
     start: ArrayLike | None = None,
     end: ArrayLike | None = None,
+    feasibility: str = "shrink",
     **optimize_options: Any,
 ) -> Trajectory:
     """Sections 4 and 5 together, with the retry loop of section 5.2.
@@ -66,6 +67,19 @@ def exciting_trajectory(
     were optimised within are recorded as ``design_limits``, and the record's ``seconds``
     and ``attempts`` cover every optimisation run.
 
+    ``feasibility="penalty"`` first tries to bring an overshooting optimum inside the
+    limits without shrinking them: warm-started from it, L-BFGS minimises f + μ P
+    (``PENALTY_WEIGHTS``), P the squared overshoot of the quintics beyond the robot's own
+    position limits with its exact gradient (:mod:`excite.feasibility`: envelope theorem
+    for the extrema, implicit differentiation of the durations); each round is counted
+    in ``attempts``, and the shrinking retry remains the fallback. It is not the default
+    because it was measured slower and mostly worse (seed 0, r = 2b, this 2-core
+    machine; Cond of the identification W, total seconds): paper robot 9.57 in 11.4 s
+    against 6.28 in 1.7 s, UR5 4.00 in 23.1 s against 6.37 in 13.5 s, Panda 7.94 in
+    75.5 s (the penalty rounds failed, then the retry) against 4.18 in 24.3 s. Each
+    penalised evaluation solves the time-optimal durations again (~8 ms for 32
+    segments), which dominates.
+
     Raises
     ------
     LimitError
@@ -74,6 +88,11 @@ def exciting_trajectory(
     if shrink is not None and not (isinstance(shrink, (int, float)) and 0 < shrink < 1):
         raise OptionError(
             f"shrink: expected a number in (0, 1) or None, got {shrink!r}", argument="shrink"
+        )
+    if feasibility not in FEASIBILITY:
+        raise OptionError(
+            f"feasibility: unknown {feasibility!r}; accepted: {FEASIBILITY}",
+            argument="feasibility",
         )
     if isinstance(retries, bool) or not isinstance(retries, int) or retries < 0:
         raise OptionError(f"retries: expected an integer >= 0, got {retries!r}", argument="retries")
@@ -90,18 +109,27 @@ def exciting_trajectory(
     design = robot
     rest = rest_points(robot, start, end)
     seconds = 0.0
-    for attempt in range(1, retries + 2):
+    attempts = 0
+    for _ in range(retries + 1):
         result = optimize_excitation(design, rows, rest=rest, **optimize_options)
         seconds += result.seconds
-        signs = orient_velocities(robot, result.q, result.qd, start=start, end=end)
-        qd = signs[:, None] * result.qd
-        p, v = with_rest_points(robot, result.q, qd, start, end)
-        durations, coefficients, q_lo, q_hi = segments(robot, p, v)
+        attempts += 1
+        trajectory = _within(robot, result, start, end)
+        if trajectory is None and feasibility == "penalty":  # warm-started rounds
+            for weight in PENALTY_WEIGHTS:
+                result = _penalised(robot, result, start, end, weight)
+                seconds += result.seconds
+                attempts += 1
+                trajectory = _within(robot, result, start, end)
+                if trajectory is not None:
+                    break
+        if trajectory is not None:
+            p, v, durations, coefficients = trajectory
+            record = dataclasses.replace(result.record, seconds=seconds, attempts=attempts)
+            return make_trajectory(robot, p, v, durations, coefficients, design.limits, record)
+        p, v, durations, coefficients, q_lo, q_hi = _segments(robot, result, start, end)
         over = overshoot(limits, q_lo, q_hi).max(axis=0)
         overshooting = over > LIMIT_RTOL * limits.q_range
-        if not overshooting.any():
-            record = dataclasses.replace(result.record, seconds=seconds, attempts=attempt)
-            return make_trajectory(robot, p, v, durations, coefficients, design.limits, record)
         half = 0.5 * limits.q_range
         step = np.clip(half / (half + over), 0.5, 0.9) if shrink is None else shrink
         step = np.where(overshooting, step, 1.0)
@@ -114,3 +142,61 @@ def exciting_trajectory(
     # still overshooting: the LimitError of the last attempt's worst overshoot
     check_positions(limits, q_lo, q_hi)
     raise AssertionError("unreachable: the last attempt overshoots")  # pragma: no cover
+
+
+#: How exciting_trajectory brings the trajectory within the position limits.
+FEASIBILITY = ("shrink", "penalty")
+
+#: The penalty rounds after an optimum that overshoots: μ relative to the cost f there,
+#: each round warm-started from the previous one (P is a squared share of the range,
+#: so μ = 1e3 f prices a 3 % overshoot like the whole of f).
+PENALTY_WEIGHTS = (1e2, 1e4)
+#: The penalty aims this share of the range inside the position limits (a quadratic
+#: penalty's minimiser lands a little beyond its bound).
+PENALTY_BAND = 0.01
+#: Iterations of each penalty round.
+PENALTY_ITERATIONS = 300
+
+
+def _segments(
+    robot: Robot, result: ExcitationResult, start: ArrayLike | None, end: ArrayLike | None
+) -> tuple[np.ndarray, ...]:
+    """The oriented points with the rest points, and their time-optimal segments."""
+    signs = orient_velocities(robot, result.q, result.qd, start=start, end=end)
+    p, v = with_rest_points(robot, result.q, signs[:, None] * result.qd, start, end)
+    durations, coefficients, q_lo, q_hi = segments(robot, p, v)
+    return p, v, durations, coefficients, q_lo, q_hi
+
+
+def _within(
+    robot: Robot, result: ExcitationResult, start: ArrayLike | None, end: ArrayLike | None
+) -> tuple[np.ndarray, ...] | None:
+    """(points, velocities, durations, coefficients) when the trajectory through the
+    result's points stays within the robot's limits, else None."""
+    p, v, durations, coefficients, q_lo, q_hi = _segments(robot, result, start, end)
+    limits = robot.limits
+    if np.any(overshoot(limits, q_lo, q_hi) > LIMIT_RTOL * limits.q_range):
+        return None
+    return p, v, durations, coefficients
+
+
+def _penalised(
+    robot: Robot,
+    result: ExcitationResult,
+    start: ArrayLike | None,
+    end: ArrayLike | None,
+    weight: float,
+) -> ExcitationResult:
+    """The optimum of f + μ P from ``result``'s points (one L-BFGS run), P the overshoot
+    of its quintics beyond the robot's own limits, with the orientation they have now."""
+    problem = result.problem
+    signs = orient_velocities(robot, result.q, result.qd, start=start, end=end)
+    penalised = dataclasses.replace(
+        problem,
+        overshoot_weight=weight * float(min(result.start_costs)),
+        signs=signs,
+        overshoot_limits=robot.limits,
+        overshoot_band=PENALTY_BAND,
+    )
+    x0 = problem.variables(result.q, result.qd)
+    return solve(penalised, [x0], seed=result.seed, maxiter=PENALTY_ITERATIONS)

@@ -49,6 +49,7 @@ __all__ = [
     "METHODS",
     "ExcitationResult",
     "optimize_excitation",
+    "solve",
 ]
 
 #: Optimisation methods: the fast default first, then the paper's three.
@@ -150,8 +151,10 @@ def _solve_start(
 
     def record(x: np.ndarray) -> None:
         w = last["w"] if "x" in last and np.array_equal(last["x"], x) else problem.matrix(x)
-        history.append((len(history), problem.cost_of_matrix(w),
-                        condition_number(w, "svd")))  # fmt: skip
+        cost = problem.cost_of_matrix(w)
+        if problem.overshoot_weight:  # the stall rule must see the penalty too
+            cost += problem.overshoot_weight * problem.overshoot(x)[0]
+        history.append((len(history), cost, condition_number(w, "svd")))
         if method == "lbfgs" and len(history) > STALL_WINDOW:
             before, now = history[-1 - STALL_WINDOW][1], history[-1][1]
             if before - now < STALL_RTOL * now:
@@ -295,8 +298,25 @@ def optimize_excitation(
                 argument="initial",
             )
         x0[0] = problem.variables(q0, qd0)
+    return solve(problem, x0, method=method, seed=seed, maxiter=maxiter, executor=executor,
+                 progress=progress)  # fmt: skip
+
+
+def solve(
+    problem: ExcitationProblem,
+    x0: Sequence[np.ndarray],
+    *,
+    method: str = "lbfgs",
+    seed: int = 0,
+    maxiter: int | None = None,
+    executor: concurrent.futures.Executor | None = None,
+    progress: bool = False,
+) -> ExcitationResult:
+    """Solve a built problem from the given starting variables, one run each, and keep
+    the run with the lowest cost f (the criterion optimised, penalty included): more
+    starts are never worse in it. ``seed`` is only recorded."""
     started = time.perf_counter()
-    outcomes = _run_starts(problem, x0, method, maxiter, executor, progress)
+    outcomes = _run_starts(problem, list(x0), method, maxiter, executor, progress)
     seconds = time.perf_counter() - started
 
     costs = [problem.cost(x) for x, _ in outcomes]
@@ -318,14 +338,14 @@ def optimize_excitation(
         history=history,
         seconds=seconds,
         method=method,
-        criterion=criterion,
+        criterion=problem.criterion,
         n_d=problem.n_d,
-        inert_joints=tuple(robot.joint_names[j] for j in problem.inert),
+        inert_joints=tuple(problem.robot.joint_names[j] for j in problem.inert),
         start_conds=start_conds,
         start_costs=tuple(float(c) for c in costs),
         problem=problem,
         seed=int(seed),
-        starts=int(starts),
+        starts=len(outcomes),
     )
 
 

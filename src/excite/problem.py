@@ -44,6 +44,8 @@ from ._sampling import random_states
 from ._tolerances import INERT_RTOL
 from .base import BaseParameters, base_parameters
 from .errors import OptionError
+from .feasibility import overshoot_penalty
+from .limits import Limits
 from .observation import base_rows, in_base, observation_matrix, shared_differences
 from .regressor import energy_regressor_jacobians
 from .robot import Robot
@@ -103,6 +105,12 @@ class ExcitationProblem:
         lo + (hi - lo) u.
     margin
         Whether positions keep the stopping distance q̇²/(2 q̈_M) from both limits.
+    overshoot_weight, signs, overshoot_limits, overshoot_band
+        With a positive weight μ and the (r+1,) signs the point velocities will be
+        interpolated with, the cost is f + μ P, P the overshoot of the quintics of
+        section 5 beyond ``overshoot_limits`` (default the robot's) moved inwards by
+        ``overshoot_band`` of each range (:func:`~excite.feasibility.overshoot_penalty`,
+        with the rest points when given); 0 (default) leaves the paper's f.
     rest
         None (the paper's problem: W has r rows between the r+1 points), or the (2, n)
         positions of the rest points a trajectory starts and ends at (section 6.2),
@@ -121,6 +129,10 @@ class ExcitationProblem:
     inert_fraction: np.ndarray
     margin: bool
     rest: np.ndarray | None = None
+    overshoot_weight: float = 0.0
+    signs: np.ndarray | None = None
+    overshoot_limits: Limits | None = None
+    overshoot_band: float = 0.0
     _rest_rows: np.ndarray | None = field(init=False, repr=False, default=None)
 
     def __post_init__(self) -> None:
@@ -203,8 +215,24 @@ class ExcitationProblem:
         return observation_matrix(self.robot, self.base, *self.with_rest(*self.points(x)))
 
     def cost(self, x: ArrayLike, *, smooth: bool = False) -> float:
-        """f = λ1 Cond(W) + λ2 S(W) (eq. 18); ``smooth`` uses the smooth S_τ."""
-        return criteria.cost(self.matrix(x), self.criterion, self.weights, smooth=smooth)
+        """f = λ1 Cond(W) + λ2 S(W) (eq. 18), plus μ P with the overshoot penalty;
+        ``smooth`` uses the smooth S_τ."""
+        value = criteria.cost(self.matrix(x), self.criterion, self.weights, smooth=smooth)
+        if self.overshoot_weight:
+            value += self.overshoot_weight * self.overshoot(x)[0]
+        return value
+
+    def overshoot(self, x: ArrayLike) -> tuple[float, np.ndarray, np.ndarray]:
+        """P at x and its gradient with respect to the points' q and q̇, (r+1, n) each."""
+        q, qd = self.points(x)
+        signs = np.ones(len(q)) if self.signs is None else self.signs
+        limits = self.robot.limits if self.overshoot_limits is None else self.overshoot_limits
+        value, g_q, g_qd = overshoot_penalty(
+            *self.with_rest(q, signs[:, None] * qd), limits, band=self.overshoot_band
+        )
+        if self.rest is not None:
+            g_q, g_qd = g_q[1:-1], g_qd[1:-1]
+        return value, g_q, signs[:, None] * g_qd
 
     def cost_of_matrix(self, w: np.ndarray) -> float:
         """f of eq. (18) for a given W (with the true S)."""
@@ -232,6 +260,11 @@ class ExcitationProblem:
         g_h = g_rows if self._rest_rows is None else g_rows[1:-1]  # the rest points are fixed
         g_q = np.einsum("kb,kbj->kj", g_h, dh_dq)
         g_qd = np.einsum("kb,kbj->kj", g_h, dh_dqd)
+        if self.overshoot_weight:
+            penalty, p_q, p_qd = self.overshoot(x)
+            value += self.overshoot_weight * penalty
+            g_q = g_q + self.overshoot_weight * p_q
+            g_qd = g_qd + self.overshoot_weight * p_qd
 
         xq, xqd = self._split(x)
         limits = self.robot.limits
@@ -239,6 +272,7 @@ class ExcitationProblem:
         free = list(self.free)
         s2 = np.zeros_like(qd)
         s2[:, free] = np.sin(xq) ** 2
+        s2[:, list(self.inert)] = self.inert_fraction  # W does not see them, P does
         # q = lo + (hi - lo) s2 depends on q̇ through the margin
         g_qd_total = g_qd + g_q * (dlo + (dhi - dlo) * s2)
         g_xqd = g_qd_total * limits.qd_max * np.cos(xqd)

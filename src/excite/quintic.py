@@ -40,7 +40,15 @@ from ._poly import add, der, evaluate, mul, quadratic_roots_in_unit, unit_roots
 from ._tolerances import BETA_FLOOR, BRACKET_RTOL, DURATION_RTOL, LOWEST_RATE, PEAK_SLACK
 from .errors import LimitError, OptionError
 
-__all__ = ["coefficients", "extrema", "quintics", "segment_durations"]
+__all__ = [
+    "active_limits",
+    "coefficients",
+    "duration_gradient",
+    "extrema",
+    "position_extrema",
+    "quintics",
+    "segment_durations",
+]
 
 # Polynomials in s, ascending powers: α = q̇_a ALPHA_A + q̇_b ALPHA_B, β = BETA.
 _ALPHA_A = np.array([1.0, 0.0, -18.0, 32.0, -15.0])
@@ -272,6 +280,27 @@ def scaled(coefficients: np.ndarray, durations: np.ndarray) -> np.ndarray:
     return coefficients * powers
 
 
+def position_extrema(
+    coefficients: np.ndarray, durations: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Lowest and highest position of each segment and joint with where they are:
+    (low, s of low, high, s of high), (m, n) each, s = u / u_f in [0, 1]."""
+    p = scaled(coefficients, durations)
+    m, n, _ = p.shape
+    s = unit_roots(der(p).reshape(m * n, -1)).reshape(m, n, -1)
+    s = np.concatenate([np.zeros((m, n, 1)), np.ones((m, n, 1)), s], axis=-1)
+    values = evaluate(p[:, :, None, :], s)
+    values = np.where(np.isnan(values), np.nan, values)
+    low = np.nanargmin(values, axis=-1)[..., None]
+    high = np.nanargmax(values, axis=-1)[..., None]
+    return (
+        np.take_along_axis(values, low, -1)[..., 0],
+        np.take_along_axis(s, low, -1)[..., 0],
+        np.take_along_axis(values, high, -1)[..., 0],
+        np.take_along_axis(s, high, -1)[..., 0],
+    )
+
+
 def extrema(
     coefficients: np.ndarray, durations: np.ndarray, order: int
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -290,6 +319,100 @@ def extrema(
     s = np.concatenate([np.zeros((m, n, 1)), np.ones((m, n, 1)), s], axis=-1)
     values = evaluate(p[:, :, None, :], s)
     return np.nanmin(values, axis=-1), np.nanmax(values, axis=-1)
+
+
+def active_limits(
+    va: np.ndarray,
+    vb: np.ndarray,
+    a: np.ndarray,
+    durations: np.ndarray,
+    qd_max: np.ndarray,
+    qdd_max: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The limit each segment's time-optimal duration meets: per segment (m,), the
+    joint, the kind (0: velocity, 1: acceleration), the s in (0, 1) of the interior peak
+    and its sign. It is the largest interior peak-to-limit ratio (1 at the optimum)."""
+    w = (1.0 / durations)[:, None]
+    aw = a * w
+    c0 = -36 * va - 24 * vb + 60 * aw
+    c1 = 96 * va + 84 * vb - 180 * aw
+    c2 = -60 * va - 60 * vb + 120 * aw
+    d1 = 192 * va + 168 * vb - 360 * aw
+    d2 = -180 * va - 180 * vb + 360 * aw
+    kinds = []
+    for kind, (roots, limit) in enumerate(
+        ((quadratic_roots_in_unit(c0, c1, c2), qd_max), (quadratic_roots_in_unit(c0, d1, d2),
+                                                         qdd_max))
+    ):  # fmt: skip
+        candidates = []
+        for s in roots:
+            value = (
+                _velocity(va, vb, aw, s) if kind == 0 else w * _acceleration_over_w(va, vb, aw, s)
+            )
+            interior = (s > _INTERIOR) & (s < 1 - _INTERIOR)
+            candidates.append((np.where(interior, np.abs(value) / limit, -np.inf), s, value))
+        best = candidates[1][0] > candidates[0][0]
+        ratio = np.where(best, candidates[1][0], candidates[0][0])
+        where = np.where(best, candidates[1][1], candidates[0][1])
+        value = np.where(best, candidates[1][2], candidates[0][2])
+        kinds.append((ratio, where, np.sign(value)))
+    ratios = np.stack([kinds[0][0], kinds[1][0]], axis=-1)  # (m, n, 2)
+    m = ratios.shape[0]
+    flat = np.argmax(ratios.reshape(m, -1), axis=1)
+    joint, kind = flat // 2, flat % 2
+    rows = np.arange(m)
+    s = np.where(kind == 0, kinds[0][1][rows, joint], kinds[1][1][rows, joint])
+    sign = np.where(kind == 0, kinds[0][2][rows, joint], kinds[1][2][rows, joint])
+    return joint, kind, s, sign
+
+
+def duration_gradient(
+    qa: np.ndarray,
+    qb: np.ndarray,
+    va: np.ndarray,
+    vb: np.ndarray,
+    durations: np.ndarray,
+    qd_max: np.ndarray,
+    qdd_max: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """∂u_f/∂q_a, ∂u_f/∂q_b, ∂u_f/∂q̇_a, ∂u_f/∂q̇_b of the time-optimal durations, (m, n)
+    each, by implicit differentiation of the active limit (:func:`active_limits`).
+
+    With w = 1/u_f, the active velocity peak satisfies G = σ (α(s) + A w β(s)) - q̇_M = 0
+    and the acceleration peak G = σ (w α'(s) + A w² β'(s)) - q̈_M = 0, at an s where
+    the peak is stationary in s (so ∂G/∂s = 0 and s drops out: envelope theorem); then
+    dw = -∂G/∂θ / ∂G/∂w, du_f = -u_f² dw. Only the active joint's row is non-zero. The
+    gradient is that of one smooth piece: it jumps where the active joint or kind
+    switches.
+    """
+    a = qb - qa
+    m, n = a.shape
+    joint, kind, s, _ = active_limits(va, vb, a, durations, qd_max, qdd_max)
+    rows = np.arange(m)
+    w = 1.0 / durations
+    vaj, vbj, aj = va[rows, joint], vb[rows, joint], a[rows, joint]
+    s2 = s * s
+    alpha_a = 1 + s2 * (-18 + s * (32 - 15 * s))
+    alpha_b = s2 * (-12 + s * (28 - 15 * s))
+    beta = 30 * s2 * (1 - s) ** 2
+    d_alpha_a = s * (-36 + s * (96 - 60 * s))
+    d_alpha_b = s * (-24 + s * (84 - 60 * s))
+    d_beta = 60 * s * (1 - s) * (1 - 2 * s)
+    velocity = kind == 0
+    g_w = np.where(velocity, aj * beta, (vaj * d_alpha_a + vbj * d_alpha_b) + 2 * aj * w * d_beta)
+    g_va = np.where(velocity, alpha_a, w * d_alpha_a)
+    g_vb = np.where(velocity, alpha_b, w * d_alpha_b)
+    g_qb = np.where(velocity, w * beta, w * w * d_beta)
+    # du_f = -u_f² dw = u_f² (∂G/∂θ) / (∂G/∂w); the sign σ cancels
+    scale = durations**2 / np.where(g_w != 0, g_w, np.inf)
+    out = [np.zeros((m, n)) for _ in range(4)]
+    for k, value in enumerate((-g_qb, g_qb, g_va, g_vb)):
+        out[k][rows, joint] = scale * value
+    return out[0], out[1], out[2], out[3]
+
+
+#: Interior peaks only: an end point's value does not depend on the duration.
+_INTERIOR = 1e-9
 
 
 def quintics(

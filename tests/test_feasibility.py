@@ -1,0 +1,152 @@
+"""Overshoot of the quintics and its gradient; trajectories within the robot's limits."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import excite
+from excite.design import exciting_trajectory
+from excite.feasibility import overshoot_penalty
+from excite.interpolation import orient_velocities
+from excite.problem import build_problem
+from excite.quintic import duration_gradient, segment_durations
+
+
+def central(function, x, step):
+    """Central differences of a scalar function, one coordinate at a time."""
+    x = np.asarray(x, dtype=float)
+    out = np.zeros(x.size)
+    for i in range(x.size):
+        e = np.zeros(x.size)
+        e[i] = step
+        e = e.reshape(x.shape)
+        out[i] = (function(x + e) - function(x - e)) / (2 * step)
+    return out.reshape(x.shape)
+
+
+def smooth_here(function, x):
+    """Finite differences at two steps agree: no kink (switch of the active joint or limit)
+    lies within them, so the comparison with the exact gradient is meaningful."""
+    a, b = central(function, x, 1e-6), central(function, x, 1e-7)
+    return bool(np.allclose(a, b, rtol=1e-4, atol=1e-6 * max(1.0, np.abs(a).max())))
+
+
+@pytest.mark.parametrize("seed", range(2))
+def test_duration_gradient_is_the_derivative_of_the_time_optimal_duration(seed):
+    rng = np.random.default_rng(seed)
+    m, n = 5, 3
+    qa, qb = rng.normal(size=(m, n)), rng.normal(size=(m, n))
+    va, vb = rng.uniform(-0.5, 0.5, (m, n)), rng.uniform(-0.5, 0.5, (m, n))
+    vmax, amax = np.array([1.0, 1.5, 2.0]), np.array([2.0, 3.0, 4.0])
+    durations = segment_durations(qa, qb, va, vb, vmax, amax)
+    exact = duration_gradient(qa, qb, va, vb, durations, vmax, amax)
+    for k, name in enumerate(["qa", "qb", "va", "vb"]):
+
+        def total(x, k=k):
+            args = [qa, qb, va, vb]
+            args[k] = x.reshape(m, n)
+            return segment_durations(*args, vmax, amax).sum()
+
+        x = [qa, qb, va, vb][k].ravel()
+        assert smooth_here(total, x), f"a kink within the steps ({name}, seed {seed})"
+        numeric = central(total, x, 1e-6).reshape(m, n)
+        np.testing.assert_allclose(exact[k], numeric, rtol=0, atol=1e-5 * np.abs(numeric).max())
+
+
+def test_overshoot_penalty_and_its_gradient(paper_robot):
+    limits = paper_robot.limits
+    rng = np.random.default_rng(3)
+    q = rng.uniform(limits.q_min, limits.q_max, (8, 3)) * 0.9
+    qd = rng.uniform(-limits.qd_max, limits.qd_max, (8, 3))
+    value, g_q, g_qd = overshoot_penalty(q, qd, limits)
+    traj = excite.interpolate(paper_robot.with_limits(q_min=-10.0, q_max=10.0), q[1:-1], qd[1:-1],
+                              start=q[0], end=q[-1])  # fmt: skip
+    lo = np.array([traj.sample(np.linspace(a, b, 4001))[0].min(0)
+                   for a, b in zip(traj.times[:-1], traj.times[1:], strict=True)])  # fmt: skip
+    hi = np.array([traj.sample(np.linspace(a, b, 4001))[0].max(0)
+                   for a, b in zip(traj.times[:-1], traj.times[1:], strict=True)])  # fmt: skip
+    sampled = np.sum(np.maximum((hi - limits.q_max) / limits.q_range, 0) ** 2) + np.sum(
+        np.maximum((limits.q_min - lo) / limits.q_range, 0) ** 2
+    )
+    assert value > 1e-4 and value == pytest.approx(sampled, rel=1e-4)
+    assert smooth_here(lambda x: overshoot_penalty(x.reshape(q.shape), qd, limits)[0], q.ravel())
+    numeric_q = central(lambda x: overshoot_penalty(x.reshape(q.shape), qd, limits)[0], q, 1e-6)
+    numeric_qd = central(lambda x: overshoot_penalty(q, x.reshape(q.shape), limits)[0], qd, 1e-6)
+    np.testing.assert_allclose(g_q, numeric_q, rtol=0, atol=1e-6 * np.abs(numeric_q).max())
+    np.testing.assert_allclose(g_qd, numeric_qd, rtol=0, atol=1e-6 * np.abs(numeric_qd).max())
+    inside = overshoot_penalty(0.1 * q, 0.1 * qd, limits)
+    assert inside[0] == 0.0 and not inside[1].any() and not inside[2].any()
+    banded = overshoot_penalty(0.1 * q, 0.1 * qd, limits, band=0.49)[0]
+    assert banded > 0.0  # the band moves the bounds inwards
+
+
+def test_penalised_problem_gradient_matches_finite_differences(paper_robot, paper_base):
+    """f + μ P with rest points and fixed orientation, through the change of variables
+    (margin included) and the inert joint, which P sees though W does not."""
+    problem = build_problem(paper_robot, 15, base=paper_base, rest=np.zeros((2, 3)))
+    x = problem.initial(np.random.default_rng(2)) * 2
+    q, qd = problem.points(x)
+    signs = orient_velocities(paper_robot, q, qd)
+    penalised = dataclasses.replace(problem, overshoot_weight=1.0, signs=signs)
+    assert penalised.overshoot(x)[0] > 0
+    gradient = penalised.cost_and_gradient(x)[1] - problem.cost_and_gradient(x)[1]
+    penalty = lambda y: penalised.overshoot(y)[0]  # noqa: E731
+    numeric = central(penalty, x, 1e-6)
+    np.testing.assert_allclose(gradient, numeric, rtol=0, atol=1e-6 * np.abs(numeric).max())
+    assert np.abs(gradient[2::5]).max() > 0  # the inert joint's velocity moves P
+    assert penalised.cost(x) == pytest.approx(problem.cost(x) + penalty(x), rel=1e-12)
+
+
+def test_penalty_feasibility_brings_an_optimum_within_limits(paper_robot, paper_base, monkeypatch):
+    """Seed 0, r = 15: the optimum overshoots; one penalty round, warm-started from it,
+    brings it inside the robot's own limits without shrinking them."""
+    from excite import design
+
+    monkeypatch.setattr(design, "PENALTY_ITERATIONS", 120)
+    plain = excite.optimize_excitation(paper_robot, 15, base=paper_base, seed=0, maxiter=150,
+                                       rest=np.zeros((2, 3)))  # fmt: skip
+    assert design._within(paper_robot, plain, None, None) is None  # it overshoots
+    traj = exciting_trajectory(
+        paper_robot, 15, base=paper_base, seed=0, maxiter=150, feasibility="penalty"
+    )
+    assert traj.check_limits(paper_robot.limits).ok
+    assert traj.excitation.attempts == 2  # the optimisation, then one penalty round
+    np.testing.assert_array_equal(traj.design_limits.q_max, paper_robot.limits.q_max)
+    with pytest.raises(excite.OptionError, match="feasibility: unknown 'magic'"):
+        exciting_trajectory(paper_robot, 20, feasibility="magic")
+
+
+@settings(
+    max_examples=6,
+    deadline=None,
+    derandomize=True,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],
+)
+@given(
+    seed=st.integers(0, 2**16),
+    span=st.floats(1.0, 4.0),
+    speed=st.floats(0.5, 3.0),
+    accel=st.floats(1.0, 10.0),
+)
+def test_designs_stay_within_random_limits(paper_robot, paper_base, seed, span, speed, accel):
+    """Whatever the limits, the returned trajectory is within the robot's own q, q̇, q̈."""
+    rng = np.random.default_rng(seed)
+    lower = -rng.uniform(0.2, 0.8, 3) * span
+    robot = paper_robot.with_limits(
+        q_min=lower, q_max=lower + span, qd_max=speed * rng.uniform(0.5, 1.5, 3),
+        qdd_max=accel * rng.uniform(0.5, 1.5, 3),
+    )  # fmt: skip
+    traj = exciting_trajectory(robot, 15, base=paper_base, seed=seed, maxiter=60)
+    assert traj.check_limits(robot.limits).ok
+    dense = np.concatenate([np.linspace(a, b, 400) for a, b in zip(traj.times[:-1], traj.times[1:],
+                                                                    strict=True)])  # fmt: skip
+    q, qd, qdd = traj.sample(dense)
+    slack = 1e-9 * robot.limits.q_range
+    assert np.all(q >= robot.limits.q_min - slack) and np.all(q <= robot.limits.q_max + slack)
+    assert np.all(np.abs(qd) <= robot.limits.qd_max * (1 + 1e-9))
+    assert np.all(np.abs(qdd) <= robot.limits.qdd_max * (1 + 1e-9))
