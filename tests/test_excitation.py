@@ -167,6 +167,24 @@ def test_process_pool_gives_the_serial_result(paper_robot, paper_base):
     assert parallel.start_conds == pytest.approx(serial.start_conds, rel=1e-9)
 
 
+def test_a_dask_cluster_gives_the_serial_result_bit_for_bit(paper_robot, paper_base):
+    """A dask.distributed.Client is taken as the executor (its get_executor())."""
+    distributed = pytest.importorskip("dask.distributed")
+    serial = optimize_excitation(paper_robot, 20, base=paper_base, seed=5, starts=2, maxiter=80)
+    with (
+        distributed.LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+        ) as cluster,
+        distributed.Client(cluster) as client,
+    ):
+        parallel = optimize_excitation(
+            paper_robot, 20, base=paper_base, seed=5, starts=2, maxiter=80, executor=client
+        )
+    np.testing.assert_array_equal(parallel.q, serial.q)
+    np.testing.assert_array_equal(parallel.qd, serial.qd)
+    assert parallel.start_costs == serial.start_costs
+
+
 @pytest.mark.parametrize(
     ("method", "criterion", "maxiter"),
     [("powell", "frobenius", 1), ("nelder-mead", "svd", 40), ("bfgs-fd", "frobenius", 2),

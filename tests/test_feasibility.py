@@ -121,6 +121,7 @@ def test_penalty_feasibility_brings_an_optimum_within_limits(paper_robot, paper_
         exciting_trajectory(paper_robot, 20, feasibility="magic")
 
 
+@pytest.mark.filterwarnings("ignore::excite.ConditionWarning")  # limits are checked here
 @settings(
     max_examples=6,
     deadline=None,
@@ -150,3 +151,16 @@ def test_designs_stay_within_random_limits(paper_robot, paper_base, seed, span, 
     assert np.all(q >= robot.limits.q_min - slack) and np.all(q <= robot.limits.q_max + slack)
     assert np.all(np.abs(qd) <= robot.limits.qd_max * (1 + 1e-9))
     assert np.all(np.abs(qdd) <= robot.limits.qdd_max * (1 + 1e-9))
+
+
+def test_a_poorly_conditioned_design_says_which_parameters_it_misses(paper_robot, paper_base):
+    with pytest.warns(excite.ConditionWarning, match=r"Cond\(W\) = [\d.e+]+ is above 50") as seen:
+        traj = exciting_trajectory(paper_robot, 15, base=paper_base, seed=0, maxiter=1)
+    from excite.criteria import weak_parameters
+
+    w = excite.observation_matrix(paper_robot, paper_base, traj.q, traj.qd)
+    weak = weak_parameters(w, paper_base.names)
+    assert ", ".join(weak) in str(seen[0].message)
+    _, _, vt = np.linalg.svd(w)
+    assert weak[0] == paper_base.names[int(np.argmax(np.abs(vt[-1])))]
+    assert traj.excitation.cond == pytest.approx(excite.condition_number(w), rel=1e-9)

@@ -21,7 +21,15 @@ from ._moved import forward
 from .base import BaseParameters, base_parameters
 from .criteria import condition_number, scaling
 from .design import exciting_trajectory
-from .errors import DataError, ExciteError, ExciteWarning, LimitError, OptionError, RobotError
+from .errors import (
+    ConditionWarning,
+    DataError,
+    ExciteError,
+    ExciteWarning,
+    LimitError,
+    OptionError,
+    RobotError,
+)
 from .excitation import ExcitationResult, optimize_excitation
 from .identification import Identification, identify
 from .interpolation import interpolate
@@ -96,6 +104,7 @@ def __dir__() -> list[str]:
 
 __all__ = [
     "BaseParameters",
+    "ConditionWarning",
     "DataError",
     "ExcitationResult",
     "ExciteError",

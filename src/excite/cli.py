@@ -58,9 +58,13 @@ def print_trajectory(robot: Robot, traj: Trajectory) -> None:
     """Cond(W), duration, segments and the peak ratios to the limits."""
     result = traj.excitation
     if result is not None:
+        whole = "the W of every segment" if result.rest_rows else "W of the points"
+        runs = "optimisation" if result.attempts == 1 else "optimisations"
         print(
             f"exciting trajectory (sections 4-5): r = {result.rows}, Cond(W) = {result.cond:.2f}, "
-            f"S = {result.scaling:.3g}, {result.n_d} variables, {result.seconds:.2f} s"
+            f"S = {result.scaling:.3g} ({whole}); {result.criterion} criterion "
+            f"{min(result.start_costs):.4g}; {result.n_d} variables; {result.seconds:.2f} s in "
+            f"{result.attempts} {runs}"
         )
     print(
         f"{traj.segments} segments ({traj.segments - 1} points and 2 rest points), duration "

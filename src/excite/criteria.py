@@ -22,13 +22,16 @@ S_τ = exp(LSE_τ(log|W|) + LSE_τ(-log|W|)) with LSE_τ(a) = log(Σ exp(τ a)) 
 
 from __future__ import annotations
 
+import warnings
+from collections.abc import Sequence
+
 import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike
 from scipy.special import logsumexp
 
 from ._tolerances import RANK_EPS, SMOOTH_FLOOR
-from .errors import OptionError
+from .errors import ConditionWarning, OptionError
 
 __all__ = [
     "CONDITION_KINDS",
@@ -36,9 +39,11 @@ __all__ = [
     "condition_number",
     "cost",
     "cost_and_gradient",
+    "poorly_conditioned",
     "rank_deficient",
     "scaling",
     "smooth_scaling",
+    "weak_parameters",
 ]
 
 #: The accepted values of ``kind`` in :func:`condition_number`.
@@ -47,6 +52,11 @@ CONDITION_KINDS = ("svd", "qr", "frobenius", "1")
 CRITERIA = ("frobenius", "svd", "qr")
 #: Temperature of the smooth scaling stand-in S_τ.
 SMOOTH_TAU = 10.0
+#: Above this 2-norm condition, a design or an identification is announced as poorly
+#: conditioned (:class:`~excite.errors.ConditionWarning`): the paper's optimum at
+#: r = 30 is 11, its random sequences at r >= 50 about 400 (Table 2); at 50, a relative
+#: error of 1 % in the data may cost 50 % in the weakest parameter (eq. 12).
+POOR_CONDITION = 50.0
 
 
 def _matrix(w: ArrayLike) -> np.ndarray:
@@ -200,3 +210,31 @@ def cost_and_gradient(
         value += l2 * s_tau
         grad += l2 * g_s
     return float(value), grad
+
+
+def weak_parameters(w: ArrayLike, names: Sequence[str], count: int = 3) -> tuple[str, ...]:
+    """The parameters that the right singular vector of W's smallest singular value
+    loads most, largest |component| first: the direction the data determine worst."""
+    a = _matrix(w)
+    _, _, vt = scipy.linalg.svd(a, full_matrices=False, check_finite=False)
+    weakest = np.abs(vt[-1])
+    order = np.argsort(-weakest, kind="stable")[:count]
+    return tuple(names[int(i)] for i in order)
+
+
+def poorly_conditioned(
+    w: ArrayLike, names: Sequence[str], what: str, *, stacklevel: int = 3
+) -> float:
+    """The 2-norm condition of W (:func:`condition_number`, the figure designs report);
+    above ``POOR_CONDITION`` a ConditionWarning names the parameters the weakest
+    direction loads."""
+    cond = condition_number(w)
+    if cond > POOR_CONDITION:
+        weak = ", ".join(weak_parameters(w, names))
+        warnings.warn(
+            f"{what}: Cond(W) = {cond:.4g} is above {POOR_CONDITION:g}; the weakest "
+            f"direction loads {weak} most (more rows, other limits or another seed may help)",
+            ConditionWarning,
+            stacklevel=stacklevel,
+        )
+    return cond

@@ -15,6 +15,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ._tolerances import LIMIT_RTOL
+from .criteria import poorly_conditioned
 from .errors import OptionError
 from .excitation import ExcitationResult, optimize_excitation, solve
 from .interpolation import (
@@ -126,6 +127,8 @@ def exciting_trajectory(
         if trajectory is not None:
             p, v, durations, coefficients = trajectory
             record = dataclasses.replace(result.record, seconds=seconds, attempts=attempts)
+            poorly_conditioned(result.W, result.problem.base.names,
+                               f"{robot.name}: the exciting trajectory", stacklevel=3)  # fmt: skip
             return make_trajectory(robot, p, v, durations, coefficients, design.limits, record)
         p, v, durations, coefficients, q_lo, q_hi = _segments(robot, result, start, end)
         over = overshoot(limits, q_lo, q_hi).max(axis=0)

@@ -23,6 +23,7 @@ same facts for a caller that needs them (``None`` where they do not apply):
 from __future__ import annotations
 
 __all__ = [
+    "ConditionWarning",
     "DataError",
     "ExciteError",
     "ExciteWarning",
@@ -83,3 +84,8 @@ class OptionError(ExciteError):
 
 class ExciteWarning(UserWarning):
     """A documented default stood in for missing data (e.g. acceleration limits)."""
+
+
+class ConditionWarning(ExciteWarning):
+    """An observation matrix is poorly conditioned: some parameters are weakly
+    excited (the warning names them)."""

@@ -204,7 +204,7 @@ def optimize_excitation(
     method: str = "lbfgs",
     seed: int = 0,
     starts: int = 1,
-    executor: concurrent.futures.Executor | None = None,
+    executor: concurrent.futures.Executor | Any = None,
     maxiter: int | None = None,
     margin: bool = True,
     progress: bool = False,
@@ -238,8 +238,9 @@ def optimize_excitation(
         Number of seeded starts; the one with the lowest cost is kept.
     executor
         A ``concurrent.futures.Executor`` to run the starts on (e.g. a
-        ``ProcessPoolExecutor``, or a Dask client's ``get_executor()``); the result is
-        the same as the serial one.
+        ``ProcessPoolExecutor``), or a ``dask.distributed.Client`` (``pip install
+        "excite[dask]"``; ``Client("tcp://scheduler:8786")`` runs them on a real
+        cluster); the result is the same as the serial one, bit for bit.
     maxiter
         Iteration cap per start (default: the method's, 5000 for ``"lbfgs"``); see the
         module docstring for the convergence tests.
@@ -268,11 +269,7 @@ def optimize_excitation(
         raise OptionError(f"starts: expected an integer >= 1, got {starts!r}", argument="starts")
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise OptionError(f"seed: expected an integer >= 0, got {seed!r}", argument="seed")
-    if executor is not None and not isinstance(executor, concurrent.futures.Executor):
-        raise OptionError(
-            f"executor: expected a concurrent.futures.Executor, got {type(executor).__name__}",
-            argument="executor",
-        )
+    executor = as_executor(executor)
     if maxiter is not None and (not isinstance(maxiter, (int, np.integer)) or maxiter < 1):
         raise OptionError(
             f"maxiter: expected a positive integer or None, got {maxiter!r}", argument="maxiter"
@@ -302,6 +299,30 @@ def optimize_excitation(
                  progress=progress)  # fmt: skip
 
 
+def as_executor(executor: object) -> concurrent.futures.Executor | None:
+    """A ``concurrent.futures.Executor``: the one given, or a Dask client's
+    (``dask.distributed.Client.get_executor()``, for starts on a cluster); None stays
+    None (serial).
+
+    Raises
+    ------
+    OptionError
+        Anything else.
+    """
+    if executor is None or isinstance(executor, concurrent.futures.Executor):
+        return executor
+    get_executor = getattr(executor, "get_executor", None)
+    if callable(get_executor):
+        converted = get_executor()
+        if isinstance(converted, concurrent.futures.Executor):
+            return converted
+    raise OptionError(
+        "executor: expected a concurrent.futures.Executor or a dask.distributed.Client, got "
+        f"{type(executor).__name__}",
+        argument="executor",
+    )
+
+
 def solve(
     problem: ExcitationProblem,
     x0: Sequence[np.ndarray],
@@ -309,12 +330,13 @@ def solve(
     method: str = "lbfgs",
     seed: int = 0,
     maxiter: int | None = None,
-    executor: concurrent.futures.Executor | None = None,
+    executor: concurrent.futures.Executor | Any = None,
     progress: bool = False,
 ) -> ExcitationResult:
     """Solve a built problem from the given starting variables, one run each, and keep
     the run with the lowest cost f (the criterion optimised, penalty included): more
     starts are never worse in it. ``seed`` is only recorded."""
+    executor = as_executor(executor)
     started = time.perf_counter()
     outcomes = _run_starts(problem, list(x0), method, maxiter, executor, progress)
     seconds = time.perf_counter() - started
