@@ -29,6 +29,11 @@ tables
 base
     ``base_parameters`` on the paper robot, a UR5 and a Panda, against one SVD of the
     same Δh matrix (the linear-algebra floor of the method).
+design
+    ``exciting_trajectory`` on the paper robot (r = 30), UR5, UR10, xArm7 and Panda
+    (r = 2b), judged by what users get: time, criterion, Cond of the identification W,
+    duration, peak ratios, and the parameter error of least squares on simulated noisy
+    logs (energy and dynamic models) beside random points with the same rows.
 readme
     Every row of the README's "Measured" table (:mod:`excite._measured`), printed and
     written into README.md between its markers (in a source checkout);
@@ -40,9 +45,12 @@ from __future__ import annotations
 import argparse
 import statistics
 import sys
+import time
+import warnings
 from collections.abc import Callable
 from functools import partial
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -54,13 +62,21 @@ from ._measured import _median_seconds, _robot
 from ._moved import forward
 from ._sampling import random_states
 from .base import base_parameters, sample_rows
+from .criteria import condition_number
 from .design import exciting_trajectory
+from .errors import ConditionWarning, LimitError
 from .excitation import optimize_excitation
-from .interpolation import interpolate
+from .identification import identify
+from .interpolation import interpolate, orient_velocities
+from .limits import Limits
+from .measurements import Measurements, estimate_velocity
+from .observation import observation_matrix
 from .problem import build_problem
 from .regressor import energy_regressor, energy_regressor_jacobians
-from .robot import Robot
-from .studies import median_random_points, noise_study, table2_rows
+from .robot import Robot, load_robot
+from .simulation import simulate
+from .studies import median_random_points, noise_study, random_points, table2_rows
+from .trajectory import Trajectory
 
 __all__ = ["main"]
 
@@ -243,6 +259,111 @@ def bench_tables() -> None:
         print()
 
 
+#: Robots of the design benchmark: (name, load_robot keywords, rows or None for 2b).
+DESIGN_ROBOTS: tuple[tuple[str, dict[str, Any], int | None], ...] = (
+    ("gautier_khalil_3r", {}, 30),
+    ("ur5", {"qdd_max": 10.0}, None),
+    ("ur10", {"qdd_max": 10.0}, None),
+    ("xarm7", {"qdd_max": 10.0}, None),
+    ("panda", {"locked_joints": ["panda_finger_joint1", "panda_finger_joint2"],
+               "qdd_max": 10.0}, None),
+)  # fmt: skip
+#: Noise draws per case, log rate (Hz), torque noise (share of each joint's peak |τ|)
+#: and position noise (rad, velocities then estimated from the noisy positions).
+DESIGN_DRAWS, DESIGN_RATE, TORQUE_NOISE, POSITION_NOISE = 20, 1000.0, 0.02, 1e-4
+
+
+def _random_trajectory(robot: Robot, rows: int, limits: Limits, seed: int) -> Trajectory:
+    """Random points of section 6.1 within ``limits``, oriented and interpolated; drawn
+    again (next seed) until the trajectory stays within the robot's limits."""
+    design = robot.with_limits(
+        q_min=limits.q_min, q_max=limits.q_max, qd_max=limits.qd_max, qdd_max=limits.qdd_max
+    )
+    for attempt in range(200):
+        q, qd = random_points(design, rows, np.random.default_rng([seed, attempt]))
+        signs = orient_velocities(robot, q, qd)
+        try:
+            return interpolate(robot, q, signs[:, None] * qd)
+        except LimitError:
+            continue
+    raise LimitError(f"{robot.name}: no random trajectory within the limits in 200 draws")
+
+
+def _errors(robot: Robot, base: Any, traj: Trajectory, truth: np.ndarray) -> dict[str, float]:
+    """Median relative parameter error over the noise draws, per (noise, model)."""
+    clean = simulate(robot, traj, rate=DESIGN_RATE)
+    out: dict[str, list[float]] = {}
+    for draw in range(DESIGN_DRAWS):
+        torque = clean.with_noise(tau=TORQUE_NOISE, relative=True, seed=draw)
+        noisy = clean.with_noise(q=POSITION_NOISE, seed=draw)
+        position = Measurements(noisy.t, noisy.q, estimate_velocity(noisy.t, noisy.q), noisy.tau,
+                                True)  # fmt: skip
+        for noise, log in (("tau", torque), ("q", position)):
+            for model in ("energy", "dynamic"):
+                windows = traj if model == "energy" else None
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore")  # poorly conditioned random designs
+                    ident = identify(robot, base, log, windows, model=model)
+                error = np.linalg.norm(ident.estimate - truth) / np.linalg.norm(truth)
+                out.setdefault(f"{noise}/{model}", []).append(float(error))
+    return {key: float(np.median(values)) for key, values in out.items()}
+
+
+def bench_design() -> None:
+    """exciting_trajectory on five robots, judged by the identification it gives."""
+    print(
+        f"exciting_trajectory (seed 0, default options) against random points with the same "
+        f"rows within the same limits; median relative error of β over {DESIGN_DRAWS} "
+        f"noise draws, {TORQUE_NOISE:.0%} torque noise (tau) or {POSITION_NOISE:g} rad "
+        f"position noise with velocities estimated (q), simulated at {DESIGN_RATE:g} Hz"
+    )
+    print(
+        f"{'robot':<18} {'r':>3} {'s':>6} {'crit':>7} {'Cond':>6} {'T s':>6} "
+        f"{'q':>5} {'qd':>5} {'qdd':>5} {'tau':>5} | {'case':<12} {'excite':>8} {'random':>8} "
+        f"{'ratio':>6} {'x sqrt(T) excite/random':>24}"
+    )
+    for name, keywords, rows in DESIGN_ROBOTS:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            robot = load_robot(name, **keywords)
+        base = base_parameters(robot)
+        r = rows if rows is not None else 2 * base.count
+        started = time.perf_counter()
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ConditionWarning)
+            traj = exciting_trajectory(robot, r, base=base, seed=0)
+        seconds = time.perf_counter() - started
+        record = traj.excitation
+        assert record is not None and traj.design_limits is not None
+        random = _random_trajectory(robot, r, traj.design_limits, seed=0)
+        check = traj.check_limits()
+        torque = traj.peak_torques(robot).ratio.max()
+        truth = base.values(robot)
+        ours, theirs = _errors(robot, base, traj, truth), _errors(robot, base, random, truth)
+        head = (
+            f"{robot.name:<18} {r:>3} {seconds:>6.1f} {min(record.start_costs):>7.3g} "
+            f"{record.cond:>6.2f} {traj.duration:>6.1f} {check.q.max():>5.2f} "
+            f"{check.qd.max():>5.2f} {check.qdd.max():>5.2f} {torque:>5.2f}"
+        )
+        for i, case in enumerate(ours):
+            ratio = ours[case] / theirs[case]
+            root = ""
+            if case.endswith("dynamic"):
+                a = ours[case] * np.sqrt(traj.duration)
+                b = theirs[case] * np.sqrt(random.duration)
+                root = f"{a:.3g} / {b:.3g} = {a / b:.2f}"
+            prefix = head if i == 0 else " " * len(head)
+            print(
+                f"{prefix} | {case:<12} {ours[case]:>8.3g} {theirs[case]:>8.3g} {ratio:>6.2f} "
+                f"{root:>24}"
+            )
+        print(f"{'':<18} random: Cond {_cond(robot, base, random):.3g}, T {random.duration:.1f} s")
+
+
+def _cond(robot: Robot, base: Any, traj: Trajectory) -> float:
+    return condition_number(observation_matrix(robot, base, traj.q, traj.qd))
+
+
 BENCHMARKS: dict[str, Callable[[], None]] = {
     "tables": bench_tables,
     "interpolation": bench_interpolation,
@@ -251,6 +372,7 @@ BENCHMARKS: dict[str, Callable[[], None]] = {
     "base": bench_base,
     "excitation": bench_excitation,
     "readme": bench_readme,
+    "design": bench_design,
 }
 
 
