@@ -167,22 +167,29 @@ def test_process_pool_gives_the_serial_result(paper_robot, paper_base):
     assert parallel.start_conds == pytest.approx(serial.start_conds, rel=1e-9)
 
 
-def test_a_dask_cluster_gives_the_serial_result_bit_for_bit(paper_robot, paper_base):
-    """A dask.distributed.Client is taken as the executor (its get_executor())."""
+def test_a_dask_cluster_gives_the_serial_result_bit_for_bit(paper_robot, paper_base, ur5):
+    """A dask.distributed.Client is taken as the executor (its get_executor()); a UR5
+    too, whose meshes (177 MB pickled) stay behind."""
     distributed = pytest.importorskip("dask.distributed")
-    serial = optimize_excitation(paper_robot, 20, base=paper_base, seed=5, starts=2, maxiter=80)
+    cases = [(paper_robot, paper_base, 20, 80), (ur5, excite.base_parameters(ur5), 40, 3)]
+    serial = [
+        optimize_excitation(robot, rows, base=base, seed=5, starts=2, maxiter=maxiter)
+        for robot, base, rows, maxiter in cases
+    ]
     with (
         distributed.LocalCluster(
             n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
         ) as cluster,
         distributed.Client(cluster) as client,
     ):
-        parallel = optimize_excitation(
-            paper_robot, 20, base=paper_base, seed=5, starts=2, maxiter=80, executor=client
-        )
-    np.testing.assert_array_equal(parallel.q, serial.q)
-    np.testing.assert_array_equal(parallel.qd, serial.qd)
-    assert parallel.start_costs == serial.start_costs
+        parallel = []
+        for robot, base, rows, maxiter in cases:
+            parallel.append(optimize_excitation(robot, rows, base=base, seed=5, starts=2,
+                                                maxiter=maxiter, executor=client))  # fmt: skip
+    for a, b in zip(serial, parallel, strict=True):
+        np.testing.assert_array_equal(b.q, a.q)
+        np.testing.assert_array_equal(b.qd, a.qd)
+        assert b.start_costs == a.start_costs
 
 
 @pytest.mark.parametrize(
@@ -262,3 +269,38 @@ def test_initial_points_start_the_first_start(paper_robot, paper_base):
     assert again.history[0, 1] == pytest.approx(first.history[-1, 1], rel=1e-9)
     with pytest.raises(excite.OptionError, match=r"initial: expected \(q, qd\) of shape \(21, 3\)"):
         optimize_excitation(paper_robot, 20, base=paper_base, initial=(first.q[:5], first.qd))
+
+
+def test_workers_get_the_problem_without_meshes(paper_robot, paper_base):
+    seen = []
+
+    class Recording(concurrent.futures.ThreadPoolExecutor):
+        def submit(self, fn, /, *args, **kwargs):
+            seen.append(args[0])
+            return super().submit(fn, *args, **kwargs)
+
+    assert paper_robot.visual_model is not None
+    with Recording(max_workers=1) as pool:
+        optimize_excitation(paper_robot, 15, base=paper_base, maxiter=2, executor=pool)
+    assert seen and all(problem.robot.visual_model is None for problem in seen)
+    assert seen[0].robot.model is paper_robot.model
+
+
+def test_solve_checks_its_starts_and_method(paper_robot, paper_base):
+    from excite.excitation import solve
+
+    problem = build_problem(paper_robot, 15, base=paper_base)
+    with pytest.raises(excite.OptionError, match="x0: expected one or more starts of 80"):
+        solve(problem, [])
+    with pytest.raises(excite.OptionError, match="x0: expected one or more starts"):
+        solve(problem, [np.zeros(3)])
+    with pytest.raises(excite.OptionError, match="method: unknown 'bogus'"):
+        solve(problem, [problem.initial(np.random.default_rng(0))], method="bogus")
+    result = solve(problem, [problem.initial(np.random.default_rng(0))], maxiter=3)
+    assert result.starts == 1 and result.problem is problem
+
+
+def test_rest_points_outside_the_limits_are_refused_before_any_work(paper_robot, paper_base):
+    with pytest.raises(excite.LimitError, match="the end rest point, joint 'joint3'") as error:
+        excite.exciting_trajectory(paper_robot, 15, base=paper_base, end=[0, 0, 50.0])
+    assert (error.value.joint, error.value.value) == ("joint3", 50.0)

@@ -216,6 +216,10 @@ def weak_parameters(w: ArrayLike, names: Sequence[str], count: int = 3) -> tuple
     """The parameters that the right singular vector of W's smallest singular value
     loads most, largest |component| first: the direction the data determine worst."""
     a = _matrix(w)
+    if len(names) != a.shape[1]:
+        raise OptionError(
+            f"names: {len(names)} names for the {a.shape[1]} columns of W", argument="names"
+        )
     _, _, vt = scipy.linalg.svd(a, full_matrices=False, check_finite=False)
     weakest = np.abs(vt[-1])
     order = np.argsort(-weakest, kind="stable")[:count]

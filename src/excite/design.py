@@ -23,7 +23,6 @@ from .interpolation import (
     make_trajectory,
     orient_velocities,
     overshoot,
-    rest_points,
     segments,
     with_rest_points,
 )
@@ -79,7 +78,10 @@ def exciting_trajectory(
     against 6.28 in 1.7 s, UR5 4.00 in 23.1 s against 6.37 in 13.5 s, Panda 7.94 in
     75.5 s (the penalty rounds failed, then the retry) against 4.18 in 24.3 s. Each
     penalised evaluation solves the time-optimal durations again (~8 ms for 32
-    segments), which dominates.
+    segments), which dominates; and at an optimum many point velocities sit at q̇_M,
+    where ∂u_f/∂q̇ grows like 1/sqrt(q̇_M - |q̇|) (the duration has a cusp there in the
+    variable x of q̇ = q̇_M sin x), so the penalised landscape is badly scaled. In this
+    mode the record's criterion (``start_costs``) includes μ P.
 
     Raises
     ------
@@ -90,25 +92,27 @@ def exciting_trajectory(
         raise OptionError(
             f"shrink: expected a number in (0, 1) or None, got {shrink!r}", argument="shrink"
         )
-    if feasibility not in FEASIBILITY:
+    if not isinstance(feasibility, str) or feasibility not in FEASIBILITY:
         raise OptionError(
             f"feasibility: unknown {feasibility!r}; accepted: {FEASIBILITY}",
             argument="feasibility",
         )
     if isinstance(retries, bool) or not isinstance(retries, int) or retries < 0:
         raise OptionError(f"retries: expected an integer >= 0, got {retries!r}", argument="retries")
-    if "initial" in optimize_options or "rest" in optimize_options:
-        raise OptionError(
-            "initial, rest: not accepted here (the first attempt starts from the seeded "
-            "starts, a retry from the previous optimum; start= and end= set the rest points)",
-            argument="initial",
-        )
+    for keyword in ("initial", "rest"):
+        if keyword in optimize_options:
+            raise OptionError(
+                "initial, rest: not accepted here (every attempt starts from the seeded "
+                "starts; start= and end= set the rest points)",
+                argument=keyword,
+            )
     limits = robot.limits
     middle = limits.middle
     position_factor = np.ones(robot.n)
     velocity_factor = np.ones(robot.n)
     design = robot
-    rest = rest_points(robot, start, end)
+    empty = np.empty((0, robot.n))
+    rest = with_rest_points(robot, empty, empty, start, end)[0]  # checked before any work
     seconds = 0.0
     attempts = 0
     for _ in range(retries + 1):
@@ -196,7 +200,7 @@ def _penalised(
     signs = orient_velocities(robot, result.q, result.qd, start=start, end=end)
     penalised = dataclasses.replace(
         problem,
-        overshoot_weight=weight * float(min(result.start_costs)),
+        overshoot_weight=weight * problem.cost_of_matrix(result.W),  # relative to f alone
         signs=signs,
         overshoot_limits=robot.limits,
         overshoot_band=PENALTY_BAND,

@@ -240,7 +240,8 @@ def optimize_excitation(
         A ``concurrent.futures.Executor`` to run the starts on (e.g. a
         ``ProcessPoolExecutor``), or a ``dask.distributed.Client`` (``pip install
         "excite[dask]"``; ``Client("tcp://scheduler:8786")`` runs them on a real
-        cluster); the result is the same as the serial one, bit for bit.
+        cluster). The workers get the problem without the robot's meshes. The result is
+        the serial one, bit for bit, where the workers run the same numpy and BLAS.
     maxiter
         Iteration cap per start (default: the method's, 5000 for ``"lbfgs"``); see the
         module docstring for the convergence tests.
@@ -337,8 +338,17 @@ def solve(
     the run with the lowest cost f (the criterion optimised, penalty included): more
     starts are never worse in it. ``seed`` is only recorded."""
     executor = as_executor(executor)
+    if method not in METHODS:
+        raise OptionError(f"method: unknown {method!r}; accepted: {METHODS}", argument="method")
+    starts = [np.asarray(x, dtype=float) for x in x0]
+    if not starts or any(x.shape != (problem.n_d,) for x in starts):
+        raise OptionError(
+            f"x0: expected one or more starts of {problem.n_d} variables each, got "
+            f"{[x.shape for x in starts]}",
+            argument="x0",
+        )
     started = time.perf_counter()
-    outcomes = _run_starts(problem, list(x0), method, maxiter, executor, progress)
+    outcomes = _run_starts(problem, starts, method, maxiter, executor, progress)
     seconds = time.perf_counter() - started
 
     costs = [problem.cost(x) for x, _ in outcomes]
@@ -396,7 +406,11 @@ def _run_starts(
             outcomes.append(_solve_start(problem, x0, method, maxiter))
             done(outcomes[-1])
     else:
-        futures = [executor.submit(_solve_start, problem, x0, method, maxiter) for x0 in initial]
+        # the workers need the model, not the meshes (a UR5's visual model pickles to 177 MB)
+        light = dataclasses.replace(
+            problem, robot=dataclasses.replace(problem.robot, visual_model=None)
+        )
+        futures = [executor.submit(_solve_start, light, x0, method, maxiter) for x0 in initial]
         for future in concurrent.futures.as_completed(futures):
             done(future.result())
         outcomes = [future.result() for future in futures]

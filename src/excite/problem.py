@@ -116,7 +116,9 @@ class ExcitationProblem:
         positions of the rest points a trajectory starts and ends at (section 6.2),
         at zero velocity: W then also has the rows from the first rest point to point
         0 and from point r to the last rest point, (r+2, b), the matrix an
-        identification from the whole trajectory gets.
+        identification from the whole trajectory gets. They may lie outside this
+        problem's limits (a retry optimises within shrunk ones); interpolation checks
+        them against the robot's.
     """
 
     robot: Robot
