@@ -164,3 +164,29 @@ def test_a_poorly_conditioned_design_says_which_parameters_it_misses(paper_robot
     _, _, vt = np.linalg.svd(w)
     assert weak[0] == paper_base.names[int(np.argmax(np.abs(vt[-1])))]
     assert traj.excitation.cond == pytest.approx(excite.condition_number(w), rel=1e-9)
+
+
+def test_the_best_start_within_the_limits_is_kept(paper_robot, paper_base):
+    """Within 70 % ranges, seed 3: the lowest-criterion start overshoots the robot's
+    limits, start 0 does not; the design keeps start 0 (more starts are never worse
+    among feasible designs)."""
+    from excite import design
+    from excite.interpolation import rest_points
+
+    limits = paper_robot.limits
+    shrunk = paper_robot.with_limits(q_min=limits.middle - 0.35 * limits.q_range,
+                                     q_max=limits.middle + 0.35 * limits.q_range)  # fmt: skip
+    result = excite.optimize_excitation(shrunk, 15, base=paper_base, seed=3, starts=3,
+                                        maxiter=100, rest=rest_points(paper_robot))  # fmt: skip
+    best = int(np.argmin(result.start_costs))
+    feasible = [design._within(paper_robot, result.start(i), None, None) is not None
+                for i in range(3)]  # fmt: skip
+    assert not feasible[best] and feasible[0]
+    chosen, trajectory = design._best_within(paper_robot, result, None, None)
+    assert trajectory is not None
+    np.testing.assert_array_equal(chosen.q, result.start(0).q)
+    assert chosen.cond == pytest.approx(excite.condition_number(chosen.W), rel=1e-12)
+    assert chosen.start(best).start_costs == result.start_costs
+    np.testing.assert_array_equal(result.start(best).q, result.q)
+    with pytest.raises(excite.OptionError, match=r"index: expected a start in \[0, 3\)"):
+        result.start(3)

@@ -46,7 +46,9 @@ def exciting_trajectory(
     """Sections 4 and 5 together, with the retry loop of section 5.2.
 
     The points are optimised (:func:`~excite.excitation.optimize_excitation`, with
-    ``optimize_options``) within the robot's limits, for the W that an identification
+    ``optimize_options``; with several ``starts``, the start of lowest criterion whose
+    trajectory stays within the limits is kept, so more starts are never worse in the
+    criterion among feasible designs) within the robot's limits, for the W that an identification
     from the whole trajectory gets: the rows to and from the rest points at both ends
     (``start``, ``end``, default :func:`~excite.limits.rest_position`) are part of it,
     so the record's Cond is that W's (r + 2 rows). Their velocities are oriented
@@ -119,7 +121,7 @@ def exciting_trajectory(
         result = optimize_excitation(design, rows, rest=rest, **optimize_options)
         seconds += result.seconds
         attempts += 1
-        trajectory = _within(robot, result, start, end)
+        result, trajectory = _best_within(robot, result, start, end)
         if trajectory is None and feasibility == "penalty":  # warm-started rounds
             for weight in PENALTY_WEIGHTS:
                 result = _penalised(robot, result, start, end, weight)
@@ -185,6 +187,19 @@ def _within(
     if np.any(overshoot(limits, q_lo, q_hi) > LIMIT_RTOL * limits.q_range):
         return None
     return p, v, durations, coefficients
+
+
+def _best_within(
+    robot: Robot, result: ExcitationResult, start: ArrayLike | None, end: ArrayLike | None
+) -> tuple[ExcitationResult, tuple[np.ndarray, ...] | None]:
+    """The start of lowest criterion whose trajectory stays within the robot's limits,
+    with that trajectory; else the best start and None."""
+    for index in np.argsort(result.start_costs, kind="stable"):
+        candidate = result.start(int(index))
+        trajectory = _within(robot, candidate, start, end)
+        if trajectory is not None:
+            return candidate, trajectory
+    return result, None
 
 
 def _penalised(

@@ -116,6 +116,24 @@ class ExcitationResult:
     problem: ExcitationProblem = field(repr=False)
     seed: int = 0
     starts: int = 1
+    outcomes: tuple[tuple[np.ndarray, np.ndarray], ...] = field(default=(), repr=False)
+
+    def start(self, index: int) -> ExcitationResult:
+        """The result as if start ``index`` (seed order) had been the best: its points,
+        W, figures and history; the per-start figures stay those of all starts."""
+        if not 0 <= index < len(self.outcomes):
+            raise OptionError(
+                f"index: expected a start in [0, {len(self.outcomes)}), got {index!r}",
+                argument="index",
+            )
+        x, history = self.outcomes[index]
+        q, qd = self.problem.points(x)
+        w = self.problem.matrix(x)
+        for array in (q, qd, w):
+            array.setflags(write=False)
+        return dataclasses.replace(
+            self, q=q, qd=qd, W=w, cond=condition_number(w), scaling=scaling(w), history=history
+        )
 
     @property
     def rows(self) -> int:
@@ -378,6 +396,7 @@ def solve(
         problem=problem,
         seed=int(seed),
         starts=len(outcomes),
+        outcomes=tuple(outcomes),
     )
 
 
