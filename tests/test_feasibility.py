@@ -123,6 +123,33 @@ def test_penalty_feasibility_brings_an_optimum_within_limits(paper_robot, paper_
 
 @pytest.mark.filterwarnings("ignore::excite.ConditionWarning")  # limits are checked here
 @settings(
+    max_examples=3,
+    deadline=None,
+    derandomize=True,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],
+)
+@given(seed=st.integers(0, 2**16), share=st.floats(0.3, 1.0), speed=st.floats(0.3, 1.0))
+def test_ur5_designs_stay_within_random_limits(ur5, seed, share, speed):
+    """The same on a 6-DOF arm: random shares of its ranges and speeds."""
+    rng = np.random.default_rng(seed)
+    limits = ur5.limits
+    half = 0.5 * limits.q_range * share * rng.uniform(0.5, 1.0, 6)
+    robot = ur5.with_limits(q_min=limits.middle - half, q_max=limits.middle + half,
+                            qd_max=limits.qd_max * speed)  # fmt: skip
+    base = excite.base_parameters(robot)
+    traj = exciting_trajectory(robot, base.count, base=base, seed=seed, maxiter=30)
+    assert traj.check_limits(robot.limits).ok
+    dense = np.concatenate([np.linspace(a, b, 200) for a, b in zip(traj.times[:-1], traj.times[1:],
+                                                                    strict=True)])  # fmt: skip
+    q, qd, qdd = traj.sample(dense)
+    slack = 1e-9 * robot.limits.q_range
+    assert np.all(q >= robot.limits.q_min - slack) and np.all(q <= robot.limits.q_max + slack)
+    assert np.all(np.abs(qd) <= robot.limits.qd_max * (1 + 1e-9))
+    assert np.all(np.abs(qdd) <= robot.limits.qdd_max * (1 + 1e-9))
+
+
+@pytest.mark.filterwarnings("ignore::excite.ConditionWarning")  # limits are checked here
+@settings(
     max_examples=6,
     deadline=None,
     derandomize=True,
