@@ -9,6 +9,7 @@ points, it optimises again within shrunk limits.
 from __future__ import annotations
 
 import dataclasses
+import time
 from typing import Any
 
 import numpy as np
@@ -66,8 +67,9 @@ def exciting_trajectory(
     f is ``shrink`` when given, else h / (h + overshoot) with h half the joint's range,
     clipped to [0.5, 0.9]: one retry usually suffices. The
     trajectory is always checked against the robot's own limits; the limits the points
-    were optimised within are recorded as ``design_limits``, and the record's ``seconds``
-    and ``attempts`` cover every optimisation run.
+    were optimised within are recorded as ``design_limits``; the record's ``attempts``
+    counts every optimisation run and its ``seconds`` is the wall time of all the work
+    (problems built, runs, orientation and checks).
 
     ``feasibility="penalty"`` first tries to bring an overshooting optimum inside the
     limits without shrinking them: warm-started from it, L-BFGS minimises f + μ P
@@ -115,23 +117,22 @@ def exciting_trajectory(
     design = robot
     empty = np.empty((0, robot.n))
     rest = with_rest_points(robot, empty, empty, start, end)[0]  # checked before any work
-    seconds = 0.0
+    started = time.perf_counter()
     attempts = 0
     for _ in range(retries + 1):
         result = optimize_excitation(design, rows, rest=rest, **optimize_options)
-        seconds += result.seconds
         attempts += 1
         result, trajectory = _best_within(robot, result, start, end)
         if trajectory is None and feasibility == "penalty":  # warm-started rounds
             for weight in PENALTY_WEIGHTS:
                 result = _penalised(robot, result, start, end, weight)
-                seconds += result.seconds
                 attempts += 1
                 trajectory = _within(robot, result, start, end)
                 if trajectory is not None:
                     break
         if trajectory is not None:
             p, v, durations, coefficients = trajectory
+            seconds = time.perf_counter() - started  # all work: problems, runs, checks
             record = dataclasses.replace(result.record, seconds=seconds, attempts=attempts)
             poorly_conditioned(result.W, result.problem.base.names,
                                f"{robot.name}: the exciting trajectory", stacklevel=3)  # fmt: skip

@@ -19,7 +19,10 @@ and returns its exact gradient with respect to the points and their velocities:
 P is zero exactly when every segment stays within the limits, so an optimisation that
 drives it to zero yields a trajectory within the limits by construction. Its gradient
 is that of one smooth piece and jumps where the extremum, or the limit that sets the
-duration, switches joint or kind.
+duration, switches joint or kind; P itself jumps where the shortest feasible duration
+lies on a small feasible interval that vanishes (the feasible set of durations is a
+union of intervals, see :mod:`excite.quintic`), and the durations have a cusp where a
+point's velocity reaches q̇_M.
 """
 
 from __future__ import annotations
