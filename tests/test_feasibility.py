@@ -217,3 +217,28 @@ def test_the_best_start_within_the_limits_is_kept(paper_robot, paper_base):
     np.testing.assert_array_equal(result.start(best).q, result.q)
     with pytest.raises(excite.OptionError, match=r"index: expected a start in \[0, 3\)"):
         result.start(3)
+
+
+@pytest.mark.filterwarnings("ignore::excite.ConditionWarning")  # slower points excite less
+def test_finite_torque_limits_are_enforced_along_the_path(paper_robot, paper_base):
+    """Torque limits below the design's peaks: the same path, run slower, stays within
+    them at every sample (1 kHz) and point; positions and points are unchanged."""
+    from excite.design import TORQUE_RATE
+
+    free = exciting_trajectory(paper_robot, 20, base=paper_base, seed=1)
+    peaks = free.peak_torques(paper_robot).peak
+    tight = paper_robot.with_limits(tau_max=0.8 * peaks)
+    slow = exciting_trajectory(tight, 20, base=paper_base, seed=1)
+    ratio = slow.peak_torques(tight, rate=TORQUE_RATE).ratio
+    assert ratio.max() <= 1 + 1e-9 and ratio.max() > 0.99  # as fast as the limits allow
+    np.testing.assert_array_equal(slow.q, free.q)
+    k = slow.duration / free.duration
+    assert k > 1
+    np.testing.assert_allclose(slow.qd, free.qd / k, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(slow.times, free.times * k, rtol=1e-9)
+    w = excite.observation_matrix(tight, paper_base, slow.q, slow.qd)
+    assert slow.excitation.cond == pytest.approx(excite.condition_number(w), rel=1e-9)
+    with pytest.raises(excite.LimitError, match="joint 'joint2': gravity alone needs") as error:
+        exciting_trajectory(paper_robot.with_limits(tau_max={"joint2": 1.0}), 20,
+                            base=paper_base, seed=1)  # fmt: skip
+    assert error.value.joint == "joint2" and error.value.bound == 1.0

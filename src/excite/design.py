@@ -16,8 +16,8 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ._tolerances import LIMIT_RTOL
-from .criteria import poorly_conditioned
-from .errors import OptionError
+from .criteria import condition_number, poorly_conditioned, scaling
+from .errors import LimitError, OptionError
 from .excitation import ExcitationResult, optimize_excitation, solve
 from .interpolation import (
     check_positions,
@@ -27,6 +27,8 @@ from .interpolation import (
     segments,
     with_rest_points,
 )
+from .observation import observation_matrix
+from .quintic import coefficients as quintic_coefficients
 from .robot import Robot
 from .trajectory import Trajectory
 
@@ -87,10 +89,16 @@ def exciting_trajectory(
     variable x of q̇ = q̇_M sin x), so the penalised landscape is badly scaled. In this
     mode the record's criterion (``start_costs``) includes μ P.
 
+    Finite torque limits are enforced along the path (sampled at ``TORQUE_RATE`` Hz
+    and at every point): when a peak exceeds ``tau_max``, the same path is run slower by
+    the smallest factor k that brings every sample within (velocities / k, durations
+    × k; the record's q̇, Cond and S are then those of the slower points).
+
     Raises
     ------
     LimitError
-        Still overshooting after ``retries`` retries (the overshoot is named).
+        Still overshooting after ``retries`` retries (the overshoot is named), or
+        gravity alone exceeding a torque limit on the path.
     """
     if shrink is not None and not (isinstance(shrink, (int, float)) and 0 < shrink < 1):
         raise OptionError(
@@ -132,9 +140,26 @@ def exciting_trajectory(
                     break
         if trajectory is not None:
             p, v, durations, coefficients = trajectory
+            record = result.record
+            factor = 1.0
+            for _ in range(TORQUE_ROUNDS):  # the peak may lie between the samples: check again
+                k = _torque_factor(robot, make_trajectory(robot, p, v, durations, coefficients,
+                                                          None, None))  # fmt: skip
+                if k == 1.0:
+                    break
+                # the same path, slower: inertial torques fall as 1/k²
+                v, durations, factor = v / k, durations * k, factor * k
+                coefficients = quintic_coefficients(p[:-1], p[1:], v[:-1], v[1:], durations)
+            if factor > 1:
+                w = observation_matrix(robot, result.problem.base, p, v)
+                record = dataclasses.replace(
+                    record, qd=record.qd / factor, cond=condition_number(w), scaling=scaling(w)
+                )
+            else:
+                w = result.W
             seconds = time.perf_counter() - started  # all work: problems, runs, checks
-            record = dataclasses.replace(result.record, seconds=seconds, attempts=attempts)
-            poorly_conditioned(result.W, result.problem.base.names,
+            record = dataclasses.replace(record, seconds=seconds, attempts=attempts)
+            poorly_conditioned(w, result.problem.base.names,
                                f"{robot.name}: the exciting trajectory", stacklevel=3)  # fmt: skip
             return make_trajectory(robot, p, v, durations, coefficients, design.limits, record)
         p, v, durations, coefficients, q_lo, q_hi = _segments(robot, result, start, end)
@@ -188,6 +213,53 @@ def _within(
     if np.any(overshoot(limits, q_lo, q_hi) > LIMIT_RTOL * limits.q_range):
         return None
     return p, v, durations, coefficients
+
+
+#: Torques are checked along the path at this rate (Hz) and at every point, and the
+#: path slowed again at most this many times (a peak may fall between the samples).
+TORQUE_RATE = 1000.0
+TORQUE_ROUNDS = 5
+
+
+def _torque_factor(robot: Robot, traj: Trajectory) -> float:
+    """The time-scaling factor k >= 1 that brings the peak torques within the finite
+    ``tau_max`` (sampled at ``TORQUE_RATE`` and at the points): along the same path run
+    k times slower, τ = g + (τ₁ - g) / k², g the gravity torques (velocities scale as
+    1/k, accelerations as 1/k², the path and its position extrema do not change).
+
+    Raises
+    ------
+    LimitError
+        Gravity alone exceeds a torque limit somewhere on the path (joint named).
+    """
+    tau_max = robot.limits.tau_max
+    finite = np.isfinite(tau_max)
+    if not finite.any():
+        return 1.0
+    peaks = traj.peak_torques(robot, rate=TORQUE_RATE)
+    if np.all(peaks.ratio <= 1 + LIMIT_RTOL):
+        return 1.0
+    q, qd, qdd = traj.sample(peaks.times)
+    tau = robot.inverse_dynamics(q, qd, qdd)[:, finite]
+    gravity = robot.inverse_dynamics(q, np.zeros_like(qd), np.zeros_like(qdd))[:, finite]
+    bound = tau_max[finite]
+    if np.any(np.abs(gravity) > bound):
+        sample, joint = (int(i) for i in np.argwhere(np.abs(gravity) > bound)[0])
+        name = [n for n, f in zip(robot.joint_names, finite, strict=True) if f][joint]
+        raise LimitError(
+            f"joint {name!r}: gravity alone needs {abs(gravity[sample, joint]):.4g} N m "
+            f"(or N) at t = {peaks.times[sample]:.3f} s, beyond tau_max = {bound[joint]:g}; "
+            "no slower run of this path is within the torque limits",
+            joint=name,
+            value=float(abs(gravity[sample, joint])),
+            bound=float(bound[joint]),
+        )
+    excess = tau - gravity
+    with np.errstate(divide="ignore", invalid="ignore"):
+        share = np.where(excess > 0, (bound - gravity) / excess, (bound + gravity) / -excess)
+    share = np.where(excess == 0, np.inf, share)  # x = 1/k² that keeps each sample within
+    x = float(np.min(share))
+    return 1.0 if x >= 1 else 1.0 / np.sqrt(x) * (1 + LIMIT_RTOL)
 
 
 def _best_within(
