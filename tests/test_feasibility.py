@@ -17,6 +17,18 @@ from excite.problem import build_problem
 from excite.quintic import duration_gradient, segment_durations
 
 
+def assert_within(traj, limits, per_segment):
+    """The exact check, and dense sampling (an independent check) of q, q̇, q̈."""
+    assert traj.check_limits(limits).ok
+    dense = np.concatenate([np.linspace(a, b, per_segment)
+                            for a, b in zip(traj.times[:-1], traj.times[1:], strict=True)])  # fmt: skip
+    q, qd, qdd = traj.sample(dense)
+    slack = 1e-9 * limits.q_range
+    assert np.all(q >= limits.q_min - slack) and np.all(q <= limits.q_max + slack)
+    assert np.all(np.abs(qd) <= limits.qd_max * (1 + 1e-9))
+    assert np.all(np.abs(qdd) <= limits.qdd_max * (1 + 1e-9))
+
+
 def central(function, x, step):
     """Central differences of a scalar function, one coordinate at a time."""
     x = np.asarray(x, dtype=float)
@@ -138,14 +150,7 @@ def test_ur5_designs_stay_within_random_limits(ur5, seed, share, speed):
                             qd_max=limits.qd_max * speed)  # fmt: skip
     base = excite.base_parameters(robot)
     traj = exciting_trajectory(robot, base.count, base=base, seed=seed, maxiter=30)
-    assert traj.check_limits(robot.limits).ok
-    dense = np.concatenate([np.linspace(a, b, 200) for a, b in zip(traj.times[:-1], traj.times[1:],
-                                                                    strict=True)])  # fmt: skip
-    q, qd, qdd = traj.sample(dense)
-    slack = 1e-9 * robot.limits.q_range
-    assert np.all(q >= robot.limits.q_min - slack) and np.all(q <= robot.limits.q_max + slack)
-    assert np.all(np.abs(qd) <= robot.limits.qd_max * (1 + 1e-9))
-    assert np.all(np.abs(qdd) <= robot.limits.qdd_max * (1 + 1e-9))
+    assert_within(traj, robot.limits, 200)
 
 
 @pytest.mark.filterwarnings("ignore::excite.ConditionWarning")  # limits are checked here
@@ -170,14 +175,7 @@ def test_designs_stay_within_random_limits(paper_robot, paper_base, seed, span, 
         qdd_max=accel * rng.uniform(0.5, 1.5, 3),
     )  # fmt: skip
     traj = exciting_trajectory(robot, 15, base=paper_base, seed=seed, maxiter=60)
-    assert traj.check_limits(robot.limits).ok
-    dense = np.concatenate([np.linspace(a, b, 400) for a, b in zip(traj.times[:-1], traj.times[1:],
-                                                                    strict=True)])  # fmt: skip
-    q, qd, qdd = traj.sample(dense)
-    slack = 1e-9 * robot.limits.q_range
-    assert np.all(q >= robot.limits.q_min - slack) and np.all(q <= robot.limits.q_max + slack)
-    assert np.all(np.abs(qd) <= robot.limits.qd_max * (1 + 1e-9))
-    assert np.all(np.abs(qdd) <= robot.limits.qdd_max * (1 + 1e-9))
+    assert_within(traj, robot.limits, 400)
 
 
 def test_a_poorly_conditioned_design_says_which_parameters_it_misses(paper_robot, paper_base):
