@@ -20,8 +20,8 @@ from excite.quintic import duration_gradient, segment_durations
 def assert_within(traj, limits, per_segment):
     """The exact check, and dense sampling (an independent check) of q, q̇, q̈."""
     assert traj.check_limits(limits).ok
-    dense = np.concatenate([np.linspace(a, b, per_segment)
-                            for a, b in zip(traj.times[:-1], traj.times[1:], strict=True)])  # fmt: skip
+    bounds = zip(traj.times[:-1], traj.times[1:], strict=True)
+    dense = np.concatenate([np.linspace(a, b, per_segment) for a, b in bounds])
     q, qd, qdd = traj.sample(dense)
     slack = 1e-9 * limits.q_range
     assert np.all(q >= limits.q_min - slack) and np.all(q <= limits.q_max + slack)
