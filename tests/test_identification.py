@@ -224,3 +224,20 @@ def test_noise_study_on_a_robot_without_reference_values(ur5, ur5_trajectory):
     assert np.isfinite(table[:, [0, 1, 2, 4]]).all()
     text = study.format()
     assert "n/a: 19 of 36 parameters have |X| below 1e-09 max|X|" in text
+
+
+def test_noise_study_on_an_executor_is_the_serial_one(paper_robot, paper_base, paper_trajectory):
+    import concurrent.futures
+
+    randoms = [random_points(paper_robot, 30, np.random.default_rng(s)) for s in range(2)]
+    items = [paper_trajectory, *randoms]
+    serial = excite.noise_study(paper_robot, paper_base, items, k=(0.01, 0.1), seed=3)
+    with concurrent.futures.ProcessPoolExecutor(max_workers=2) as pool:
+        parallel = excite.noise_study(paper_robot, paper_base, items, k=(0.01, 0.1), seed=3,
+                                      executor=pool)  # fmt: skip
+    for a, b in zip(serial.cases, parallel.cases, strict=True):
+        assert a.label == b.label
+        for name in ("on_y", "on_w", "on_both", "parameters"):
+            np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+    with pytest.raises(excite.OptionError, match="executor: expected"):
+        excite.noise_study(paper_robot, paper_base, items, executor="pool")

@@ -8,8 +8,10 @@ optimum against r); :func:`noise_study` perturbs Y = W X, W or both and solves b
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -20,7 +22,7 @@ from ._tolerances import NEGLIGIBLE_RTOL
 from .base import BaseParameters, base_parameters
 from .criteria import condition_number, scaling
 from .errors import OptionError
-from .excitation import ExcitationResult, optimize_excitation
+from .excitation import ExcitationResult, as_executor, optimize_excitation
 from .observation import observation_matrix
 from .record import ExcitationRecord
 from .robot import Robot
@@ -185,6 +187,7 @@ def noise_study(
     seed: int = 0,
     parameter_k: float = 0.01,
     labels: Sequence[str] | None = None,
+    executor: Any = None,
 ) -> NoiseStudy:
     """The experiments of section 6.3 (Tables 3-12) on Y = W X.
 
@@ -211,6 +214,9 @@ def noise_study(
         0.001 at r = 15, Tables 11-12).
     labels
         Names of the trajectories in the tables.
+    executor
+        A ``concurrent.futures.Executor`` or a ``dask.distributed.Client``: each
+        observation matrix's draws run there (the result is the serial one).
     """
     if robot.reference_values:
         missing = [name for name in base.names if name not in robot.reference_values]
@@ -231,54 +237,69 @@ def noise_study(
         raise OptionError(
             f"labels: {len(labels)} labels for {len(trajectories)} trajectories", argument="labels"
         )
-    limits = robot.limits
-    limits.require_finite("qd_max")  # the noise on q̇ is k/4 q̇_M
-    cases = []
-    for index, (item, label) in enumerate(zip(trajectories, labels, strict=True)):
-        q, qd = _points(item)
-        w = observation_matrix(robot, base, q, qd)
-        y = w @ x
-        norm_x, norm_y, norm_w = np.linalg.norm(x), np.linalg.norm(y), np.linalg.norm(w, 2)
-        kappa = condition_number(w)
-        on_y, on_w, on_both = [], [], []
-        for level_index, level in enumerate(levels):
-            rng = np.random.default_rng([seed, index, level_index])
-            dy = rng.normal(size=y.shape) * level / 4 * np.abs(y).max()
-            dq = rng.normal(size=q.shape) * level / 4 * limits.q_range
-            dqd = rng.normal(size=qd.shape) * level / 4 * limits.qd_max
-            dw = observation_matrix(robot, base, q + dq, qd + dqd) - w
-            # δW = 0
-            dx = solve(w, y + dy).x - x
-            ratio = np.linalg.norm(dx) / norm_x
-            rel_y = np.linalg.norm(dy) / norm_y
-            on_y.append((level, rel_y, ratio, kappa * rel_y / ratio if ratio > 0 else np.inf))
-            # δY = 0
-            dx = solve(w + dw, y).x - x
-            on_w.append((level, np.linalg.norm(dw, 2) / norm_w, np.linalg.norm(dx) / norm_x,
-                         condition_number(w + dw)))  # fmt: skip
-            # both
-            dx = solve(w + dw, y + dy).x - x
-            on_both.append((level, rel_y, np.linalg.norm(dw, 2) / norm_w,
-                            np.linalg.norm(dx) / norm_x))  # fmt: skip
-        rng = np.random.default_rng([seed, index, len(levels)])
-        sigma = parameter_k / 4 * np.abs(y).max()
-        dy = rng.normal(size=y.shape) * sigma
-        fit = solve(w, y + dy, sigma=sigma)  # σ_X with the known σ_ρ, as in section 6.3
-        negligible = _negligible(x)
-        safe = np.where(negligible, 1.0, x)
-        relative = np.where(negligible, np.nan, (x - fit.x) / safe)
-        table = np.column_stack([x, fit.x, x - fit.x, relative, fit.std])
-        cases.append(
-            NoiseCase(
-                label=label,
-                rows=w.shape[0],
-                cond=kappa,
-                scaling=scaling(w),
-                on_y=np.array(on_y),
-                on_w=np.array(on_w),
-                on_both=np.array(on_both),
-                parameter_k=float(parameter_k),
-                parameters=table,
-            )
-        )
+    robot.limits.require_finite("qd_max")  # the noise on q̇ is k/4 q̇_M
+    settings = (robot, base, x, levels, seed, float(parameter_k))
+    jobs = [(index, _points(item), label) for index, (item, label) in
+            enumerate(zip(trajectories, labels, strict=True))]  # fmt: skip
+    pool = as_executor(executor)
+    if pool is None:
+        cases = [_noise_case(settings, *job) for job in jobs]
+    else:  # the draws of each W on the executor; each (W, k) has its own seeded stream
+        light = (dataclasses.replace(robot, visual_model=None), *settings[1:])
+        cases = [f.result() for f in [pool.submit(_noise_case, light, *job) for job in jobs]]
     return NoiseStudy(names=base.names, reference=x, reference_source=source, cases=tuple(cases))
+
+
+def _noise_case(
+    settings: tuple[Robot, BaseParameters, np.ndarray, list[float], int, float],
+    index: int,
+    points: tuple[np.ndarray, np.ndarray],
+    label: str,
+) -> NoiseCase:
+    """The perturbations of section 6.3 for one observation matrix (seeded by index)."""
+    robot, base, x, levels, seed, parameter_k = settings
+    limits = robot.limits
+    q, qd = points
+    w = observation_matrix(robot, base, q, qd)
+    y = w @ x
+    norm_x, norm_y, norm_w = np.linalg.norm(x), np.linalg.norm(y), np.linalg.norm(w, 2)
+    kappa = condition_number(w)
+    on_y, on_w, on_both = [], [], []
+    for level_index, level in enumerate(levels):
+        rng = np.random.default_rng([seed, index, level_index])
+        dy = rng.normal(size=y.shape) * level / 4 * np.abs(y).max()
+        dq = rng.normal(size=q.shape) * level / 4 * limits.q_range
+        dqd = rng.normal(size=qd.shape) * level / 4 * limits.qd_max
+        dw = observation_matrix(robot, base, q + dq, qd + dqd) - w
+        # δW = 0
+        dx = solve(w, y + dy).x - x
+        ratio = np.linalg.norm(dx) / norm_x
+        rel_y = np.linalg.norm(dy) / norm_y
+        on_y.append((level, rel_y, ratio, kappa * rel_y / ratio if ratio > 0 else np.inf))
+        # δY = 0
+        dx = solve(w + dw, y).x - x
+        on_w.append((level, np.linalg.norm(dw, 2) / norm_w, np.linalg.norm(dx) / norm_x,
+                     condition_number(w + dw)))  # fmt: skip
+        # both
+        dx = solve(w + dw, y + dy).x - x
+        on_both.append((level, rel_y, np.linalg.norm(dw, 2) / norm_w,
+                        np.linalg.norm(dx) / norm_x))  # fmt: skip
+    rng = np.random.default_rng([seed, index, len(levels)])
+    sigma = parameter_k / 4 * np.abs(y).max()
+    dy = rng.normal(size=y.shape) * sigma
+    fit = solve(w, y + dy, sigma=sigma)  # σ_X with the known σ_ρ, as in section 6.3
+    negligible = _negligible(x)
+    safe = np.where(negligible, 1.0, x)
+    relative = np.where(negligible, np.nan, (x - fit.x) / safe)
+    table = np.column_stack([x, fit.x, x - fit.x, relative, fit.std])
+    return NoiseCase(
+        label=label,
+        rows=w.shape[0],
+        cond=kappa,
+        scaling=scaling(w),
+        on_y=np.array(on_y),
+        on_w=np.array(on_w),
+        on_both=np.array(on_both),
+        parameter_k=float(parameter_k),
+        parameters=table,
+    )
