@@ -240,3 +240,36 @@ def test_finite_torque_limits_are_enforced_along_the_path(paper_robot, paper_bas
         exciting_trajectory(paper_robot.with_limits(tau_max={"joint2": 1.0}), 20,
                             base=paper_base, seed=1)  # fmt: skip
     assert error.value.joint == "joint2" and error.value.bound == 1.0
+
+
+def test_duration_penalty_and_its_gradient(paper_robot):
+    from excite.feasibility import duration_penalty
+
+    limits = paper_robot.limits
+    rng = np.random.default_rng(1)
+    q = rng.uniform(limits.q_min, limits.q_max, (6, 3)) * 0.5
+    qd = rng.uniform(-1, 1, (6, 3)) * 0.5
+    value, total, g_q, g_qd = duration_penalty(q, qd, limits, 5.0)
+    durations = segment_durations(q[:-1], q[1:], qd[:-1], qd[1:], limits.qd_max, limits.qdd_max)
+    assert total == pytest.approx(durations.sum(), rel=1e-15)
+    assert value == pytest.approx(((total - 5.0) / 5.0) ** 2, rel=1e-12)
+    numeric_q = central(lambda x: duration_penalty(x, qd, limits, 5.0)[0], q, 1e-6)
+    numeric_qd = central(lambda x: duration_penalty(q, x, limits, 5.0)[0], qd, 1e-6)
+    np.testing.assert_allclose(g_q, numeric_q, rtol=0, atol=1e-6 * np.abs(numeric_q).max())
+    np.testing.assert_allclose(g_qd, numeric_qd, rtol=0, atol=1e-6 * np.abs(numeric_qd).max())
+    assert duration_penalty(q, qd, limits, 2 * total)[0] == 0.0
+
+
+@pytest.mark.filterwarnings("ignore::excite.ConditionWarning")
+def test_max_duration_shortens_the_design_and_says_when_it_falls_short(paper_robot, paper_base):
+    free = exciting_trajectory(paper_robot, 15, base=paper_base, seed=0, maxiter=150)
+    budget = 0.7 * free.duration
+    with pytest.warns(excite.ExciteWarning, match=r"lasts [\d.]+ s, beyond max_duration"):
+        short = exciting_trajectory(paper_robot, 15, base=paper_base, seed=0, maxiter=150,
+                                    max_duration=budget)  # fmt: skip
+    assert budget < short.duration < free.duration
+    assert short.check_limits(paper_robot.limits).ok
+    assert short.excitation.attempts > free.excitation.attempts
+    for bad in (0.0, -1.0, np.inf, np.nan, True, "60"):
+        with pytest.raises(excite.OptionError, match="max_duration: expected a positive number"):
+            exciting_trajectory(paper_robot, 15, max_duration=bad)

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
+import warnings
 from typing import Any
 
 import numpy as np
@@ -17,7 +18,7 @@ from numpy.typing import ArrayLike
 
 from ._tolerances import LIMIT_RTOL
 from .criteria import condition_number, poorly_conditioned, scaling
-from .errors import LimitError, OptionError
+from .errors import ExciteWarning, LimitError, OptionError
 from .excitation import ExcitationResult, optimize_excitation, solve
 from .interpolation import (
     check_positions,
@@ -44,6 +45,7 @@ def exciting_trajectory(
     start: ArrayLike | None = None,
     end: ArrayLike | None = None,
     feasibility: str = "shrink",
+    max_duration: float | None = None,
     **optimize_options: Any,
 ) -> Trajectory:
     """Sections 4 and 5 together, with the retry loop of section 5.2.
@@ -94,8 +96,18 @@ def exciting_trajectory(
     the smallest factor k that brings every sample within (velocities / k, durations
     × k; the record's q̇, Cond and S are then those of the slower points).
 
+    ``max_duration`` (seconds, default None: no budget): a design that lasts longer is
+    shortened within the limits by warm-started rounds of f + ν D + μ P (D the squared
+    relative excess of the time-optimal duration, with its exact gradient by implicit
+    differentiation of the durations; P the overshoot), counted in ``attempts``; the
+    shortest design within the limits is kept, and an ExciteWarning says so when it
+    still lasts longer (fewer rows are the other lever). The trade-off is
+    excitation: a shorter design has a larger Cond (the ConditionWarning says when).
+
     Raises
     ------
+    OptionError
+        ``max_duration`` not a positive finite number.
     LimitError
         Still overshooting after ``retries`` retries (the overshoot is named), or
         gravity alone exceeding a torque limit on the path.
@@ -103,6 +115,15 @@ def exciting_trajectory(
     if shrink is not None and not (isinstance(shrink, (int, float)) and 0 < shrink < 1):
         raise OptionError(
             f"shrink: expected a number in (0, 1) or None, got {shrink!r}", argument="shrink"
+        )
+    if max_duration is not None and (
+        isinstance(max_duration, bool)
+        or not isinstance(max_duration, (int, float))
+        or not (np.isfinite(max_duration) and max_duration > 0)
+    ):
+        raise OptionError(
+            f"max_duration: expected a positive number of seconds or None, got {max_duration!r}",
+            argument="max_duration",
         )
     if not isinstance(feasibility, str) or feasibility not in FEASIBILITY:
         raise OptionError(
@@ -138,6 +159,10 @@ def exciting_trajectory(
                 trajectory = _within(robot, result, start, end)
                 if trajectory is not None:
                     break
+        if trajectory is not None and max_duration is not None:
+            result, trajectory, rounds = _shorter(robot, result, trajectory, start, end,
+                                                  float(max_duration))  # fmt: skip
+            attempts += rounds
         if trajectory is not None:
             p, v, durations, coefficients = trajectory
             record = result.record
@@ -260,6 +285,52 @@ def _torque_factor(robot: Robot, traj: Trajectory) -> float:
     share = np.where(excess == 0, np.inf, share)  # x = 1/k² that keeps each sample within
     x = float(np.min(share))
     return 1.0 if x >= 1 else 1.0 / np.sqrt(x) * (1 + LIMIT_RTOL)
+
+
+#: Duration rounds when a design lasts longer than max_duration: ν relative to f (D is
+#: the squared relative excess, so ν = 1e2 f prices a 10 % excess like the whole of f).
+DURATION_WEIGHTS = (1e2, 1e4)
+
+
+def _shorter(
+    robot: Robot,
+    result: ExcitationResult,
+    trajectory: tuple[np.ndarray, ...],
+    start: ArrayLike | None,
+    end: ArrayLike | None,
+    max_duration: float,
+) -> tuple[ExcitationResult, tuple[np.ndarray, ...], int]:
+    """Shorten a design within the limits towards ``max_duration``: warm-started
+    rounds of f + ν D + μ P (D the duration's excess, P the overshoot, both with exact
+    gradients). Returns the shortest design within the limits found (the given one
+    if none is shorter) and the rounds run; warns when it still lasts too long."""
+    best, best_trajectory, rounds = result, trajectory, 0
+    duration = float(trajectory[2].sum())
+    for weight in DURATION_WEIGHTS:
+        if duration <= max_duration:
+            break
+        signs = orient_velocities(robot, best.q, best.qd, start=start, end=end)
+        f = best.problem.cost_of_matrix(best.W)
+        penalised = dataclasses.replace(
+            best.problem, duration_weight=weight * f, max_duration=max_duration,
+            overshoot_weight=weight * f, signs=signs, overshoot_limits=robot.limits,
+            overshoot_band=PENALTY_BAND,
+        )  # fmt: skip
+        candidate = solve(penalised, [best.problem.variables(best.q, best.qd)], seed=best.seed,
+                          maxiter=PENALTY_ITERATIONS)  # fmt: skip
+        rounds += 1
+        found = _within(robot, candidate, start, end)
+        if found is not None and float(found[2].sum()) < duration:
+            best, best_trajectory, duration = candidate, found, float(found[2].sum())
+    if duration > max_duration * (1 + LIMIT_RTOL):
+        warnings.warn(
+            f"{robot.name}: the exciting trajectory lasts {duration:.4g} s, beyond "
+            f"max_duration = {max_duration:g} s, after {rounds} shortening rounds; fewer rows "
+            "shorten it",
+            ExciteWarning,
+            stacklevel=3,
+        )
+    return best, best_trajectory, rounds
 
 
 def _best_within(

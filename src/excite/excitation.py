@@ -170,8 +170,8 @@ def _solve_start(
     def record(x: np.ndarray) -> None:
         w = last["w"] if "x" in last and np.array_equal(last["x"], x) else problem.matrix(x)
         cost = problem.cost_of_matrix(w)
-        if problem.overshoot_weight:  # the stall rule must see the penalty too
-            cost += problem.overshoot_weight * problem.overshoot(x)[0]
+        if problem.penalised:  # the stall rule must see the penalties too
+            cost += problem.penalties(x)[0]
         history.append((len(history), cost, condition_number(w, "svd")))
         if method == "lbfgs" and len(history) > STALL_WINDOW:
             before, now = history[-1 - STALL_WINDOW][1], history[-1][1]

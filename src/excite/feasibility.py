@@ -32,7 +32,7 @@ import numpy as np
 from .limits import Limits
 from .quintic import coefficients, duration_gradient, position_extrema, segment_durations
 
-__all__ = ["overshoot_penalty"]
+__all__ = ["duration_penalty", "overshoot_penalty"]
 
 
 def overshoot_penalty(
@@ -83,3 +83,28 @@ def overshoot_penalty(
     g_qd[:-1] += g_t[:, None] * d_va
     g_qd[1:] += g_t[:, None] * d_vb
     return value, g_q, g_qd
+
+
+def duration_penalty(
+    q: np.ndarray, qd: np.ndarray, limits: Limits, max_duration: float
+) -> tuple[float, float, np.ndarray, np.ndarray]:
+    """The squared excess of the chain's time-optimal duration over ``max_duration``,
+    relative to it: D = max(0, (Σ u_f - T_max) / T_max)², with the total duration and
+    ∂D/∂q, ∂D/∂q̇ (k, n) each, from :func:`excite.quintic.duration_gradient`."""
+    qa, qb, va, vb = q[:-1], q[1:], qd[:-1], qd[1:]
+    durations = segment_durations(qa, qb, va, vb, limits.qd_max, limits.qdd_max)
+    total = float(durations.sum())
+    excess = max(0.0, (total - max_duration) / max_duration)
+    g_q = np.zeros_like(q)
+    g_qd = np.zeros_like(qd)
+    if excess == 0.0:
+        return 0.0, total, g_q, g_qd
+    d_qa, d_qb, d_va, d_vb = duration_gradient(
+        qa, qb, va, vb, durations, limits.qd_max, limits.qdd_max
+    )
+    weight = 2 * excess / max_duration
+    g_q[:-1] += weight * d_qa
+    g_q[1:] += weight * d_qb
+    g_qd[:-1] += weight * d_va
+    g_qd[1:] += weight * d_vb
+    return excess**2, total, g_q, g_qd

@@ -44,7 +44,7 @@ from ._sampling import random_states
 from ._tolerances import INERT_RTOL
 from .base import BaseParameters, base_parameters
 from .errors import OptionError
-from .feasibility import overshoot_penalty
+from .feasibility import duration_penalty, overshoot_penalty
 from .limits import Limits
 from .observation import base_rows, in_base, observation_matrix, shared_differences
 from .regressor import energy_regressor_jacobians
@@ -111,6 +111,10 @@ class ExcitationProblem:
         section 5 beyond ``overshoot_limits`` (default the robot's) moved inwards by
         ``overshoot_band`` of each range (:func:`~excite.feasibility.overshoot_penalty`,
         with the rest points when given); 0 (default) leaves the paper's f.
+    duration_weight, max_duration
+        With a positive weight ν, the cost also has ν D, D the squared relative excess of
+        the path's time-optimal duration over ``max_duration``
+        (:func:`~excite.feasibility.duration_penalty`).
     rest
         None (the paper's problem: W has r rows between the r+1 points), or the (2, n)
         positions of the rest points a trajectory starts and ends at (section 6.2),
@@ -135,6 +139,8 @@ class ExcitationProblem:
     signs: np.ndarray | None = None
     overshoot_limits: Limits | None = None
     overshoot_band: float = 0.0
+    duration_weight: float = 0.0
+    max_duration: float | None = None
     _rest_rows: np.ndarray | None = field(init=False, repr=False, default=None)
 
     def __post_init__(self) -> None:
@@ -217,12 +223,42 @@ class ExcitationProblem:
         return observation_matrix(self.robot, self.base, *self.with_rest(*self.points(x)))
 
     def cost(self, x: ArrayLike, *, smooth: bool = False) -> float:
-        """f = λ1 Cond(W) + λ2 S(W) (eq. 18), plus μ P with the overshoot penalty;
-        ``smooth`` uses the smooth S_τ."""
+        """f = λ1 Cond(W) + λ2 S(W) (eq. 18), plus the weighted penalties on the path
+        (overshoot, duration) when set; ``smooth`` uses the smooth S_τ."""
         value = criteria.cost(self.matrix(x), self.criterion, self.weights, smooth=smooth)
-        if self.overshoot_weight:
-            value += self.overshoot_weight * self.overshoot(x)[0]
+        if self.penalised:
+            value += self.penalties(x)[0]
         return value
+
+    @property
+    def penalised(self) -> bool:
+        """Whether the cost includes a penalty on the path of section 5."""
+        return bool(self.overshoot_weight or self.duration_weight)
+
+    def penalties(self, x: ArrayLike) -> tuple[float, np.ndarray, np.ndarray]:
+        """μ P + ν D at x, with its gradient in the points' q and q̇, (r+1, n) each."""
+        q, qd = self.points(x)
+        value, g_q, g_qd = 0.0, np.zeros_like(q), np.zeros_like(qd)
+        if self.overshoot_weight:
+            p, p_q, p_qd = self.overshoot(x)
+            value, g_q, g_qd = (
+                value + self.overshoot_weight * p,
+                g_q + self.overshoot_weight * p_q,
+                g_qd + self.overshoot_weight * p_qd,
+            )
+        if self.duration_weight and self.max_duration is not None:
+            signs = np.ones(len(q)) if self.signs is None else self.signs
+            d, _, d_q, d_qd = duration_penalty(
+                *self.with_rest(q, signs[:, None] * qd),
+                self.robot.limits if self.overshoot_limits is None else self.overshoot_limits,
+                self.max_duration,
+            )
+            if self.rest is not None:
+                d_q, d_qd = d_q[1:-1], d_qd[1:-1]
+            value += self.duration_weight * d
+            g_q = g_q + self.duration_weight * d_q
+            g_qd = g_qd + self.duration_weight * signs[:, None] * d_qd
+        return value, g_q, g_qd
 
     def overshoot(self, x: ArrayLike) -> tuple[float, np.ndarray, np.ndarray]:
         """P at x and its gradient with respect to the points' q and q̇, (r+1, n) each."""
@@ -262,11 +298,11 @@ class ExcitationProblem:
         g_h = g_rows if self._rest_rows is None else g_rows[1:-1]  # the rest points are fixed
         g_q = np.einsum("kb,kbj->kj", g_h, dh_dq)
         g_qd = np.einsum("kb,kbj->kj", g_h, dh_dqd)
-        if self.overshoot_weight:
-            penalty, p_q, p_qd = self.overshoot(x)
-            value += self.overshoot_weight * penalty
-            g_q = g_q + self.overshoot_weight * p_q
-            g_qd = g_qd + self.overshoot_weight * p_qd
+        if self.penalised:
+            penalty, p_q, p_qd = self.penalties(x)
+            value += penalty
+            g_q = g_q + p_q
+            g_qd = g_qd + p_qd
 
         xq, xqd = self._split(x)
         limits = self.robot.limits
