@@ -309,15 +309,7 @@ def _shorter(
     for weight in DURATION_WEIGHTS:
         if duration <= max_duration:
             break
-        signs = orient_velocities(robot, best.q, best.qd, start=start, end=end)
-        f = best.problem.cost_of_matrix(best.W)
-        penalised = dataclasses.replace(
-            best.problem, duration_weight=weight * f, max_duration=max_duration,
-            overshoot_weight=weight * f, signs=signs, overshoot_limits=robot.limits,
-            overshoot_band=PENALTY_BAND,
-        )  # fmt: skip
-        candidate = solve(penalised, [best.problem.variables(best.q, best.qd)], seed=best.seed,
-                          maxiter=PENALTY_ITERATIONS)  # fmt: skip
+        candidate = _penalised(robot, best, start, end, weight, max_duration)
         rounds += 1
         found = _within(robot, candidate, start, end)
         if found is not None and float(found[2].sum()) < duration:
@@ -352,17 +344,21 @@ def _penalised(
     start: ArrayLike | None,
     end: ArrayLike | None,
     weight: float,
+    max_duration: float | None = None,
 ) -> ExcitationResult:
-    """The optimum of f + μ P from ``result``'s points (one L-BFGS run), P the overshoot
-    of its quintics beyond the robot's own limits, with the orientation they have now."""
+    """The optimum of f + μ P (+ ν D with ``max_duration``) from ``result``'s points (one
+    L-BFGS run): P the overshoot of its quintics beyond the robot's own limits, D the
+    excess of their duration, with the orientation they have now; μ = ν = weight × f."""
     problem = result.problem
-    signs = orient_velocities(robot, result.q, result.qd, start=start, end=end)
+    scale = weight * problem.cost_of_matrix(result.W)  # relative to f alone
     penalised = dataclasses.replace(
         problem,
-        overshoot_weight=weight * problem.cost_of_matrix(result.W),  # relative to f alone
-        signs=signs,
+        overshoot_weight=scale,
+        signs=orient_velocities(robot, result.q, result.qd, start=start, end=end),
         overshoot_limits=robot.limits,
         overshoot_band=PENALTY_BAND,
+        duration_weight=0.0 if max_duration is None else scale,
+        max_duration=max_duration,
     )
     x0 = problem.variables(result.q, result.qd)
     return solve(penalised, [x0], seed=result.seed, maxiter=PENALTY_ITERATIONS)

@@ -32,7 +32,7 @@ part, central differences for the kinetic part in q).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -237,37 +237,50 @@ class ExcitationProblem:
 
     def penalties(self, x: ArrayLike) -> tuple[float, np.ndarray, np.ndarray]:
         """μ P + ν D at x, with its gradient in the points' q and q̇, (r+1, n) each."""
-        q, qd = self.points(x)
-        value, g_q, g_qd = 0.0, np.zeros_like(q), np.zeros_like(qd)
-        if self.overshoot_weight:
-            p, p_q, p_qd = self.overshoot(x)
-            value, g_q, g_qd = (
-                value + self.overshoot_weight * p,
-                g_q + self.overshoot_weight * p_q,
-                g_qd + self.overshoot_weight * p_qd,
-            )
-        if self.duration_weight and self.max_duration is not None:
-            signs = np.ones(len(q)) if self.signs is None else self.signs
-            d, _, d_q, d_qd = duration_penalty(
-                *self.with_rest(q, signs[:, None] * qd),
-                self.robot.limits if self.overshoot_limits is None else self.overshoot_limits,
-                self.max_duration,
-            )
-            if self.rest is not None:
-                d_q, d_qd = d_q[1:-1], d_qd[1:-1]
-            value += self.duration_weight * d
-            g_q = g_q + self.duration_weight * d_q
-            g_qd = g_qd + self.duration_weight * signs[:, None] * d_qd
-        return value, g_q, g_qd
+
+        def weighted(
+            q: np.ndarray, qd: np.ndarray, limits: Limits
+        ) -> tuple[float, np.ndarray, np.ndarray]:
+            value, g_q, g_qd = 0.0, np.zeros_like(q), np.zeros_like(qd)
+            for weight, term in (
+                (self.overshoot_weight, self._overshoot_term),
+                (self.duration_weight if self.max_duration is not None else 0.0,
+                 self._duration_term),
+            ):  # fmt: skip
+                if weight:
+                    t, t_q, t_qd = term(q, qd, limits)
+                    value, g_q, g_qd = value + weight * t, g_q + weight * t_q, g_qd + weight * t_qd
+            return value, g_q, g_qd
+
+        return self._on_path(x, weighted)
 
     def overshoot(self, x: ArrayLike) -> tuple[float, np.ndarray, np.ndarray]:
         """P at x and its gradient with respect to the points' q and q̇, (r+1, n) each."""
+        return self._on_path(x, self._overshoot_term)
+
+    def _overshoot_term(
+        self, q: np.ndarray, qd: np.ndarray, limits: Limits
+    ) -> tuple[float, np.ndarray, np.ndarray]:
+        return overshoot_penalty(q, qd, limits, band=self.overshoot_band)
+
+    def _duration_term(
+        self, q: np.ndarray, qd: np.ndarray, limits: Limits
+    ) -> tuple[float, np.ndarray, np.ndarray]:
+        assert self.max_duration is not None
+        value, _, g_q, g_qd = duration_penalty(q, qd, limits, self.max_duration)
+        return value, g_q, g_qd
+
+    def _on_path(
+        self,
+        x: ArrayLike,
+        term: Callable[[np.ndarray, np.ndarray, Limits], tuple[float, np.ndarray, np.ndarray]],
+    ) -> tuple[float, np.ndarray, np.ndarray]:
+        """A penalty on the chain the points will be interpolated as (oriented by
+        ``signs``, rest points added), with its gradient brought back to the points."""
         q, qd = self.points(x)
         signs = np.ones(len(q)) if self.signs is None else self.signs
         limits = self.robot.limits if self.overshoot_limits is None else self.overshoot_limits
-        value, g_q, g_qd = overshoot_penalty(
-            *self.with_rest(q, signs[:, None] * qd), limits, band=self.overshoot_band
-        )
+        value, g_q, g_qd = term(*self.with_rest(q, signs[:, None] * qd), limits)
         if self.rest is not None:
             g_q, g_qd = g_q[1:-1], g_qd[1:-1]
         return value, g_q, signs[:, None] * g_qd
