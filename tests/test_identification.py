@@ -42,7 +42,9 @@ def test_noise_free_recovery_paper_robot(paper_robot, paper_base, paper_trajecto
     ident = excite.identify(paper_robot, paper_base, paper_log, paper_trajectory)
     assert ident.names == paper_base.names
     assert relative_error(ident.estimate, paper_base.values(paper_robot)) < 1e-6
-    assert ident.residual < 1e-8
+    # the states at the bounds are interpolated across the points, where the quintics'
+    # jerk jumps: 4.1e-7 (1e-9 when extrapolated from one side, at 2x the noise)
+    assert ident.residual < 1e-6
     assert ident.W.shape == (paper_trajectory.segments, 15)
     assert ident.cond == pytest.approx(excite.condition_number(ident.W))
 
@@ -86,7 +88,8 @@ def test_friction_recovered(paper_robot, paper_base, paper_trajectory):
     ident = excite.identify(paper_robot, paper_base, log, paper_trajectory, friction=True)
     assert ident.names[15:] == ("FV1", "FV2", "FV3", "FS1", "FS2", "FS3")
     truth = np.concatenate([paper_base.values(paper_robot), FRICTION["FV"], FRICTION["FS"]])
-    np.testing.assert_allclose(ident.estimate, truth, rtol=1e-6, atol=1e-6)
+    # 3.5e-5 relative: the bound states are interpolated across the jerk's jumps
+    np.testing.assert_allclose(ident.estimate, truth, rtol=1e-4, atol=1e-5)
     plain = excite.identify(paper_robot, paper_base, log, paper_trajectory)
     assert plain.residual > 1e3 * ident.residual  # friction ignored shows in the residual
 
@@ -105,7 +108,7 @@ def test_validation_on_another_trajectory(paper_robot, paper_base, paper_traject
     log = excite.simulate(paper_robot, other)
     prediction = ident.predict(log, other)
     assert prediction.predicted.shape == prediction.measured.shape == (other.segments,)
-    assert prediction.residual < 1e-8
+    assert prediction.residual < 1e-6  # bound states interpolated across the jerk's jumps
     wrong = excite.identify(
         paper_robot, paper_base, log.with_noise(tau=0.05, relative=True, seed=1), other
     )

@@ -350,7 +350,8 @@ def _penalised(
     L-BFGS run): P the overshoot of its quintics beyond the robot's own limits, D the
     excess of their duration, with the orientation they have now; μ = ν = weight × f."""
     problem = result.problem
-    scale = weight * problem.cost_of_matrix(result.W)  # relative to f alone
+    x0 = problem.variables(result.q, result.qd)
+    scale = weight * problem.cost(x0, w=result.W)  # relative to f alone
     penalised = dataclasses.replace(
         problem,
         overshoot_weight=scale,
@@ -360,5 +361,4 @@ def _penalised(
         duration_weight=0.0 if max_duration is None else scale,
         max_duration=max_duration,
     )
-    x0 = problem.variables(result.q, result.qd)
     return solve(penalised, [x0], seed=result.seed, maxiter=PENALTY_ITERATIONS)

@@ -41,6 +41,7 @@ from ._moved import forward
 from .base import BaseParameters
 from .criteria import condition_number, scaling
 from .errors import OptionError
+from .precision import NoiseModel
 from .problem import ExcitationProblem, build_problem
 from .record import ExcitationRecord
 from .robot import Robot
@@ -169,9 +170,7 @@ def _solve_start(
 
     def record(x: np.ndarray) -> None:
         w = last["w"] if "x" in last and np.array_equal(last["x"], x) else problem.matrix(x)
-        cost = problem.cost_of_matrix(w)
-        if problem.penalised:  # the stall rule must see the penalties too
-            cost += problem.penalties(x)[0]
+        cost = problem.cost(x, w=w)  # the stall rule sees the penalties too
         history.append((len(history), cost, condition_number(w, "svd")))
         if method == "lbfgs" and len(history) > STALL_WINDOW:
             before, now = history[-1 - STALL_WINDOW][1], history[-1][1]
@@ -228,6 +227,7 @@ def optimize_excitation(
     progress: bool = False,
     initial: tuple[ArrayLike, ArrayLike] | None = None,
     rest: ArrayLike | None = None,
+    noise: NoiseModel | None = None,
 ) -> ExcitationResult:
     """Optimise r+1 exciting points (section 4).
 
@@ -243,7 +243,9 @@ def optimize_excitation(
         The base parameters; computed when None.
     criterion
         ``"frobenius"`` (default; the paper's fastest-converging measure, eq. 21),
-        ``"svd"`` (eq. 16) or ``"qr"`` (derivative-free methods only).
+        ``"svd"`` (eq. 16), ``"qr"`` (derivative-free methods only), or ``"noise"``:
+        ε, the expected relative error of the energy model's least squares under the
+        log's noise (:mod:`excite.precision`; exact gradient).
     weights
         (λ1, λ2) of eq. (18): condition and scaling weights.
     method
@@ -277,6 +279,10 @@ def optimize_excitation(
         W then includes the two rows to and from them, (r+2, b), which is what an
         identification from the whole trajectory sees; None (default) gives the paper's
         W of the r+1 points alone (r, b).
+    noise
+        With ``criterion="noise"``, the noise to design for
+        (:func:`excite.precision.noise_model`; default: its defaults, 2 % of the peak
+        torques, 1e-4 rad, 1 kHz).
 
     Returns
     -------
@@ -301,7 +307,7 @@ def optimize_excitation(
         )
     problem = build_problem(
         robot, rows, base=base, criterion=criterion, weights=weights, margin=margin, seed=seed,
-        rest=rest,
+        rest=rest, noise=noise,
     )  # fmt: skip
     x0 = [problem.initial(np.random.default_rng([seed, 0, i])) for i in range(starts)]
     if initial is not None:

@@ -116,6 +116,18 @@ def _window_times(meas: Measurements, windows: WindowsLike, shift: float) -> np.
     return times
 
 
+def _around(t: np.ndarray, bound: float) -> np.ndarray:
+    """The 4 samples nearest ``bound``, two on each side where the log has them.
+
+    The state at a bound shared by two windows is then the same for both, so its
+    error cancels from their sum (as W's rows share points, eq. 23a), and the cubic
+    interpolates rather than extrapolates: extrapolating from 4 samples on one side
+    multiplies their noise by up to 8 (weights 4, -6, 4, -1).
+    """
+    first = int(np.clip(np.searchsorted(t, bound) - 2, 0, t.size - 4))
+    return np.arange(first, first + 4)
+
+
 def _at_bound(t: np.ndarray, values: np.ndarray, bound: float, nodes: np.ndarray) -> np.ndarray:
     """Cubic through the samples ``nodes`` (4 indices), evaluated at ``bound``."""
     x = t[nodes] - bound
@@ -147,6 +159,8 @@ def _windows(meas: Measurements, times: np.ndarray) -> list[dict[str, Any]]:
 def _integrate(meas: Measurements, window: dict[str, Any], values: np.ndarray) -> np.ndarray:
     """∫ over the window of sampled values (N, k), with interpolated end nodes."""
     t, inside = meas.t, window["inside"]
+    # from the samples inside: the integrand may have a kink at a bound (the jerk of
+    # the quintics jumps at the points), and the end nodes weigh only dt/2
     left = _at_bound(t, values, window["a"], inside[:4])
     right = _at_bound(t, values, window["b"], inside[-4:])
     x = np.concatenate([[window["a"]], t[inside], [window["b"]]])
@@ -186,9 +200,8 @@ def energy_observations(
     friction_integrands = np.hstack([meas.qd**2, np.abs(meas.qd)]) if friction else None
     for i, span in enumerate(spans):
         y[i] = _integrate(meas, span, power)[0]
-        inside = span["inside"]
-        starts.append(_at_bound(meas.t, state, span["a"], inside[:4]))
-        ends.append(_at_bound(meas.t, state, span["b"], inside[-4:]))
+        starts.append(_at_bound(meas.t, state, span["a"], _around(meas.t, span["a"])))
+        ends.append(_at_bound(meas.t, state, span["b"], _around(meas.t, span["b"])))
         if friction_integrands is not None:
             extra.append(_integrate(meas, span, friction_integrands))
     n = robot.n

@@ -47,10 +47,16 @@ from .errors import OptionError
 from .feasibility import duration_penalty, overshoot_penalty
 from .limits import Limits
 from .observation import base_rows, in_base, observation_matrix, shared_differences
+from .precision import NoiseModel, expected_error, momentum, noise_model
 from .regressor import energy_regressor_jacobians
 from .robot import Robot
 
-__all__ = ["MARGIN_CAP", "ExcitationProblem", "build_problem", "inert_joints"]
+__all__ = ["CRITERIA", "MARGIN_CAP", "ExcitationProblem", "build_problem", "inert_joints"]
+
+#: The criteria of section 4: the paper's condition measures (eq. 14-16, 21-22), and
+#: ``"noise"``, the expected relative error of the energy model's least squares under
+#: a log's noise (:mod:`excite.precision`).
+CRITERIA = (*criteria.CRITERIA, "noise")
 
 #: The stopping margin never takes more than this share of a range.
 MARGIN_CAP = 0.45
@@ -93,9 +99,12 @@ class ExcitationProblem:
     rows
         r, the number of rows of W (r+1 points).
     criterion
-        ``"frobenius"``, ``"svd"`` or ``"qr"``.
+        ``"frobenius"``, ``"svd"``, ``"qr"`` or ``"noise"``.
     weights
-        (λ1, λ2) of eq. (18).
+        (λ1, λ2) of eq. (18); with ``"noise"``, f = λ1 ε + λ2 S.
+    noise
+        With the criterion ``"noise"``, the noise it designs for
+        (:func:`~excite.precision.noise_model`); else None.
     free
         Indices of the joints whose positions are variables.
     inert
@@ -141,9 +150,16 @@ class ExcitationProblem:
     overshoot_band: float = 0.0
     duration_weight: float = 0.0
     max_duration: float | None = None
+    noise: NoiseModel | None = None
     _rest_rows: np.ndarray | None = field(init=False, repr=False, default=None)
+    _beta: np.ndarray | None = field(init=False, repr=False, default=None)
 
     def __post_init__(self) -> None:
+        if self.criterion == "noise":
+            if self.noise is None:
+                raise OptionError("noise: the criterion 'noise' needs a NoiseModel",
+                                  argument="noise")  # fmt: skip
+            object.__setattr__(self, "_beta", self.base.values(self.robot))
         if self.rest is not None:
             rest = np.array(self.rest, dtype=float)
             rest.setflags(write=False)
@@ -222,13 +238,61 @@ class ExcitationProblem:
         """W at the variables x: (r, b), or (r+2, b) with the rest rows."""
         return observation_matrix(self.robot, self.base, *self.with_rest(*self.points(x)))
 
-    def cost(self, x: ArrayLike, *, smooth: bool = False) -> float:
-        """f = λ1 Cond(W) + λ2 S(W) (eq. 18), plus the weighted penalties on the path
-        (overshoot, duration) when set; ``smooth`` uses the smooth S_τ."""
-        value = criteria.cost(self.matrix(x), self.criterion, self.weights, smooth=smooth)
+    def cost(self, x: ArrayLike, *, smooth: bool = False, w: np.ndarray | None = None) -> float:
+        """f = λ1 Cond(W) + λ2 S(W) (eq. 18; λ1 ε + λ2 S with ``"noise"``), plus the
+        weighted penalties on the path (overshoot, duration) when set; ``smooth`` uses
+        the smooth S_τ; ``w``, W at x when already computed."""
+        w = self.matrix(x) if w is None else w
+        l1, l2 = self.weights
+        if self.criterion == "noise":
+            value = l1 * self._expected_error(x, w)[0] if l1 else 0.0
+            if l2:
+                value += criteria.cost(w, "svd", (0.0, l2), smooth=smooth)
+        else:
+            value = criteria.cost(w, self.criterion, self.weights, smooth=smooth)
         if self.penalised:
             value += self.penalties(x)[0]
         return value
+
+    def _variances(
+        self, q: np.ndarray, qd: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, tuple[np.ndarray, ...]]:
+        """The row and point variances of Σ (:mod:`excite.precision`) at the points
+        (rest points included), with what their gradients need."""
+        noise = self.noise
+        assert noise is not None
+        p, dp_dq, mass = momentum(self.robot, q, qd)
+        qd_all = self.with_rest(q, qd)[1]
+        p_all = self.with_rest(q, p)[1]  # the rest points have no momentum
+        torque = noise.window / noise.rate * noise.torque**2
+        ends = torque * qd_all**2
+        row_variance = 0.5 * (ends[:-1] + ends[1:]).sum(axis=1)
+        speed = noise.velocity**2
+        point_variance = (speed * p_all**2).sum(axis=1)
+        return row_variance, point_variance, (p, dp_dq, mass, torque, speed)
+
+    def _expected_error(
+        self, x: ArrayLike, w: np.ndarray
+    ) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
+        """ε at x (W given) and its gradient in W and in the points' q and q̇."""
+        assert self._beta is not None
+        q, qd = self.points(x)
+        row_variance, point_variance, (p, dp_dq, mass, torque, speed) = self._variances(q, qd)
+        value, g_w, g_rows, g_points = expected_error(w, self._beta, row_variance, point_variance)
+        _, qd_all = self.with_rest(q, qd)
+        g_ends = np.zeros(len(qd_all))
+        g_ends[:-1] += 0.5 * g_rows
+        g_ends[1:] += 0.5 * g_rows
+        g_qd = (g_ends[:, None] * 2.0 * torque * qd_all)[self._own]
+        g_p = g_points[self._own, None] * 2.0 * speed * p  # ∂ε/∂p at the optimised points
+        g_qd = g_qd + np.einsum("ki,kij->kj", g_p, mass)
+        g_q = np.einsum("ki,kij->kj", g_p, dp_dq)
+        return value, g_w, g_q, g_qd
+
+    @property
+    def _own(self) -> slice:
+        """The optimised points among the points with the rest points."""
+        return slice(None) if self.rest is None else slice(1, -1)
 
     @property
     def penalised(self) -> bool:
@@ -285,10 +349,6 @@ class ExcitationProblem:
             g_q, g_qd = g_q[1:-1], g_qd[1:-1]
         return value, g_q, signs[:, None] * g_qd
 
-    def cost_of_matrix(self, w: np.ndarray) -> float:
-        """f of eq. (18) for a given W (with the true S)."""
-        return criteria.cost(w, self.criterion, self.weights)
-
     def cost_and_gradient(self, x: ArrayLike) -> tuple[float, np.ndarray]:
         """f (with the smooth S_τ) and its exact gradient with respect to x."""
         value, grad, _ = self.cost_gradient_matrix(x)
@@ -304,13 +364,23 @@ class ExcitationProblem:
             else np.vstack([self._rest_rows[:1], h, self._rest_rows[1:]])
         )
         w = shared_differences(rows)
-        value, g_w = criteria.cost_and_gradient(w, self.criterion, self.weights)
+        extra_q: np.ndarray | float = 0.0
+        extra_qd: np.ndarray | float = 0.0
+        if self.criterion == "noise":
+            l1, l2 = self.weights
+            value, g_w = criteria.cost_and_gradient(w, "svd", (0.0, l2)) if l2 else (0.0, 0.0 * w)
+            if l1:
+                error, e_w, e_q, e_qd = self._expected_error(x, w)
+                value, g_w = value + l1 * error, g_w + l1 * e_w
+                extra_q, extra_qd = l1 * e_q, l1 * e_qd
+        else:
+            value, g_w = criteria.cost_and_gradient(w, self.criterion, self.weights)
         g_rows = np.zeros_like(rows)
         g_rows[1:] += g_w
         g_rows[:-1] -= g_w
-        g_h = g_rows if self._rest_rows is None else g_rows[1:-1]  # the rest points are fixed
-        g_q = np.einsum("kb,kbj->kj", g_h, dh_dq)
-        g_qd = np.einsum("kb,kbj->kj", g_h, dh_dqd)
+        g_h = g_rows[self._own]  # the rest points are fixed
+        g_q = np.einsum("kb,kbj->kj", g_h, dh_dq) + extra_q
+        g_qd = np.einsum("kb,kbj->kj", g_h, dh_dqd) + extra_qd
         if self.penalised:
             penalty, p_q, p_qd = self.penalties(x)
             value += penalty
@@ -353,6 +423,7 @@ def build_problem(
     margin: bool = True,
     seed: int = 0,
     rest: ArrayLike | None = None,
+    noise: NoiseModel | None = None,
 ) -> ExcitationProblem:
     """Build the problem of section 4 (see
     :func:`~excite.excitation.optimize_excitation` for the arguments)."""
@@ -364,11 +435,22 @@ def build_problem(
             f"rows as base parameters), got {rows!r}",
             argument="rows",
         )
-    if criterion not in criteria.CRITERIA:
+    if criterion not in CRITERIA:
         raise OptionError(
-            f"criterion: unknown {criterion!r}; accepted: {criteria.CRITERIA}",
-            argument="criterion",
+            f"criterion: unknown {criterion!r}; accepted: {CRITERIA}", argument="criterion"
         )
+    if noise is not None and not isinstance(noise, NoiseModel):
+        raise OptionError(
+            f"noise: expected a NoiseModel (excite.precision.noise_model), got "
+            f"{type(noise).__name__}",
+            argument="noise",
+        )
+    if noise is not None and criterion != "noise":
+        raise OptionError(
+            f"noise: only the criterion 'noise' uses it, not {criterion!r}", argument="noise"
+        )
+    if criterion == "noise" and noise is None:
+        noise = noise_model(robot, seed=seed)
     try:
         l1, l2 = (float(v) for v in weights)
     except (TypeError, ValueError):
@@ -405,4 +487,5 @@ def build_problem(
         inert_fraction=fraction,
         margin=bool(margin),
         rest=ends,
+        noise=noise,
     )

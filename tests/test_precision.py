@@ -1,0 +1,172 @@
+"""The criterion "noise" (excite.precision): ε, its gradient, and what it predicts."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+import excite
+from excite.excitation import optimize_excitation
+from excite.limits import rest_position
+from excite.measurements import Measurements, estimate_velocity
+from excite.observation import observation_matrix
+from excite.precision import NoiseModel, expected_error, momentum, noise_model
+from excite.problem import build_problem
+from excite.regressor import energy_regressor_jacobians
+
+from conftest import random_states
+
+
+def _difference_matrix(r: int) -> np.ndarray:
+    return np.diff(np.eye(r + 1), axis=0)  # row i = point i+1 - point i
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_expected_error_is_the_least_squares_covariance(seed):
+    """ε² ‖β‖² = tr(W⁺ Σ W⁺ᵀ) with Σ = diag(rows) + D diag(points) Dᵀ, and its gradient."""
+    rng = np.random.default_rng(seed)
+    r, b = 14, 5
+    w = rng.normal(size=(r, b))
+    beta = rng.normal(size=b)
+    rows, points = rng.uniform(0.1, 1.0, r), rng.uniform(0.1, 1.0, r + 1)
+    d = _difference_matrix(r)
+    sigma = np.diag(rows) + d @ np.diag(points) @ d.T
+    pinv = np.linalg.pinv(w)
+    value, g_w, g_rows, g_points = expected_error(w, beta, rows, points)
+    assert value == pytest.approx(np.sqrt(np.trace(pinv @ sigma @ pinv.T)) / np.linalg.norm(beta),
+                                  rel=1e-12)  # fmt: skip
+    step = 1e-6
+
+    def central(change):
+        return (expected_error(*change(1.0))[0] - expected_error(*change(-1.0))[0]) / (2 * step)
+
+    for i, j in [(0, 0), (3, 2), (13, 4)]:
+        e = np.zeros_like(w)
+        e[i, j] = step
+        numeric = central(lambda s, e=e: (w + s * e, beta, rows, points))
+        assert g_w[i, j] == pytest.approx(numeric, rel=1e-6, abs=1e-6 * np.abs(g_w).max())
+    for i in (0, 7):
+        e = np.eye(r)[i] * step
+        numeric = central(lambda s, e=e: (w, beta, rows + s * e, points))
+        assert g_rows[i] == pytest.approx(numeric, rel=1e-6)
+    for k in (0, 7, r):
+        e = np.eye(r + 1)[k] * step
+        numeric = central(lambda s, e=e: (w, beta, rows, points + s * e))
+        assert g_points[k] == pytest.approx(numeric, rel=1e-6)
+
+
+@pytest.mark.parametrize("name", ["paper_robot", "ur5"])
+def test_momentum_is_the_energy_gradient(request, name):
+    """p = M(q) q̇ = ∂H/∂q̇ (the regressor's derivative times β); ∂p/∂q by differences."""
+    robot = request.getfixturevalue(name)
+    q, qd = random_states(robot, 4, seed=3)
+    p, dp_dq, mass = momentum(robot, q, qd)
+    _, _, dh_dqd = energy_regressor_jacobians(robot, q, qd)
+    np.testing.assert_allclose(p, dh_dqd @ robot.standard_parameters, rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(np.einsum("kij,kj->ki", mass, qd), p, rtol=1e-12, atol=1e-14)
+    step = 1e-6
+    for j in range(robot.n):
+        e = np.eye(robot.n)[j] * step
+        numeric = (momentum(robot, q + e, qd)[0] - momentum(robot, q - e, qd)[0]) / (2 * step)
+        np.testing.assert_allclose(dp_dq[:, :, j], numeric, rtol=0, atol=1e-7 * np.abs(p).max())
+
+
+def test_velocity_noise_is_that_of_the_estimator():
+    """σ_q̇ = σ_q ‖c‖ is the standard deviation of estimate_velocity on white noise."""
+    rate, sigma = 1000.0, 1e-4
+    t = np.arange(40000) / rate
+    noise = np.random.default_rng(0).normal(size=(t.size, 1)) * sigma
+    measured = estimate_velocity(t, noise)[50:-50].std()
+    model = NoiseModel(torque=np.ones(1), position=np.array([sigma]), rate=rate, window=1.0)
+    assert model.velocity[0] == pytest.approx(measured, rel=0.02)
+
+
+@pytest.mark.parametrize("which", ["position", "torque"])
+def test_expected_error_predicts_identify(paper_robot, paper_base, paper_trajectory, which):
+    """ε at the trajectory's points is the RMS error identify gets on simulated noisy
+    logs (20 draws), to the approximations the module states (T̄, the left-out terms)."""
+    traj, truth = paper_trajectory, paper_base.values(paper_robot)
+    clean = excite.simulate(paper_robot, traj, rate=1000.0)
+    tiny = 1e-12
+    if which == "position":
+        noise = noise_model(paper_robot, torque=tiny, position=1e-4)
+    else:
+        peak = np.abs(clean.tau).max(axis=0)
+        window = float(np.mean(np.diff(traj.times)))
+        noise = noise_model(paper_robot, torque=0.02 * peak, position=tiny, window=window)
+    w = observation_matrix(paper_robot, paper_base, traj.q, traj.qd)
+    p, _, _ = momentum(paper_robot, traj.q, traj.qd)
+    ends = noise.window / noise.rate * noise.torque**2 * traj.qd**2
+    rows = 0.5 * (ends[:-1] + ends[1:]).sum(axis=1)
+    predicted = expected_error(w, truth, rows, (noise.velocity**2 * p**2).sum(axis=1))[0]
+    errors = []
+    for draw in range(20):
+        if which == "position":
+            noisy = clean.with_noise(q=1e-4, seed=draw)
+            log = Measurements(noisy.t, noisy.q, estimate_velocity(noisy.t, noisy.q), noisy.tau,
+                               True)  # fmt: skip
+        else:
+            log = clean.with_noise(tau=0.02, relative=True, seed=draw)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", excite.ConditionWarning)
+            ident = excite.identify(paper_robot, paper_base, log, traj)
+        errors.append(np.linalg.norm(ident.estimate - truth) / np.linalg.norm(truth))
+    measured = float(np.sqrt(np.mean(np.square(errors))))
+    assert 0.75 < predicted / measured < 1.33, (predicted, measured)
+
+
+@pytest.mark.parametrize("with_rest", [False, True])
+def test_noise_criterion_gradient(paper_robot, paper_base, with_rest):
+    """The problem's ε (criterion "noise") and its gradient in the variables."""
+    rest = np.vstack([rest_position(paper_robot.limits)] * 2) if with_rest else None
+    problem = build_problem(paper_robot, 15, base=paper_base, criterion="noise", rest=rest,
+                            weights=(1.0, 0.0))  # fmt: skip
+    x = problem.initial(np.random.default_rng(4))
+    value, grad = problem.cost_and_gradient(x)
+    assert value == pytest.approx(problem.cost(x), rel=1e-12)
+    step = 1e-6
+    for i in np.random.default_rng(5).choice(x.size, 12, replace=False):
+        e = np.zeros_like(x)
+        e[i] = step
+        numeric = (problem.cost(x + e) - problem.cost(x - e)) / (2 * step)
+        assert grad[i] == pytest.approx(numeric, rel=1e-5, abs=1e-9 * value)
+
+
+def test_noise_criterion_lowers_the_expected_error(paper_robot, paper_base):
+    """Optimising ε gives a lower ε than optimising the Frobenius condition, same start."""
+    noisy = optimize_excitation(paper_robot, 20, base=paper_base, criterion="noise", maxiter=300)
+    frob = optimize_excitation(paper_robot, 20, base=paper_base, maxiter=300)
+    problem = noisy.problem
+    assert problem.cost(problem.variables(noisy.q, noisy.qd)) < problem.cost(
+        problem.variables(frob.q, frob.qd)
+    )
+    assert noisy.criterion == "noise" and noisy.start_costs[0] == pytest.approx(
+        problem.cost(problem.variables(noisy.q, noisy.qd)), rel=1e-9
+    )
+
+
+@pytest.mark.parametrize(
+    ("keyword", "value", "match"),
+    [
+        ("position", 0.0, "position"),
+        ("position", -1e-4, "position"),
+        ("torque", float("nan"), "torque"),
+        ("torque", [1.0, 2.0], "torque"),
+        ("rate", 0.0, "rate"),
+        ("window", float("inf"), "window"),
+    ],
+)
+def test_noise_model_rejects_bad_levels(paper_robot, keyword, value, match):
+    with pytest.raises(excite.OptionError, match=match) as error:
+        noise_model(paper_robot, **{keyword: value})
+    assert error.value.argument == keyword
+
+
+def test_noise_only_with_its_criterion(paper_robot, paper_base):
+    noise = noise_model(paper_robot)
+    with pytest.raises(excite.OptionError, match="only the criterion 'noise'"):
+        build_problem(paper_robot, 15, base=paper_base, noise=noise)
+    with pytest.raises(excite.OptionError, match="NoiseModel"):
+        build_problem(paper_robot, 15, base=paper_base, criterion="noise", noise=0.02)
