@@ -273,3 +273,20 @@ def test_max_duration_shortens_the_design_and_says_when_it_falls_short(paper_rob
     for bad in (0.0, -1.0, np.inf, np.nan, True, "60"):
         with pytest.raises(excite.OptionError, match="max_duration: expected a positive number"):
             exciting_trajectory(paper_robot, 15, max_duration=bad)
+
+
+@pytest.mark.filterwarnings("ignore::excite.ConditionWarning")
+@pytest.mark.parametrize("criterion", ["frobenius", "noise"])
+def test_the_same_seed_gives_the_same_design(paper_robot, paper_base, criterion):
+    """Deterministic: two designs with the same seed and options are equal bit for bit,
+    within the robot's limits, and another seed gives other points."""
+    options = {"base": paper_base, "criterion": criterion, "maxiter": 150, "starts": 2}
+    first = excite.exciting_trajectory(paper_robot, 18, seed=3, **options)
+    again = excite.exciting_trajectory(paper_robot, 18, seed=3, **options)
+    other = excite.exciting_trajectory(paper_robot, 18, seed=4, **options)
+    np.testing.assert_array_equal(first.q, again.q)
+    np.testing.assert_array_equal(first.qd, again.qd)
+    np.testing.assert_array_equal(first.durations, again.durations)
+    assert first.excitation.criterion == criterion
+    assert first.check_limits().ok
+    assert not np.array_equal(first.q, other.q)

@@ -159,7 +159,7 @@ def bench_excitation() -> None:
     print("\none gradient evaluation (median of 20) and its parts")
     print(
         f"{'robot':<20} {'n':>2} {'r':>4} {'gradient ms':>12} {'h, dh ms':>9} "
-        f"{'SVD of W ms':>12} {'h, dh share':>12}"
+        f"{'SVD of W ms':>12} {'h, dh share':>12} {'noise ms':>9} {'ratio':>6}"
     )
     for robot in (paper, ur5, panda):
         b = base_parameters(robot)
@@ -175,13 +175,17 @@ def bench_excitation() -> None:
                 20,
             )
             svd = _median_seconds(partial(scipy.linalg.svd, w, full_matrices=False), 20)
+            noisy = build_problem(robot, rows, base=b, criterion="noise")
+            noise = _median_seconds(partial(noisy.cost_and_gradient, x), 20)
             print(
                 f"{robot.name:<20} {robot.n:>2} {rows:>4} {grad * 1e3:>12.2f} "
-                f"{rows_time * 1e3:>9.2f} {svd * 1e3:>12.3f} {rows_time / grad:>12.0%}"
+                f"{rows_time * 1e3:>9.2f} {svd * 1e3:>12.3f} {rows_time / grad:>12.0%} "
+                f"{noise * 1e3:>9.2f} {noise / grad:>6.2f}"
             )
     print(
         "the limit: h and its derivatives, (3 + 2 n_free) Pinocchio regressor calls per point "
-        "and gradient, linear in r and n; one SVD of W is a few per cent"
+        "and gradient, linear in r and n; one SVD of W is a few per cent; the criterion "
+        "'noise' adds the momenta and their derivatives (one RNEA derivative per point)"
     )
 
 
@@ -309,18 +313,23 @@ def _errors(robot: Robot, base: Any, traj: Trajectory, truth: np.ndarray) -> dic
     return {key: float(np.median(values)) for key, values in out.items()}
 
 
-def bench_design() -> None:
-    """exciting_trajectory on five robots, judged by the identification it gives."""
+def bench_design(criteria: tuple[str, ...] = ("frobenius", "noise")) -> None:
+    """exciting_trajectory on five robots with each criterion, judged by the
+    identification it gives, beside random points with the same rows within the same
+    limits (those of the first criterion's design)."""
     print(
-        f"exciting_trajectory (seed 0, default options) against random points with the same "
-        f"rows within the same limits; median relative error of β over {DESIGN_DRAWS} "
-        f"noise draws, {TORQUE_NOISE:.0%} torque noise (tau) or {POSITION_NOISE:g} rad "
-        f"position noise with velocities estimated (q), simulated at {DESIGN_RATE:g} Hz"
+        f"exciting_trajectory (seed 0, default options but the criterion) against random "
+        f"points with the same rows within the same limits; median relative error of β "
+        f"over {DESIGN_DRAWS} noise draws, {TORQUE_NOISE:.0%} torque noise (tau) or "
+        f"{POSITION_NOISE:g} rad position noise with velocities estimated (q), simulated "
+        f"at {DESIGN_RATE:g} Hz; ratio = excite / random; for the dynamic model also "
+        "error x sqrt(duration)"
     )
     print(
-        f"{'robot':<18} {'r':>3} {'s':>6} {'crit':>7} {'Cond':>6} {'T s':>6} "
-        f"{'q':>5} {'qd':>5} {'qdd':>5} {'tau':>5} | {'case':<12} {'excite':>8} {'random':>8} "
-        f"{'ratio':>6} {'x sqrt(T) excite/random':>24}"
+        f"{'robot':<18} {'crit':<9} {'r':>3} {'s':>6} {'value':>7} {'Cond':>6} {'T s':>6} "
+        f"{'q':>5} {'qd':>5} {'qdd':>5} {'tau':>5} | "
+        + " ".join(f"{case:>12}" for case in DESIGN_CASES)
+        + f" | {'dyn*sqrtT tau, q':>16}"
     )
     for name, keywords, rows in DESIGN_ROBOTS:
         with warnings.catch_warnings():
@@ -328,36 +337,50 @@ def bench_design() -> None:
             robot = load_robot(name, **keywords)
         base = base_parameters(robot)
         r = rows if rows is not None else 2 * base.count
-        started = time.perf_counter()
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", ConditionWarning)
-            traj = exciting_trajectory(robot, r, base=base, seed=0)
-        seconds = time.perf_counter() - started
-        record = traj.excitation
-        assert record is not None and traj.design_limits is not None
-        random = _random_trajectory(robot, r, traj.design_limits, seed=0)
-        check = traj.check_limits()
-        torque = traj.peak_torques(robot).ratio.max()
         truth = base.values(robot)
-        ours, theirs = _errors(robot, base, traj, truth), _errors(robot, base, random, truth)
-        head = (
-            f"{robot.name:<18} {r:>3} {seconds:>6.1f} {min(record.start_costs):>7.3g} "
-            f"{record.cond:>6.2f} {traj.duration:>6.1f} {check.q.max():>5.2f} "
-            f"{check.qd.max():>5.2f} {check.qdd.max():>5.2f} {torque:>5.2f}"
-        )
-        for i, case in enumerate(ours):
-            ratio = ours[case] / theirs[case]
-            root = ""
-            if case.endswith("dynamic"):
-                a = ours[case] * np.sqrt(traj.duration)
-                b = theirs[case] * np.sqrt(random.duration)
-                root = f"{a:.3g} / {b:.3g} = {a / b:.2f}"
-            prefix = head if i == 0 else " " * len(head)
-            print(
-                f"{prefix} | {case:<12} {ours[case]:>8.3g} {theirs[case]:>8.3g} {ratio:>6.2f} "
-                f"{root:>24}"
+        random: Trajectory | None = None
+        theirs: dict[str, float] = {}
+        for criterion in criteria:
+            started = time.perf_counter()
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", ConditionWarning)
+                traj = exciting_trajectory(robot, r, base=base, seed=0, criterion=criterion)
+            seconds = time.perf_counter() - started
+            record = traj.excitation
+            assert record is not None and traj.design_limits is not None
+            if random is None:
+                random = _random_trajectory(robot, r, traj.design_limits, seed=0)
+                theirs = _errors(robot, base, random, truth)
+            check = traj.check_limits()
+            torque = traj.peak_torques(robot).ratio.max()
+            ours = _errors(robot, base, traj, truth)
+            ratios = " ".join(
+                f"{ours[case]:>6.3g} {ours[case] / theirs[case]:>4.2f}x" for case in DESIGN_CASES
             )
-        print(f"{'':<18} random: Cond {_cond(robot, base, random):.3g}, T {random.duration:.1f} s")
+            roots = [
+                ours[case] * np.sqrt(traj.duration) / (theirs[case] * np.sqrt(random.duration))
+                for case in ("tau/dynamic", "q/dynamic")
+            ]
+            print(
+                f"{robot.name:<18} {criterion:<9} {r:>3} {seconds:>6.1f} "
+                f"{min(record.start_costs):>7.3g} {record.cond:>6.2f} {traj.duration:>6.1f} "
+                f"{check.q.max():>5.2f} {check.qd.max():>5.2f} {check.qdd.max():>5.2f} "
+                f"{torque:>5.2f} | {ratios} | {roots[0]:>7.2f}x {roots[1]:>6.2f}x",
+                flush=True,
+            )
+        assert random is not None
+        print(
+            f"{'':<18} {'random':<9} {r:>3} {'':>6} {'':>7} {_cond(robot, base, random):>6.3g} "
+            f"{random.duration:>6.1f} "
+            + " " * 24
+            + "| "
+            + " ".join(f"{theirs[case]:>12.3g}" for case in DESIGN_CASES),
+            flush=True,
+        )
+
+
+#: The (noise, model) cases of the design benchmark.
+DESIGN_CASES = ("tau/energy", "tau/dynamic", "q/energy", "q/dynamic")
 
 
 def _cond(robot: Robot, base: Any, traj: Trajectory) -> float:
