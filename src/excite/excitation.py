@@ -245,7 +245,9 @@ def optimize_excitation(
         ``"frobenius"`` (default; the paper's fastest-converging measure, eq. 21),
         ``"svd"`` (eq. 16), ``"qr"`` (derivative-free methods only), or ``"noise"``:
         ε, the expected relative error of the energy model's least squares under the
-        log's noise (:mod:`excite.precision`; exact gradient).
+        log's noise (:mod:`excite.precision`; exact gradient). Not the default: on the
+        design benchmark it halves the error under position noise but not under torque
+        noise, and leaves the small parameters poorly conditioned (README).
     weights
         (λ1, λ2) of eq. (18): condition and scaling weights.
     method
