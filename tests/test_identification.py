@@ -244,3 +244,17 @@ def test_noise_study_on_an_executor_is_the_serial_one(paper_robot, paper_base, p
             np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
     with pytest.raises(excite.OptionError, match="executor: expected"):
         excite.noise_study(paper_robot, paper_base, items, executor="pool")
+
+
+def test_windows_of_a_given_length(paper_robot, paper_base, paper_trajectory, paper_log):
+    """A window length builds the windows from the log's own clock; any windows that
+    cover the log identify the parameters of a noise-free log."""
+    ident = excite.identify(paper_robot, paper_base, paper_log, 0.5)
+    span = paper_log.t[-1] - paper_log.t[0]
+    assert ident.W.shape[0] == int(np.floor(span / 0.5))
+    # bounds between the points: no jerk jump inside the interpolation but on the way
+    assert relative_error(ident.estimate, paper_base.values(paper_robot)) < 1e-5
+    for bad in (0.0, -1.0, float("nan"), span):
+        with pytest.raises(excite.OptionError, match="window length") as error:
+            excite.identify(paper_robot, paper_base, paper_log, bad)
+        assert error.value.argument == "windows"

@@ -66,8 +66,9 @@ __all__ = [
     "identify",
 ]
 
-#: Window bounds: times in the log's clock, or the Trajectory that was run.
-WindowsLike = ArrayLike | Trajectory
+#: Window bounds: times in the log's clock, the Trajectory that was run, or one window
+#: length in seconds (consecutive windows of that length from the log's first sample).
+WindowsLike = ArrayLike | Trajectory | float
 
 #: Weight of the ridge towards the URDF's parameters in the physical fit (relative
 #: to the normalised residual): breaks the ties of the parameters W does not see.
@@ -78,6 +79,17 @@ MODELS = ("energy", "dynamic")
 
 
 def _window_times(meas: Measurements, windows: WindowsLike, shift: float) -> np.ndarray:
+    if isinstance(windows, (int, float, np.floating, np.integer)) and not isinstance(windows, bool):
+        length = float(windows)
+        span = float(meas.t[-1] - meas.t[0])
+        if not (np.isfinite(length) and 0 < length <= span / 2):
+            raise OptionError(
+                f"windows: a window length must be a positive number of seconds, at most half "
+                f"the log's {span:.6g} s, got {windows!r}",
+                argument="windows",
+            )
+        count = int(np.floor(span / length * (1 + CLOCK_RTOL)))
+        return meas.t[0] + length * np.arange(count + 1)
     if isinstance(windows, Trajectory):
         times = np.array(windows.times, dtype=float)
     else:
@@ -367,7 +379,9 @@ def identify(
         :meth:`Measurements.from_csv` of a real robot's.
     windows
         Energy model: window bounds in the log's clock (an array, or the Trajectory
-        that was run, whose point times are used). Unused by the dynamic model.
+        that was run, whose point times are used), or a window length in seconds
+        (consecutive windows from the log's first sample; a remainder shorter than
+        one window at the end is not used). Unused by the dynamic model.
     friction
         Also identify viscous and Coulomb friction per joint (FVj, FSj).
     model
