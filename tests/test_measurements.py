@@ -72,8 +72,8 @@ def test_velocity_estimate_is_exact_on_polynomials():
     ("text", "match"),
     [
         ("", "empty file"),
-        ("1,2,3\n4,5,6\n", "no header with a 't' column"),
-        ("t,q1\n0,1\n", r"no \['tau1'\]"),
+        ("1,2,3\n4,5,6\n", "no header; pass columns="),
+        ("t,q1\n0,1\n", "no tau1.. or current1.. columns"),
         ("t,q1,tau1\n0,1\n", "line 2 has 2 values for 3 columns"),
         ("t,q1,tau1\n0,x,1\n", "line 2, column 'q1': not a number: 'x'"),
         ("t,q1,q2,qd1,tau1,tau2\n", "1 velocity columns for 2 positions"),
@@ -132,3 +132,80 @@ def test_noise():
         clean.with_noise(tau=-1.0)
     with pytest.raises(excite.OptionError, match="expected a standard deviation or 2"):
         clean.with_noise(tau=[1.0, 2.0, 3.0])
+
+
+def _write(path, rows):
+    path.write_text("\n".join(",".join(str(c) for c in row) for row in rows) + "\n")
+    return path
+
+
+def test_column_map_by_name_with_extra_columns(tmp_path):
+    """A real logger's layout: its own names, currents, text columns excite ignores."""
+    t = np.arange(12) * 0.01
+    rows = [["timestamp", "mode", "actual_q_0", "actual_q_1", "actual_current_0",
+             "actual_current_1"]]  # fmt: skip
+    rows += [[ti, "RUNNING", np.sin(ti), np.cos(ti), 2 * ti, -ti] for ti in t]
+    path = _write(tmp_path / "ur.csv", rows)
+    columns = {"t": "timestamp", "q": ["actual_q_0", "actual_q_1"],
+               "current": ["actual_current_0", "actual_current_1"]}  # fmt: skip
+    log = excite.Measurements.from_csv(path, columns=columns)
+    assert log.tau is None and log.qd_estimated
+    np.testing.assert_allclose(log.current[:, 0], 2 * t)
+    np.testing.assert_allclose(log.q[:, 1], np.cos(t))
+    torque = log.to_torques([3.0, 0.5])
+    np.testing.assert_allclose(torque.tau, log.current * [3.0, 0.5])
+    with pytest.raises(excite.DataError, match="motor currents, not torques"):
+        _ = log.torques
+
+
+def test_column_map_by_index_without_header(tmp_path):
+    t = np.arange(10) * 0.1
+    path = _write(tmp_path / "raw.csv", [[ti, 0.5 * ti, 9.0, ti**2] for ti in t])
+    log = excite.Measurements.from_csv(path, columns={"t": 0, "q": [1], "tau": [3]})
+    np.testing.assert_allclose(log.tau[:, 0], t**2)
+    assert log.n == 1
+
+
+@pytest.mark.parametrize(
+    ("columns", "error", "match"),
+    [
+        ({"t": "time", "q": ["q_0"], "tau": ["tau_0"]}, excite.DataError, "'time', not in"),
+        ({"t": "t", "q": ["q_0"], "tau": [7]}, excite.DataError, "names column 7"),
+        ({"t": "t", "q": ["q_0"]}, excite.OptionError, "'tau' or 'current'"),
+        ({"t": "t", "q": ["q_0"], "torque": ["tau_0"]}, excite.OptionError, "unknown"),
+        ({"t": "t", "q": ["q_0", "q_0"], "tau": ["tau_0"]}, excite.OptionError, "per joint"),
+        (["t", "q_0"], excite.OptionError, "mapping"),
+    ],
+)
+def test_column_map_errors(tmp_path, columns, error, match):
+    path = _write(tmp_path / "log.csv", [["t", "q_0", "tau_0"], *[[i, i, i] for i in range(9)]])
+    with pytest.raises(error, match=match):
+        excite.Measurements.from_csv(path, columns=columns)
+
+
+def test_velocities_estimated_when_not_given():
+    t = np.linspace(0, 1, 101)
+    log = excite.Measurements(t, np.sin(t)[:, None], tau=np.ones((101, 1)))
+    assert log.qd_estimated
+    np.testing.assert_allclose(log.qd[5:-5, 0], np.cos(t[5:-5]), atol=1e-8)
+    with pytest.raises(excite.DataError, match="torques or motor currents"):
+        excite.Measurements(t, np.sin(t)[:, None])
+
+
+def test_resample_a_jittery_clock_with_repeated_samples():
+    """Stale repeats are dropped (and counted), the clock made uniform, values kept."""
+    rng = np.random.default_rng(0)
+    t = np.cumsum(rng.choice([0.0007, 0.001, 0.0013], size=400))
+    q = np.column_stack([np.sin(3 * t), t**3])
+    tau = np.column_stack([np.cos(3 * t), t])
+    q[50], tau[50] = q[49], tau[49]  # a stale sample at a new time
+    q[51], tau[51] = q[50], tau[50]
+    log = excite.Measurements(t, q, np.zeros_like(q), tau)
+    assert log.repeated().sum() == 2
+    with pytest.warns(excite.ExciteWarning, match="dropped 2 of 400"):
+        uniform = log.resample(800.0)
+    np.testing.assert_allclose(np.diff(uniform.t), 1 / 800.0, rtol=1e-9)
+    np.testing.assert_allclose(uniform.q[:, 0], np.sin(3 * uniform.t), atol=1e-6)
+    np.testing.assert_allclose(uniform.tau[:, 1], uniform.t, atol=1e-9)
+    with pytest.warns(excite.ExciteWarning), pytest.raises(excite.OptionError, match="median"):
+        log.resample(5000.0)

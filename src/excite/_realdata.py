@@ -42,8 +42,7 @@ def data_folder(path: str | os.PathLike[str] | None = None) -> Path | None:
 
 def time_slice(log: Measurements, start: float, stop: float) -> Measurements:
     """The samples with start <= t < stop (the log's own clock)."""
-    keep = (log.t >= start) & (log.t < stop)
-    return Measurements(log.t[keep], log.q[keep], log.qd[keep], log.tau[keep], log.qd_estimated)
+    return log.select((log.t >= start) & (log.t < stop))
 
 
 def split(log: Measurements, *, first: bool = True) -> tuple[Measurements, Measurements]:

@@ -52,7 +52,9 @@ def filtered_states(meas: Measurements) -> tuple[np.ndarray, ...]:
     cutoff, _ = filter_parameters(rate)
     b, a = scipy.signal.butter(DYNAMIC_ORDER, cutoff / (rate / 2))
     try:
-        q, qd, tau = (scipy.signal.filtfilt(b, a, x, axis=0) for x in (meas.q, meas.qd, meas.tau))
+        q, qd, tau = (
+            scipy.signal.filtfilt(b, a, x, axis=0) for x in (meas.q, meas.qd, meas.torques)
+        )
     except ValueError:
         raise DataError(
             f"the log is too short for the dynamic model's filter ({meas.samples} samples)"

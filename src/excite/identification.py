@@ -203,7 +203,7 @@ def energy_observations(
     check_width(robot, meas)
     times = _window_times(meas, windows, shift)
     spans = _windows(meas, times)
-    power = np.sum(meas.tau * meas.qd, axis=1)[:, None]
+    power = np.sum(meas.torques * meas.qd, axis=1)[:, None]
     y = np.empty(len(spans))
     starts: list[np.ndarray] = []
     ends: list[np.ndarray] = []
@@ -339,7 +339,7 @@ class Identification:
             self.robot, self.base, meas, self.estimate, self.friction
         )
         rows = ~np.isnan(predicted).any(axis=1)
-        measured = (smooth if filtered else meas.tau)[rows]
+        measured = (smooth if filtered else meas.torques)[rows]
         error = measured - predicted[rows]
         return TorqueResiduals(
             per_joint=np.linalg.norm(error, axis=0) / np.linalg.norm(measured, axis=0),

@@ -12,15 +12,18 @@ from __future__ import annotations
 
 import csv
 import os
-from dataclasses import dataclass
+import warnings
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+import scipy.interpolate
 import scipy.signal
 from numpy.typing import ArrayLike
 
+from ._logcsv import ColumnMap, read_columns
 from ._tolerances import UNIFORM_CLOCK_RTOL
-from .errors import DataError, OptionError
+from .errors import DataError, ExciteWarning, OptionError
 
 __all__ = ["MIN_SAMPLES", "Measurements", "estimate_velocity"]
 
@@ -58,23 +61,33 @@ def estimate_velocity(t: ArrayLike, q: ArrayLike) -> np.ndarray:
 
 @dataclass(frozen=True, eq=False)
 class Measurements:
-    """Sampled joint positions, velocities and torques.
+    """Sampled joint positions, velocities and torques (or motor currents).
 
     Attributes
     ----------
     t
         (N,) times (s), strictly increasing, in the log's own clock.
-    q, qd, tau
-        (N, n) positions, velocities and torques (or forces), one column per DOF.
+    q
+        (N, n) positions, one column per DOF.
+    qd
+        (N, n) velocities; None (the default) estimates them from q
+        (:func:`estimate_velocity`) and sets ``qd_estimated``.
+    tau
+        (N, n) joint torques (or forces); None for a log of motor currents.
     qd_estimated
         Whether ``qd`` was estimated from ``q`` (no velocity columns in the log).
+    current
+        (N, n) motor currents (keyword), for arms that log them instead of torques;
+        :meth:`to_torques` multiplies them by the drive gains
+        (:func:`~excite.gains.drive_gains`). A log holds tau, current or both.
     """
 
     t: np.ndarray
     q: np.ndarray
-    qd: np.ndarray
-    tau: np.ndarray
+    qd: np.ndarray = None  # type: ignore[assignment]  # None: estimated in __post_init__
+    tau: np.ndarray | None = None
     qd_estimated: bool = False
+    current: np.ndarray | None = field(default=None, kw_only=True)
 
     def __post_init__(self) -> None:
         t = _array(self.t, "t")
@@ -92,9 +105,14 @@ class Measurements:
                 row=row,
                 column="t",
             )
+        if self.tau is None and self.current is None:
+            raise DataError("tau and current: a log needs torques or motor currents", column="tau")
         arrays = {}
-        for name in ("q", "qd", "tau"):
-            value = _array(getattr(self, name), name)
+        for name in ("q", "qd", "tau", "current"):
+            value = getattr(self, name)
+            if value is None:
+                continue
+            value = _array(value, name)
             if value.ndim == 1:
                 value = value[:, None]
             if value.ndim != 2 or value.shape[0] != t.size:
@@ -106,7 +124,10 @@ class Measurements:
             arrays[name] = value
         widths = {name: value.shape[1] for name, value in arrays.items()}
         if len(set(widths.values())) != 1:
-            raise DataError(f"q, qd and tau: widths differ, {widths}", column="tau")
+            raise DataError(f"q, qd, tau, current: widths differ, {widths}", column="tau")
+        if "qd" not in arrays:
+            arrays["qd"] = estimate_velocity(t, arrays["q"])
+            object.__setattr__(self, "qd_estimated", True)
         for name, value in (("t", t), *arrays.items()):
             value.setflags(write=False)
             object.__setattr__(self, name, value)
@@ -126,17 +147,109 @@ class Measurements:
         """Mean sampling rate (Hz)."""
         return float((self.t.size - 1) / (self.t[-1] - self.t[0]))
 
+    @property
+    def torques(self) -> np.ndarray:
+        """τ, or a DataError saying that the log holds currents without gains."""
+        if self.tau is None:
+            raise DataError(
+                "tau: this log holds motor currents, not torques; convert it with "
+                "log.to_torques(gains) (gains from excite.drive_gains)",
+                column="tau",
+            )
+        return self.tau
+
+    def to_torques(self, gains: ArrayLike) -> Measurements:
+        """The torque log τ = gains ⊙ current (gains (n,) in N m per unit of current,
+        e.g. from :func:`~excite.gains.drive_gains`)."""
+        if self.current is None:
+            raise DataError("current: this log holds no motor currents", column="current")
+        try:
+            g = np.broadcast_to(np.asarray(gains, dtype=float), (self.n,))
+        except (TypeError, ValueError):
+            raise OptionError(
+                f"gains: expected one drive gain per joint ({self.n}), got {gains!r}",
+                argument="gains",
+            ) from None
+        if not (np.isfinite(g).all() and np.all(g != 0)):
+            raise OptionError(f"gains: expected finite non-zero gains, got {gains!r}",
+                              argument="gains")  # fmt: skip
+        return Measurements(self.t, self.q, self.qd, self.current * g, self.qd_estimated)
+
+    def select(self, keep: ArrayLike) -> Measurements:
+        """The log restricted to some samples (a boolean mask or indices, in order)."""
+        index = np.arange(self.samples)[np.asarray(keep)]
+        sub = {name: None if (v := getattr(self, name)) is None else v[index]
+               for name in ("tau", "current")}  # fmt: skip
+        return Measurements(self.t[index], self.q[index], self.qd[index], sub["tau"],
+                            self.qd_estimated, current=sub["current"])  # fmt: skip
+
+    def repeated(self) -> np.ndarray:
+        """Mask of the samples whose values (q, q̇, τ, current) all equal the previous
+        sample's: a logger that wrote a stale value again at a new time."""
+        blocks = [v for v in (self.q, self.qd, self.tau, self.current) if v is not None]
+        values = np.hstack(blocks)
+        out = np.zeros(self.samples, dtype=bool)
+        out[1:] = np.all(values[1:] == values[:-1], axis=1)
+        return out
+
+    def resample(self, rate: float | None = None) -> Measurements:
+        """The log on a uniform clock, for filters that assume one.
+
+        Repeated samples (:meth:`repeated`: stale values at a new time) are dropped
+        first, with an :class:`~excite.errors.ExciteWarning` that counts them; q, q̇, τ
+        (and currents) are then interpolated by cubic splines
+        (``scipy.interpolate.make_interp_spline``) at ``rate`` Hz from the first sample
+        on. ``rate`` defaults to the median rate of the remaining steps; a rate above
+        it would invent samples and is an OptionError.
+        """
+        keep = ~self.repeated()
+        dropped = int((~keep).sum())
+        if dropped:
+            warnings.warn(
+                f"resample: dropped {dropped} of {self.samples} samples that repeat the "
+                "previous sample's values (stale values at a new time)",
+                ExciteWarning,
+                stacklevel=2,
+            )
+        t = self.t[keep]
+        median = float(1.0 / np.median(np.diff(t)))
+        if rate is None:
+            rate = median
+        if (
+            isinstance(rate, bool)
+            or not isinstance(rate, (int, float, np.floating))
+            or not (np.isfinite(rate) and 0 < rate <= median * (1 + UNIFORM_CLOCK_RTOL))
+        ):
+            raise OptionError(
+                f"rate: expected a positive rate up to the log's median rate {median:.6g} Hz, "
+                f"got {rate!r}",
+                argument="rate",
+            )
+        grid = t[0] + np.arange(int(np.floor((t[-1] - t[0]) * rate * (1 + 1e-12))) + 1) / rate
+
+        def interpolate(value: np.ndarray) -> np.ndarray:
+            spline = scipy.interpolate.make_interp_spline(t, value[keep], k=3, axis=0)
+            return np.asarray(spline(grid))
+
+        tau = None if self.tau is None else interpolate(self.tau)
+        current = None if self.current is None else interpolate(self.current)
+        return Measurements(grid, interpolate(self.q), interpolate(self.qd), tau,
+                            self.qd_estimated, current=current)  # fmt: skip
+
     # -- CSV --------------------------------------------------------------------------
     def to_csv(self, path: str | os.PathLike[str], *, velocities: bool = True) -> Path:
-        """Write ``t, q1.., qd1.., tau1..`` (``velocities=False`` leaves out qd)."""
+        """Write ``t, q1.., qd1.., tau1.., current1..`` (``velocities=False`` leaves
+        out qd; tau or current when the log has them)."""
         n = self.n
         names = ["t", *(f"q{j}" for j in range(1, n + 1))]
         blocks = [self.t[:, None], self.q]
         if velocities:
             names += [f"qd{j}" for j in range(1, n + 1)]
             blocks.append(self.qd)
-        names += [f"tau{j}" for j in range(1, n + 1)]
-        blocks.append(self.tau)
+        for prefix, value in (("tau", self.tau), ("current", self.current)):
+            if value is not None:
+                names += [f"{prefix}{j}" for j in range(1, n + 1)]
+                blocks.append(value)
         path = Path(path)
         try:
             with path.open("w", newline="") as handle:
@@ -149,73 +262,32 @@ class Measurements:
         return path
 
     @classmethod
-    def from_csv(cls, path: str | os.PathLike[str]) -> Measurements:
-        """Read a log with the header ``t, q1.., [qd1..,] tau1..`` (any column order).
+    def from_csv(
+        cls,
+        path: str | os.PathLike[str],
+        *,
+        columns: ColumnMap | None = None,
+        header: bool | None = None,
+    ) -> Measurements:
+        """Read a log from CSV.
 
-        Without ``qd`` columns the velocities are estimated by
-        :func:`estimate_velocity` and ``qd_estimated`` is True.
+        Without ``columns``, the header must be excite's: ``t, q1.., [qd1..,] tau1..``
+        and/or ``current1..`` (any column order). ``columns`` maps a file's own layout:
+        ``{"t": "timestamp", "q": ["actual_q_0", ...], "current": [...]}`` by name, or
+        by 0-based index (with or without a header; ``header=None`` detects one: a
+        first row with a cell that is not a number). Columns the map does not name
+        are ignored. Without velocity columns, they are estimated
+        (:func:`estimate_velocity`) and ``qd_estimated`` is True.
         """
-        path = Path(path)
+        values, lines = read_columns(path, columns, header=header)
         try:
-            with path.open(newline="") as handle:
-                rows = list(csv.reader(handle))
-        except (OSError, UnicodeDecodeError) as exc:
-            raise DataError(f"{path}: cannot read the log: {exc}") from None
-        # line numbers of the file (1-based), blank lines skipped but counted
-        numbered = [(i + 1, row) for i, row in enumerate(rows)]
-        numbered = [(i, row) for i, row in numbered if row and any(c.strip() for c in row)]
-        if not numbered:
-            raise DataError(f"{path}: empty file; expected a header t, q1.., qd1.., tau1..")
-        header = [cell.strip() for cell in numbered[0][1]]
-        if "t" not in header:
-            raise DataError(
-                f"{path}: no header with a 't' column (got {header[:4]}...); expected "
-                "t, q1.., qd1.., tau1..",
-                row=numbered[0][0],
-            )
-        if len(set(header)) != len(header):
-            duplicates = sorted({h for h in header if header.count(h) > 1})
-            raise DataError(f"{path}: duplicate columns {duplicates}")
-        n = _count(header, "q")
-        if n == 0:
-            raise DataError(f"{path}: no position columns q1, q2, ...")
-        missing = [f"tau{j}" for j in range(1, n + 1) if f"tau{j}" not in header]
-        if missing:
-            raise DataError(f"{path}: {n} position columns but no {missing}")
-        nqd = _count(header, "qd")
-        if nqd not in (0, n):
-            raise DataError(f"{path}: {nqd} velocity columns for {n} positions")
-        body = numbered[1:]
-        data = np.empty((len(body), len(header)))
-        for i, (number, row) in enumerate(body):
-            if len(row) != len(header):
-                raise DataError(
-                    f"{path}: line {number} has {len(row)} values for {len(header)} columns",
-                    row=number,
-                )
-            for j, cell in enumerate(row):
-                try:
-                    data[i, j] = float(cell)
-                except ValueError:
-                    raise DataError(
-                        f"{path}: line {number}, column {header[j]!r}: not a number: {cell!r}",
-                        row=number,
-                        column=header[j],
-                    ) from None
-
-        def columns(prefix: str) -> np.ndarray:
-            return data[:, [header.index(f"{prefix}{j}") for j in range(1, n + 1)]]
-
-        t = data[:, header.index("t")]
-        q, tau = columns("q"), columns("tau")
-        try:
-            if nqd:
-                return cls(t, q, columns("qd"), tau)
-            probe = cls(t, q, q, tau)  # validates t and q before differentiating
-            return cls(probe.t, probe.q, estimate_velocity(probe.t, probe.q), probe.tau, True)
+            probe = cls(values["t"], values["q"], values["q"], values.get("tau"),
+                        current=values.get("current"))  # fmt: skip
+            velocity = values.get("qd")  # None: estimated from the validated q
+            return cls(probe.t, probe.q, velocity, probe.tau, current=probe.current)  # type: ignore[arg-type]
         except DataError as exc:
             # the array's 0-based sample index is the file's line of that data row
-            line: int | None = None if exc.row is None else body[exc.row][0]
+            line: int | None = None if exc.row is None else lines[exc.row]
             message = str(exc)
             if line is not None:
                 message = message.replace(f"sample {exc.row} (0-based)", f"line {line}")
@@ -249,6 +321,9 @@ class Measurements:
             if sigma is None:
                 out[name] = value
                 continue
+            if value is None:
+                raise OptionError(f"{name}: this log has no {name} to add noise to",
+                                  argument=name)  # fmt: skip
             try:
                 sigma = np.broadcast_to(np.asarray(sigma, dtype=float), (self.n,))
             except ValueError:
@@ -263,7 +338,8 @@ class Measurements:
             if relative:
                 sigma = sigma * np.abs(value).max(axis=0)
             out[name] = value + rng.normal(size=value.shape) * sigma
-        return Measurements(self.t, out["q"], out["qd"], out["tau"], self.qd_estimated)
+        return Measurements(self.t, out["q"], out["qd"], out["tau"], self.qd_estimated,
+                            current=self.current)  # fmt: skip
 
 
 def _array(value: object, name: str) -> np.ndarray:
@@ -285,10 +361,3 @@ def _finite(value: np.ndarray, name: str) -> None:
             row=row,
             column=label,
         )
-
-
-def _count(header: list[str], prefix: str) -> int:
-    n = 0
-    while f"{prefix}{n + 1}" in header:
-        n += 1
-    return n
