@@ -31,6 +31,7 @@ from .errors import (
     RobotError,
 )
 from .excitation import ExcitationResult, optimize_excitation
+from .gains import DriveGains, drive_gains
 from .identification import Identification, identify
 from .interpolation import interpolate
 from .limits import Limits
@@ -106,6 +107,7 @@ __all__ = [
     "BaseParameters",
     "ConditionWarning",
     "DataError",
+    "DriveGains",
     "ExcitationResult",
     "ExciteError",
     "ExciteWarning",
@@ -120,6 +122,7 @@ __all__ = [
     "__version__",
     "base_parameters",
     "condition_number",
+    "drive_gains",
     "energy_regressor",
     "exciting_trajectory",
     "export_html",

@@ -13,16 +13,24 @@ period (neighbouring filtered samples carry the same information);
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 import scipy.signal
 
 from .base import BaseParameters
-from .errors import DataError
+from .errors import DataError, OptionError
 from .measurements import Measurements, estimate_velocity
 from .regressor import torque_regressor
 from .robot import Robot
 
-__all__ = ["dynamic_observations", "filtered_states", "predicted_torques", "torque_rows"]
+__all__ = [
+    "TorqueFilter",
+    "dynamic_observations",
+    "filtered_states",
+    "predicted_torques",
+    "torque_rows",
+]
 
 #: Dynamic model: Butterworth low-pass (order, cutoff as a fraction of Nyquist, at most
 #: DYNAMIC_CUTOFF_HZ) applied forward and backward to q, q̇ and τ, then decimation to
@@ -38,30 +46,106 @@ def check_width(robot: Robot, meas: Measurements) -> None:
         raise DataError(f"the log has {meas.n} joints, the robot {robot.n}", column="q")
 
 
-def filter_parameters(rate: float) -> tuple[float, int]:
-    """The cutoff (Hz) and the decimation step at this sample rate."""
-    cutoff = min(DYNAMIC_CUTOFF_HZ, 0.4 * rate / 2)
-    step = max(1, round(rate / (5 * cutoff)))
-    return cutoff, step
+@dataclass(frozen=True)
+class TorqueFilter:
+    """How the torque model preprocesses a log (defaults: this module's constants).
+
+    Attributes
+    ----------
+    cutoff
+        Low-pass cutoff (Hz); None: min(``DYNAMIC_CUTOFF_HZ``, 0.4 Nyquist);
+        ``math.inf``: no low-pass (a noise-free simulation).
+    order
+        Butterworth order (applied forward and backward, so twice this in effect).
+    step
+        Keep every step-th row; None: about five rows per cutoff period (every row
+        without a low-pass).
+    edge
+        Seconds not used at each end of the log (where the filter lacks data on one side).
+    """
+
+    cutoff: float | None = None
+    order: int = DYNAMIC_ORDER
+    step: int | None = None
+    edge: float = DYNAMIC_EDGE
+
+    def __post_init__(self) -> None:
+        c = self.cutoff
+        if c is not None and (isinstance(c, bool) or not isinstance(c, (int, float)) or not c > 0):
+            raise OptionError(
+                f"filter.cutoff: expected a positive frequency (Hz), None or math.inf, got {c!r}",
+                argument="filter",
+            )
+        if isinstance(self.order, bool) or not isinstance(self.order, int) or self.order < 1:
+            raise OptionError(
+                f"filter.order: expected an integer >= 1, got {self.order!r}", argument="filter"
+            )
+        step = self.step
+        if step is not None and (isinstance(step, bool) or not isinstance(step, int) or step < 1):
+            raise OptionError(
+                f"filter.step: expected an integer >= 1 or None, got {step!r}", argument="filter"
+            )
+        edge = self.edge
+        if isinstance(edge, bool) or not isinstance(edge, (int, float)) or not edge >= 0:
+            raise OptionError(
+                f"filter.edge: expected seconds >= 0, got {edge!r}", argument="filter"
+            )
+
+    def at(self, rate: float) -> tuple[float, int]:
+        """The cutoff (Hz, inf for none) and the decimation step at this sample rate."""
+        nyquist = rate / 2
+        cutoff = min(DYNAMIC_CUTOFF_HZ, 0.4 * nyquist) if self.cutoff is None else self.cutoff
+        if np.isfinite(cutoff) and cutoff >= nyquist:
+            raise OptionError(
+                f"filter.cutoff: {cutoff:g} Hz is not below the log's Nyquist frequency "
+                f"{nyquist:g} Hz",
+                argument="filter",
+            )
+        if self.step is not None:
+            return cutoff, self.step
+        return cutoff, 1 if not np.isfinite(cutoff) else max(1, round(rate / (5 * cutoff)))
 
 
-def filtered_states(meas: Measurements) -> tuple[np.ndarray, ...]:
-    """Filtered q, q̇, τ, the estimated q̈, and the mask of the samples away from the
-    edges (all (N, n) but the (N,) mask)."""
-    rate = meas.rate
-    cutoff, _ = filter_parameters(rate)
-    b, a = scipy.signal.butter(DYNAMIC_ORDER, cutoff / (rate / 2))
-    try:
-        q, qd, tau = (
-            scipy.signal.filtfilt(b, a, x, axis=0) for x in (meas.q, meas.qd, meas.torques)
+def as_filter(value: TorqueFilter | None) -> TorqueFilter:
+    """The filter given, or the default one."""
+    if value is None:
+        return TorqueFilter()
+    if not isinstance(value, TorqueFilter):
+        raise OptionError(
+            f"filter: expected an excite.dynamic.TorqueFilter, got {type(value).__name__}",
+            argument="filter",
         )
-    except ValueError:
-        raise DataError(
-            f"the log is too short for the dynamic model's filter ({meas.samples} samples)"
-        ) from None
+    return value
+
+
+def filtered_states(
+    meas: Measurements, signal: np.ndarray | None = None, filter: TorqueFilter | None = None
+) -> tuple[np.ndarray, ...]:
+    """Filtered q, q̇, τ (or ``signal``, e.g. the motor currents), the estimated q̈, and
+    the mask of the samples away from the edges (all (N, n) but the (N,) mask)."""
+    settings = as_filter(filter)
+    rate = meas.rate
+    cutoff, _ = settings.at(rate)
+    signal = meas.torques if signal is None else signal
+    if np.isfinite(cutoff):
+        b, a = scipy.signal.butter(settings.order, cutoff / (rate / 2))
+        try:
+            q, qd, tau = (scipy.signal.filtfilt(b, a, x, axis=0) for x in (meas.q, meas.qd, signal))
+        except ValueError:
+            raise DataError(
+                f"the log is too short for the dynamic model's filter ({meas.samples} samples)"
+            ) from None
+    else:
+        q, qd, tau = meas.q, meas.qd, signal
     qdd = estimate_velocity(meas.t, qd)
-    inner = (meas.t >= meas.t[0] + DYNAMIC_EDGE) & (meas.t <= meas.t[-1] - DYNAMIC_EDGE)
+    inner = (meas.t >= meas.t[0] + settings.edge) & (meas.t <= meas.t[-1] - settings.edge)
     return q, qd, qdd, tau, inner
+
+
+def usable_rows(meas: Measurements, inner: np.ndarray, filter: TorqueFilter | None) -> np.ndarray:
+    """Indices of the samples the fit uses: away from the edges, decimated."""
+    _, step = as_filter(filter).at(meas.rate)
+    return np.flatnonzero(inner)[::step]
 
 
 def torque_rows(
@@ -93,13 +177,13 @@ def dynamic_observations(
     meas: Measurements,
     *,
     friction: bool = False,
+    filter: TorqueFilter | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """W and Y of the torque model τ = Φ(q, q̇, q̈) β from a log (module docstring).
     With ``friction``, the columns q̇_j (FVj) and sign(q̇_j) (FSj) are appended."""
     check_width(robot, meas)
-    q, qd, qdd, tau, inner = filtered_states(meas)
-    _, step = filter_parameters(meas.rate)
-    keep = np.flatnonzero(inner)[::step]
+    q, qd, qdd, tau, inner = filtered_states(meas, filter=filter)
+    keep = usable_rows(meas, inner, filter)
     if keep.size * robot.n < base.count:
         raise DataError(f"the log holds {keep.size} usable samples: too few for the dynamic model")
     rows = torque_rows(robot, base, q[keep], qd[keep], qdd[keep], friction=friction)
@@ -107,12 +191,17 @@ def dynamic_observations(
 
 
 def predicted_torques(
-    robot: Robot, base: BaseParameters, meas: Measurements, estimate: np.ndarray, friction: bool
+    robot: Robot,
+    base: BaseParameters,
+    meas: Measurements,
+    estimate: np.ndarray,
+    friction: bool,
+    filter: TorqueFilter | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """The (N, n) torques ``estimate`` predicts at every sample of the log (filtered
     states as above; NaN rows within the edges) and the filtered measured torques."""
     check_width(robot, meas)
-    q, qd, qdd, tau, inner = filtered_states(meas)
+    q, qd, qdd, tau, inner = filtered_states(meas, filter=filter)
     out = np.full((meas.samples, robot.n), np.nan)
     rows = torque_rows(robot, base, q[inner], qd[inner], qdd[inner], friction=friction)
     out[inner] = (rows @ estimate).reshape(-1, robot.n)

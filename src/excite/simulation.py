@@ -8,18 +8,22 @@ plus viscous and Coulomb friction when given.
 from __future__ import annotations
 
 from collections.abc import Mapping
+from dataclasses import dataclass
 
 import numpy as np
+import pinocchio as pin
 from numpy.typing import ArrayLike
 
 from ._checks import positive
 from ._moved import forward
 from .errors import OptionError
+from .gains import payload_joint
 from .measurements import Measurements
-from .robot import Robot
+from .regressor import torque_regressor
+from .robot import PIN_TO_PAPER, Robot
 from .trajectory import Trajectory
 
-__all__ = ["FRICTION_TERMS", "friction_torques", "simulate"]
+__all__ = ["FRICTION_TERMS", "Payload", "friction_torques", "simulate"]
 
 #: The friction terms simulate accepts (Gautier & Khalil 1988b).
 FRICTION_TERMS = ("FV", "FS")
@@ -50,9 +54,52 @@ def _friction(friction: Mapping[str, ArrayLike] | None, n: int) -> tuple[np.ndar
     return out[0], out[1]
 
 
+def _gains(gains: ArrayLike, n: int) -> np.ndarray:
+    try:
+        g = np.broadcast_to(np.asarray(gains, dtype=float), (n,))
+    except (TypeError, ValueError):
+        raise OptionError(f"gains: expected one gain per joint ({n}), got {gains!r}",
+                          argument="gains") from None  # fmt: skip
+    if not (np.isfinite(g).all() and np.all(g != 0)):
+        raise OptionError(f"gains: expected finite non-zero gains, got {gains!r}", argument="gains")
+    return np.array(g)
+
+
 def friction_torques(qd: np.ndarray, fv: np.ndarray, fs: np.ndarray) -> np.ndarray:
     """Viscous and Coulomb friction, FV q̇ + FS sign(q̇) (Gautier & Khalil 1988b)."""
     return fv * qd + fs * np.sign(qd)
+
+
+@dataclass(frozen=True)
+class Payload:
+    """A rigid payload fixed to a link, for :func:`simulate`.
+
+    Attributes
+    ----------
+    link
+        The URDF link it is fixed to.
+    mass
+        Its mass (kg).
+    com
+        Its centre of mass in the link's frame (m).
+    inertia
+        Its 3x3 inertia about its centre of mass, in the link's frame (kg m²).
+    """
+
+    link: str
+    mass: float
+    com: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    inertia: tuple[tuple[float, ...], ...] = ((0.0,) * 3,) * 3
+
+    def parameters(self, robot: Robot) -> tuple[int, np.ndarray]:
+        """The joint (0-based) that carries it and its 10 standard parameters in that
+        joint's frame, in the paper's order."""
+        joint = payload_joint(robot, self.link)
+        model = robot.model
+        placement = model.frames[model.getFrameId(self.link)].placement
+        inertia = pin.Inertia(float(self.mass), np.array(self.com, dtype=float),
+                              np.array(self.inertia, dtype=float))  # fmt: skip
+        return joint, np.asarray(placement.act(inertia).toDynamicParameters())[PIN_TO_PAPER]
 
 
 def simulate(
@@ -60,6 +107,9 @@ def simulate(
     traj: Trajectory,
     rate: float = 1000.0,
     friction: Mapping[str, ArrayLike] | None = None,
+    *,
+    gains: ArrayLike | None = None,
+    payload: Payload | None = None,
 ) -> Measurements:
     """Measurements (t, q, q̇, τ) along a trajectory, as a perfect robot would log them.
 
@@ -76,6 +126,12 @@ def simulate(
     friction
         ``{"FV": [...], "FS": [...]}`` (scalars or one value per joint): τ gets
         FV q̇ + FS sign(q̇) added.
+    gains
+        Drive gains (n,): the log then holds the motor currents τ / g instead of τ, as
+        many arms log them (:func:`~excite.gains.drive_gains` finds g again).
+    payload
+        A :class:`Payload` fixed to a link: its torques Φ_k π_L are added (Φ_k the
+        torque regressor's columns of the body that carries it).
 
     Returns
     -------
@@ -96,6 +152,19 @@ def simulate(
     qd = np.vstack([qd, np.zeros((REST_SAMPLES, robot.n))])
     qdd = np.vstack([qdd, np.zeros((REST_SAMPLES, robot.n))])
     tau = robot.inverse_dynamics(q, qd, qdd) + friction_torques(qd, fv, fs)
+    if payload is not None:
+        if not isinstance(payload, Payload):
+            raise OptionError(
+                f"payload: expected an excite.simulation.Payload, got {type(payload).__name__}",
+                argument="payload",
+            )
+        joint, params = payload.parameters(robot)
+        columns = torque_regressor(robot, q, qd, qdd)[:, 10 * joint : 10 * joint + 10]
+        tau = tau + (columns @ params).reshape(-1, robot.n)
+    if gains is not None:
+        g = _gains(gains, robot.n)
+        t = np.concatenate([moving, resting])
+        return Measurements(t, q, qd, None, current=tau / g)
     return Measurements(np.concatenate([moving, resting]), q, qd, tau)
 
 
