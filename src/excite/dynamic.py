@@ -13,6 +13,7 @@ period (neighbouring filtered samples carry the same information);
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -23,6 +24,7 @@ from .errors import DataError, OptionError
 from .measurements import Measurements, estimate_velocity
 from .regressor import torque_regressor
 from .robot import Robot
+from .terms import Column, as_columns, torque_columns
 
 __all__ = [
     "TorqueFilter",
@@ -155,19 +157,15 @@ def torque_rows(
     qd: np.ndarray,
     qdd: np.ndarray,
     *,
-    friction: bool = False,
+    friction: bool | Sequence[Column] = False,
 ) -> np.ndarray:
-    """Rows of the torque model at (N, n) states, sample-major ((N n, b [+ 2n]): row
-    k n + j is joint j at sample k); with ``friction`` the columns q̇_j (FVj) and
-    sign(q̇_j) (FSj)."""
+    """Rows of the torque model at (N, n) states, sample-major ((N n, b + k): row
+    k n + j is joint j at sample k), then the term columns (:mod:`excite.terms`;
+    ``friction=True``: q̇_j (FVj) and sign(q̇_j) (FSj) on every joint)."""
     rows = torque_regressor(robot, q, qd, qdd)[:, list(base.indices)]
-    if friction:
-        n, count = robot.n, q.shape[0]
-        extra = np.zeros((count * n, 2 * n))
-        for j in range(n):
-            extra[j::n, j] = qd[:, j]
-            extra[j::n, n + j] = np.sign(qd[:, j])
-        rows = np.hstack([rows, extra])
+    columns = as_columns(friction, robot.n)
+    if columns:
+        rows = np.hstack([rows, torque_columns(columns, qd, qdd)])
     return rows
 
 
@@ -176,7 +174,7 @@ def dynamic_observations(
     base: BaseParameters,
     meas: Measurements,
     *,
-    friction: bool = False,
+    friction: bool | Sequence[Column] = False,
     filter: TorqueFilter | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """W and Y of the torque model τ = Φ(q, q̇, q̈) β from a log (module docstring).
@@ -195,7 +193,7 @@ def predicted_torques(
     base: BaseParameters,
     meas: Measurements,
     estimate: np.ndarray,
-    friction: bool,
+    friction: bool | Sequence[Column],
     filter: TorqueFilter | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """The (N, n) torques ``estimate`` predicts at every sample of the log (filtered

@@ -23,6 +23,7 @@ cubic interpolates rather than extrapolates. Measured on the paper robot's desig
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -36,6 +37,7 @@ from .errors import DataError, OptionError
 from .measurements import Measurements
 from .observation import window_matrix
 from .robot import Robot
+from .terms import Column, as_columns, energy_integrands, energy_states
 from .trajectory import Trajectory
 
 __all__ = ["WindowsLike", "energy_observations", "window_times"]
@@ -153,21 +155,23 @@ def energy_observations(
     meas: Measurements,
     windows: WindowsLike,
     *,
-    friction: bool = False,
+    friction: bool | Sequence[Column] = False,
     shift: float = 0.0,
 ) -> tuple[np.ndarray, np.ndarray]:
     """W and Y of the energy model (eq. 9) from a log.
 
     Row i: y(i) = ∫ τᵀ q̇ over window i, and Δh between the states at its bounds
-    (interpolated from the samples inside the window); with ``friction``, the columns
-    ∫ q̇_j² (FVj) and ∫ |q̇_j| (FSj) are appended.
+    (interpolated from the samples around them), then the term columns
+    (:mod:`excite.terms`; ``friction=True``: ∫ q̇_j² (FVj) and ∫ |q̇_j| (FSj) on every
+    joint).
 
     Returns
     -------
     W, Y
-        (m, b [+ 2n]) and (m,) for the m windows.
+        (m, b + k) and (m,) for the m windows.
     """
     check_width(robot, meas)
+    columns = as_columns(friction, robot.n)
     times = window_times(meas, windows, shift)
     spans = _windows(meas, times)
     power = np.sum(meas.torques * meas.qd, axis=1)[:, None]
@@ -176,16 +180,19 @@ def energy_observations(
     ends: list[np.ndarray] = []
     extra = []
     state = np.hstack([meas.q, meas.qd])
-    friction_integrands = np.hstack([meas.qd**2, np.abs(meas.qd)]) if friction else None
+    integrands = energy_integrands(columns, meas.qd) if columns else None
     for i, span in enumerate(spans):
         y[i] = _integrate(meas, span, power)[0]
         starts.append(_at_bound(meas.t, state, span["a"], _around(meas.t, span["a"])))
         ends.append(_at_bound(meas.t, state, span["b"], _around(meas.t, span["b"])))
-        if friction_integrands is not None:
-            extra.append(_integrate(meas, span, friction_integrands))
+        if integrands is not None:
+            extra.append(_integrate(meas, span, integrands))
     n = robot.n
     a, b = np.array(starts), np.array(ends)
     w = window_matrix(robot, base, (a[:, :n], a[:, n:]), (b[:, :n], b[:, n:]))
-    if friction:
-        w = np.hstack([w, np.array(extra)])
+    if columns:
+        states = energy_states(columns, b[:, :n], b[:, n:]) - energy_states(
+            columns, a[:, :n], a[:, n:]
+        )
+        w = np.hstack([w, np.array(extra) + states])
     return w, y

@@ -38,6 +38,7 @@ from .errors import OptionError
 from .measurements import Measurements
 from .physical import consistent_fit
 from .robot import Robot
+from .terms import NONNEGATIVE, PREFIX, as_terms, regrouping, term_names
 
 __all__ = [
     "MODELS",
@@ -124,6 +125,11 @@ class Identification:
         With ``physical=True``: the unconstrained estimate; else None.
     filter
         The torque model's preprocessing given to :func:`identify` (None: the default).
+    terms
+        The (term, joint) columns after the base parameters (:mod:`excite.terms`).
+    regrouped
+        Terms regrouped with the base parameters, ``{"IA1": {"ZZR1": 1.0}}``: the
+        identified ZZR1 is then ZZR1 + IA1.
     """
 
     estimate: np.ndarray
@@ -141,6 +147,8 @@ class Identification:
     consistent: bool | None = None
     unconstrained: np.ndarray | None = None
     filter: TorqueFilter | None = None
+    terms: tuple[tuple[str, int], ...] = ()
+    regrouped: dict[str, dict[str, float]] = field(default_factory=dict)
 
     def predict(
         self, meas: Measurements, windows: WindowsLike | None = None, *, shift: float = 0.0
@@ -152,11 +160,11 @@ class Identification:
                     "windows: the energy model needs the windows of the log", argument="windows"
                 )
             w, y = energy_observations(
-                self.robot, self.base, meas, windows, friction=self.friction, shift=shift
+                self.robot, self.base, meas, windows, friction=list(self.terms), shift=shift
             )
         else:
             w, y = dynamic_observations(
-                self.robot, self.base, meas, friction=self.friction, filter=self.filter
+                self.robot, self.base, meas, friction=list(self.terms), filter=self.filter
             )
         return Prediction(predicted=w @ self.estimate, measured=y)
 
@@ -168,7 +176,7 @@ class Identification:
         q̈ their derivative); the rows within the filter's edges are NaN.
         """
         return predicted_torques(
-            self.robot, self.base, meas, self.estimate, self.friction, self.filter
+            self.robot, self.base, meas, self.estimate, list(self.terms), self.filter
         )[0]
 
     def residuals(self, meas: Measurements, *, filtered: bool = False) -> TorqueResiduals:
@@ -176,7 +184,7 @@ class Identification:
         :meth:`torques` predicts, against its raw torques (default) or its torques
         filtered as the dynamic model filters them."""
         predicted, smooth = predicted_torques(
-            self.robot, self.base, meas, self.estimate, self.friction, self.filter
+            self.robot, self.base, meas, self.estimate, list(self.terms), self.filter
         )
         rows = ~np.isnan(predicted).any(axis=1)
         measured = (smooth if filtered else meas.torques)[rows]
@@ -203,11 +211,12 @@ def identify(
     meas: Measurements,
     windows: WindowsLike | None = None,
     *,
-    friction: bool = False,
+    friction: bool | str | Sequence[str] = False,
     model: str = "energy",
     physical: bool = False,
     shift: float = 0.0,
     filter: TorqueFilter | None = None,
+    armature: bool = False,
 ) -> Identification:
     """Identify the base parameters (and friction) from a log.
 
@@ -224,14 +233,22 @@ def identify(
         (consecutive windows from the log's first sample; a remainder shorter than
         one window at the end is not used). Unused by the dynamic model.
     friction
-        Also identify viscous and Coulomb friction per joint (FVj, FSj).
+        Joint terms identified with the base parameters (:mod:`excite.terms`):
+        ``True`` is viscous and Coulomb friction per joint (FVj, FSj), or name them:
+        ``("viscous", "coulomb", "offset")`` (FOj, a constant torque per joint).
+    armature
+        Also identify the rotor inertia of each joint (IAj, torque Ia_j q̈_j). A term
+        that moves the energy exactly as base parameters do (the armature of a first
+        vertical axis, as ZZR1) is regrouped with them (``Identification.regrouped``)
+        rather than identified.
     model
         ``"energy"`` (the paper's) or ``"dynamic"``.
     physical
         Constrain the estimate to physically consistent rigid bodies (needs cvxpy,
         ``pip install "excite[physical]"``): min ||Y - W K X|| over standard
-        parameters X with every pseudo-inertia positive semidefinite (and friction
-        coefficients >= 0), ties broken by a 1e-8 ridge towards the URDF's parameters.
+        parameters X with every pseudo-inertia positive semidefinite (and viscous,
+        Coulomb and armature terms >= 0; offsets free), ties broken by a 1e-8 ridge
+        towards the URDF's parameters.
     shift
         Added to the window times (aligns a real log's clock).
     filter
@@ -242,27 +259,28 @@ def identify(
     """
     if model not in MODELS:
         raise OptionError(f"model: unknown {model!r}; accepted: {MODELS}", argument="model")
-    if model == "energy":
-        if windows is None:
-            raise OptionError(
-                "windows: the energy model needs the window times or a Trajectory",
-                argument="windows",
-            )
-        w, y = energy_observations(robot, base, meas, windows, friction=friction, shift=shift)
+    if model == "energy" and windows is None:
+        raise OptionError(
+            "windows: the energy model needs the window times, a Trajectory or a window "
+            "length in seconds",
+            argument="windows",
+        )
+    terms = as_terms(friction, armature)
+    columns, regrouped = regrouping(robot, base, terms) if terms else ([], {})
+    if windows is not None and model == "energy":
+        w, y = energy_observations(robot, base, meas, windows, friction=columns, shift=shift)
     else:
-        w, y = dynamic_observations(robot, base, meas, friction=friction, filter=filter)
-    names = list(base.names)
-    if friction:
-        names += [f"FV{j}" for j in range(1, robot.n + 1)]
-        names += [f"FS{j}" for j in range(1, robot.n + 1)]
+        w, y = dynamic_observations(robot, base, meas, friction=columns, filter=filter)
+    names = [*base.names, *term_names(columns)]
     fit = solve(w, y)
     plain = Identification(
         estimate=fit.x, std=fit.std, names=tuple(names), cond=fit.cond, residual=fit.residual,
-        W=w, Y=y, model=model, friction=friction, robot=robot, base=base, filter=filter,
+        W=w, Y=y, model=model, friction=bool(columns), robot=robot, base=base, filter=filter,
+        terms=tuple(columns), regrouped=regrouped,
     )  # fmt: skip
     if not physical:
         return plain
-    standard, estimate, consistent = _physical(robot, base, w, y, fit.x, friction)
+    standard, estimate, consistent = _physical(robot, base, w, y, fit.x, columns, regrouped)
     residual = float(np.linalg.norm(y - w @ estimate) / np.linalg.norm(y))
     return dataclasses.replace(
         plain,
@@ -280,12 +298,24 @@ def _physical(
     w: np.ndarray,
     y: np.ndarray,
     plain: np.ndarray,
-    friction: bool,
+    columns: Sequence[tuple[str, int]],
+    regrouped: dict[str, dict[str, float]],
 ) -> tuple[np.ndarray, np.ndarray, bool]:
     """The consistent fit (standard parameters, estimate) and whether ``plain`` was
     already consistent (its closest consistent base parameters lie within
-    ``CONSISTENT_GAP`` of it)."""
+    ``CONSISTENT_GAP`` of it).
+
+    A regrouped term (an armature that moves h as ZZR1 does) is a variable of its own
+    here, on the base columns it moves with (>= 0 for an armature): a rotor inertia
+    added to ZZ1 may break the rigid body's triangle inequalities, which the rotor
+    does not have to satisfy. The estimate regroups it again."""
     n, b = robot.n, base.count
+    hidden = [np.array([c.get(name, 0.0) for name in base.names]) for c in regrouped.values()]
+    hidden_bounded = [name.startswith(PREFIX["armature"]) for name in regrouped]
+    bounded = np.array([term in NONNEGATIVE for term, _ in columns] + hidden_bounded, dtype=bool)
+    extra = w[:, b:]
+    if hidden:
+        extra = np.hstack([extra, w[:, :b] @ np.array(hidden).T])
     prior = robot.standard_parameters
     k = base.matrix
     scale_y = max(float(np.linalg.norm(y)), 1e-300)
@@ -295,17 +325,21 @@ def _physical(
         w[:, :b] @ k / scale_y,
         y / scale_y,
         n,
-        extra=w[:, b:] / scale_y if friction else None,
+        extra=extra / scale_y if extra.shape[1] else None,
+        nonnegative=bounded,
         prior=prior,
         ridge=_RIDGE / scale_x**2,
     )
     estimate = k @ fit.standard
-    if friction:
-        estimate = np.concatenate([estimate, fit.extra])
+    own = fit.extra[: len(columns)]
+    for c, value in zip(hidden, fit.extra[len(columns) :], strict=True):
+        estimate = estimate + c * value  # regrouped again, as the base parameters are
+    if columns:
+        estimate = np.concatenate([estimate, own])
     scale_b = max(float(np.linalg.norm(plain[:b])), 1e-300)
     closest = consistent_fit(k / scale_b, plain[:b] / scale_b, n)
-    consistent = bool(np.sqrt(max(closest.objective, 0.0)) < CONSISTENT_GAP) and (
-        not friction or bool(np.all(plain[b:] >= 0))
+    consistent = bool(np.sqrt(max(closest.objective, 0.0)) < CONSISTENT_GAP) and bool(
+        np.all(plain[b:][bounded[: len(columns)]] >= 0)
     )
     return fit.standard, estimate, consistent
 

@@ -153,6 +153,7 @@ def consistent_fit(
     links: int,
     *,
     extra: ArrayLike | None = None,
+    nonnegative: ArrayLike | None = None,
     prior: ArrayLike | None = None,
     ridge: float = 0.0,
     margin: float = 0.0,
@@ -169,7 +170,9 @@ def consistent_fit(
     links
         n, the number of links.
     extra
-        (m, k) columns of extra unknowns f >= 0 (friction coefficients), or None.
+        (m, k) columns of extra unknowns f (friction coefficients ...), or None.
+    nonnegative
+        (k,) which of f are kept >= 0 (default all).
     prior, ridge
         A ridge towards ``prior`` (default zero) that makes the solution unique (the
         parameters that A does not see would otherwise be free).
@@ -202,7 +205,9 @@ def consistent_fit(
     if extra is not None:
         e = np.asarray(extra, dtype=float)
         f = cp.Variable(e.shape[1])
-        constraints.append(f >= 0)
+        mask = np.ones(e.shape[1], bool) if nonnegative is None else np.asarray(nonnegative, bool)
+        if mask.any():
+            constraints.append(f[np.flatnonzero(mask)] >= 0)
         model = model + e @ f
     objective = cp.sum_squares(model - y)
     if ridge:

@@ -21,27 +21,29 @@ from .gains import payload_joint
 from .measurements import Measurements
 from .regressor import torque_regressor
 from .robot import PIN_TO_PAPER, Robot
+from .terms import term_torques
 from .trajectory import Trajectory
 
 __all__ = ["FRICTION_TERMS", "Payload", "friction_torques", "simulate"]
 
-#: The friction terms simulate accepts (Gautier & Khalil 1988b).
-FRICTION_TERMS = ("FV", "FS")
+#: The joint terms simulate accepts (:mod:`excite.terms`): viscous, Coulomb, offset,
+#: armature.
+FRICTION_TERMS = ("FV", "FS", "FO", "IA")
 
 #: Samples at rest appended after the end of the trajectory (a log goes on a little).
 REST_SAMPLES = 10
 
 
-def _friction(friction: Mapping[str, ArrayLike] | None, n: int) -> tuple[np.ndarray, np.ndarray]:
+def _friction(friction: Mapping[str, ArrayLike] | None, n: int) -> dict[str, np.ndarray]:
     if friction is None:
-        return np.zeros(n), np.zeros(n)
+        return {}
     if not isinstance(friction, Mapping) or set(friction) - set(FRICTION_TERMS):
         raise OptionError(
-            f"friction: expected a mapping with keys 'FV' and/or 'FS', got {friction!r}",
+            f"friction: expected a mapping with keys among {FRICTION_TERMS}, got {friction!r}",
             argument="friction",
         )
-    out = []
-    for key in FRICTION_TERMS:
+    out = {}
+    for key in friction:
         try:
             value = np.broadcast_to(np.asarray(friction.get(key, 0.0), dtype=float), (n,))
         except (TypeError, ValueError):
@@ -50,8 +52,8 @@ def _friction(friction: Mapping[str, ArrayLike] | None, n: int) -> tuple[np.ndar
             ) from None
         if not np.isfinite(value).all():
             raise OptionError(f"friction[{key!r}]: non-finite value", argument="friction")
-        out.append(np.array(value))
-    return out[0], out[1]
+        out[key] = np.array(value)
+    return out
 
 
 def _gains(gains: ArrayLike, n: int) -> np.ndarray:
@@ -124,8 +126,9 @@ def simulate(
     rate
         Sampling rate (Hz).
     friction
-        ``{"FV": [...], "FS": [...]}`` (scalars or one value per joint): τ gets
-        FV q̇ + FS sign(q̇) added.
+        ``{"FV": [...], "FS": [...], "FO": [...], "IA": [...]}`` (any of them, scalars
+        or one value per joint): τ gets FV q̇ + FS sign(q̇) + FO + IA q̈ added (viscous,
+        Coulomb, offset, armature: :mod:`excite.terms`).
     gains
         Drive gains (n,): the log then holds the motor currents τ / g instead of τ, as
         many arms log them (:func:`~excite.gains.drive_gains` finds g again).
@@ -144,14 +147,14 @@ def simulate(
             f"{list(robot.joint_names)}",
             argument="traj",
         )
-    fv, fs = _friction(friction, robot.n)
+    terms = _friction(friction, robot.n)
     moving = np.arange(0.0, traj.duration, 1.0 / rate)
     resting = moving[-1] + np.arange(1, REST_SAMPLES + 1) / rate
     q, qd, qdd = traj.sample(moving)
     q = np.vstack([q, np.repeat(traj.q[-1:], REST_SAMPLES, axis=0)])
     qd = np.vstack([qd, np.zeros((REST_SAMPLES, robot.n))])
     qdd = np.vstack([qdd, np.zeros((REST_SAMPLES, robot.n))])
-    tau = robot.inverse_dynamics(q, qd, qdd) + friction_torques(qd, fv, fs)
+    tau = robot.inverse_dynamics(q, qd, qdd) + term_torques(terms, qd, qdd)
     if payload is not None:
         if not isinstance(payload, Payload):
             raise OptionError(
