@@ -80,3 +80,37 @@ def test_offsets_are_predicted_on_another_log(paper_robot, paper_base, terms_log
                             friction=("viscous", "coulomb", "offset"), armature=True)  # fmt: skip
     plain = excite.identify(paper_robot, paper_base, terms_log, model="dynamic", friction=True)
     assert ident.residuals(terms_log).overall < 0.5 * plain.residuals(terms_log).overall
+
+
+@pytest.mark.parametrize("model", ["dynamic", "energy"])
+def test_weighted_least_squares_under_unequal_noise(paper_robot, paper_base, paper_trajectory,
+                                                    model):  # fmt: skip
+    """Torque noise 40x larger on joint 2 than on joint 1: weighting the rows by their
+    noise lowers the median error of β̂ over 8 draws (measured: dynamic 0.0012 to
+    0.0006, energy 0.0059 to 0.0040 over 10)."""
+    clean = excite.simulate(paper_robot, paper_trajectory, rate=1000.0)
+    truth = paper_base.values(paper_robot)
+    sigma = np.array([0.05, 2.0, 0.2])
+    windows = paper_trajectory if model == "energy" else None
+    errors: dict[bool, list[float]] = {False: [], True: []}
+    for draw in range(8):
+        noise = np.random.default_rng(draw).normal(size=clean.tau.shape) * sigma
+        log = excite.Measurements(clean.t, clean.q, clean.qd, clean.tau + noise)
+        for weighted in (False, True):
+            ident = excite.identify(paper_robot, paper_base, log, windows, model=model,
+                                    weighted=weighted)  # fmt: skip
+            errors[weighted].append(np.linalg.norm(ident.estimate - truth) / np.linalg.norm(truth))
+    assert np.median(errors[True]) < 0.85 * np.median(errors[False])
+
+
+def test_torque_noise_estimate(paper_robot, paper_trajectory):
+    from excite.identification import torque_noise
+
+    clean = excite.simulate(paper_robot, paper_trajectory, rate=1000.0)
+    sigma = np.array([0.05, 2.0, 0.2])
+    noise = np.random.default_rng(0).normal(size=clean.tau.shape) * sigma
+    log = excite.Measurements(clean.t, clean.q, clean.qd, clean.tau + noise)
+    estimate = torque_noise(log)
+    # joints 2 and 3 within 5 %; joint 1's small noise sits on torque content above 20 Hz
+    np.testing.assert_allclose(estimate[1:], sigma[1:], rtol=0.05)
+    assert sigma[0] < estimate[0] < 2 * sigma[0]

@@ -32,7 +32,13 @@ from ._lstsq import solve
 from ._moved import forward
 from ._tolerances import CONSISTENT_GAP
 from .base import BaseParameters
-from .dynamic import TorqueFilter, dynamic_observations, predicted_torques
+from .dynamic import (
+    TorqueFilter,
+    as_filter,
+    dynamic_observations,
+    filtered_states,
+    predicted_torques,
+)
 from .energy import WindowsLike, energy_observations
 from .errors import OptionError
 from .measurements import Measurements
@@ -46,6 +52,7 @@ __all__ = [
     "Prediction",
     "TorqueResiduals",
     "dynamic_observations",
+    "torque_noise",
     "energy_observations",
     "identify",
 ]
@@ -217,6 +224,7 @@ def identify(
     shift: float = 0.0,
     filter: TorqueFilter | None = None,
     armature: bool = False,
+    weighted: bool = False,
 ) -> Identification:
     """Identify the base parameters (and friction) from a log.
 
@@ -241,6 +249,16 @@ def identify(
         that moves the energy exactly as base parameters do (the armature of a first
         vertical axis, as ZZR1) is regrouped with them (``Identification.regrouped``)
         rather than identified.
+    weighted
+        Weighted least squares (rows divided by their noise's σ; the estimates' σ then
+        follow from the weighted fit). Dynamic model: each joint's σ_j from the
+        residual of a first, ordinary fit, σ_j² = ‖ρ_j‖² / (N_j - p N_j / N) (Gautier's
+        WLS). Energy model: window i's y_i = ∫ τᵀ q̇ dt is a weighted sum of the samples,
+        Σ_k w_k τ_kᵀ q̇_k with quadrature weights w_k ≈ Δt, so white torque noise of σ_j
+        on joint j gives var(y_i) = Σ_k w_k² Σ_j σ_j² q̇_kj² ≈ Δt Σ_j σ_j² ∫ q̇_j² dt;
+        σ_j is estimated from the log, as the part of τ_j above the torque filter's
+        cutoff (``τ_j`` minus its low-pass), scaled by sqrt(f_N / (f_N - f_c)) for the
+        share of white noise below the cutoff.
     model
         ``"energy"`` (the paper's) or ``"dynamic"``.
     physical
@@ -273,14 +291,25 @@ def identify(
         w, y = dynamic_observations(robot, base, meas, friction=columns, filter=filter)
     names = [*base.names, *term_names(columns)]
     fit = solve(w, y)
+    scale = np.ones_like(y)
+    if weighted:
+        if model == "dynamic":
+            scale = _joint_weights(y - w @ fit.x, robot.n, w.shape[1])
+        else:
+            assert windows is not None
+            scale = _window_weights(robot, base, meas, windows, shift, filter)
+        fit = solve(w * scale[:, None], y * scale)
+    residual = float(np.linalg.norm(y - w @ fit.x) / np.linalg.norm(y))  # unweighted
     plain = Identification(
-        estimate=fit.x, std=fit.std, names=tuple(names), cond=fit.cond, residual=fit.residual,
+        estimate=fit.x, std=fit.std, names=tuple(names), cond=fit.cond, residual=residual,
         W=w, Y=y, model=model, friction=bool(columns), robot=robot, base=base, filter=filter,
         terms=tuple(columns), regrouped=regrouped,
     )  # fmt: skip
     if not physical:
         return plain
-    standard, estimate, consistent = _physical(robot, base, w, y, fit.x, columns, regrouped)
+    standard, estimate, consistent = _physical(
+        robot, base, w * scale[:, None], y * scale, fit.x, columns, regrouped
+    )
     residual = float(np.linalg.norm(y - w @ estimate) / np.linalg.norm(y))
     return dataclasses.replace(
         plain,
@@ -290,6 +319,46 @@ def identify(
         consistent=consistent,
         unconstrained=fit.x,
     )
+
+
+def _joint_weights(residual: np.ndarray, n: int, parameters: int) -> np.ndarray:
+    """1/σ_j for each sample-major row, σ_j from joint j's residual (Gautier's WLS)."""
+    rows = residual.size
+    per_joint = residual.reshape(-1, n)
+    dof = per_joint.shape[0] - parameters / n
+    sigma = np.sqrt(np.sum(per_joint**2, axis=0) / max(dof, 1.0))
+    sigma = np.where(sigma > 0, sigma, sigma[sigma > 0].min() if np.any(sigma > 0) else 1.0)
+    return np.tile(1.0 / sigma, rows // n)
+
+
+def torque_noise(meas: Measurements, filter: TorqueFilter | None = None) -> np.ndarray:
+    """σ_j of the white torque noise of each joint, estimated from the log: the part of
+    τ_j above the torque filter's cutoff, scaled by sqrt(f_N / (f_N - f_c))."""
+    _, _, _, smooth, inner = filtered_states(meas, filter=filter)
+    cutoff, _ = as_filter(filter).at(meas.rate)
+    nyquist = meas.rate / 2
+    if not np.isfinite(cutoff):
+        raise OptionError("weighted: the energy model's weights need a finite filter cutoff",
+                          argument="filter")  # fmt: skip
+    high = (meas.torques - smooth)[inner]
+    return np.std(high, axis=0) * np.sqrt(nyquist / (nyquist - cutoff))
+
+
+def _window_weights(
+    robot: Robot,
+    base: BaseParameters,
+    meas: Measurements,
+    windows: WindowsLike,
+    shift: float,
+    filter: TorqueFilter | None,
+) -> np.ndarray:
+    """1/sqrt(var y_i) per window, var y_i = Δt Σ_j σ_j² ∫ q̇_j² dt (see identify)."""
+    sigma = torque_noise(meas, filter)
+    squares, _ = energy_observations(robot, base, meas, windows, shift=shift,
+                                     friction=[("viscous", j) for j in range(robot.n)])  # fmt: skip
+    variance = (squares[:, base.count :] @ sigma**2) / meas.rate
+    floor = variance[variance > 0].min() if np.any(variance > 0) else 1.0
+    return 1.0 / np.sqrt(np.maximum(variance, floor))
 
 
 def _physical(
