@@ -52,9 +52,9 @@ __all__ = [
     "Prediction",
     "TorqueResiduals",
     "dynamic_observations",
-    "torque_noise",
     "energy_observations",
     "identify",
+    "torque_noise",
 ]
 
 #: Weight of the ridge towards the URDF's parameters in the physical fit (relative
