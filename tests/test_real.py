@@ -32,8 +32,9 @@ def test_predicted_torques_on_a_simulated_log(paper_robot, paper_base, paper_tra
     # the raw ones, also what the 20 Hz low-pass takes out of them (1.3e-3 here)
     assert ident.residuals(log, filtered=True).overall < 3e-5
     assert residuals.overall < 3e-3 and residuals.per_joint.max() < 5e-3
-    # pointwise, the low-pass rounds the jerk's jumps at the points off by up to 1e-2
-    np.testing.assert_allclose(tau[~edges], log.tau[~edges], atol=2e-2 * np.abs(log.tau).max())
+    # pointwise, the low-pass rounds the jerk's jumps at the points off (4 % of the peak
+    # at one sample in 50 000 with the automatic cutoff)
+    np.testing.assert_allclose(tau[~edges], log.tau[~edges], atol=5e-2 * np.abs(log.tau).max())
 
 
 def test_residuals_see_a_wrong_estimate(paper_robot, paper_base, paper_trajectory):

@@ -271,9 +271,10 @@ def identify(
         Added to the window times (aligns a real log's clock).
     filter
         The dynamic model's preprocessing (:class:`~excite.dynamic.TorqueFilter`:
-        cutoff, order, decimation, edges; default: a 20 Hz (at most 0.4 Nyquist)
-        4th-order Butterworth, forward and backward, five rows per cutoff period,
-        0.1 s edges); also what :meth:`Identification.torques` uses on any model.
+        cutoff, order, decimation, edges; default: a 4th-order Butterworth, forward
+        and backward, cut at ten times the motion's bandwidth, five rows per cutoff
+        period, 0.1 s edges); also what :meth:`Identification.torques` uses on any
+        model.
     """
     if model not in MODELS:
         raise OptionError(f"model: unknown {model!r}; accepted: {MODELS}", argument="model")
@@ -335,7 +336,7 @@ def torque_noise(meas: Measurements, filter: TorqueFilter | None = None) -> np.n
     """σ_j of the white torque noise of each joint, estimated from the log: the part of
     τ_j above the torque filter's cutoff, scaled by sqrt(f_N / (f_N - f_c))."""
     _, _, _, smooth, inner = filtered_states(meas, filter=filter)
-    cutoff, _ = as_filter(filter).at(meas.rate)
+    cutoff, _ = as_filter(filter).at(meas.rate, meas.qd)
     nyquist = meas.rate / 2
     if not np.isfinite(cutoff):
         raise OptionError("weighted: the energy model's weights need a finite filter cutoff",
