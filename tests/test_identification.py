@@ -258,3 +258,13 @@ def test_windows_of_a_given_length(paper_robot, paper_base, paper_trajectory, pa
         with pytest.raises(excite.OptionError, match="window length") as error:
             excite.identify(paper_robot, paper_base, paper_log, bad)
         assert error.value.argument == "windows"
+
+
+def test_automatic_windows(paper_robot, paper_base, paper_log):
+    """windows="auto": four rows per unknown, from the log alone."""
+    ident = excite.identify(paper_robot, paper_base, paper_log, "auto", friction=True)
+    unknowns = paper_base.count + 2 * paper_robot.n
+    assert 4 * unknowns - 1 <= ident.W.shape[0] <= 4 * unknowns
+    assert relative_error(ident.estimate[:15], paper_base.values(paper_robot)) < 1e-5
+    with pytest.raises(excite.OptionError, match="'auto'"):
+        excite.identify(paper_robot, paper_base, paper_log, "every second")

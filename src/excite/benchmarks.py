@@ -56,11 +56,10 @@ import numpy as np
 import pinocchio as pin
 import scipy.linalg
 
-from . import _measured
+from . import _measured, _realdata
 from . import paper as published
 from ._measured import _median_seconds, _robot
 from ._moved import forward
-from ._realdata import PANDA_LOG, data_folder, split
 from ._sampling import random_states
 from .base import base_parameters, sample_rows
 from .criteria import condition_number
@@ -388,51 +387,6 @@ def _cond(robot: Robot, base: Any, traj: Trajectory) -> float:
     return condition_number(observation_matrix(robot, base, traj.q, traj.qd))
 
 
-#: The published model's held-out errors on the Panda log (its README): last 40 %,
-#: first 40 % of the log, against the raw torques.
-PANDA_PUBLISHED = (0.0534, 0.0478)
-
-
-def bench_real() -> None:
-    """Identification from the real Panda log (Gaz et al. 2019), held out."""
-    folder = data_folder()
-    if folder is None or not (folder / PANDA_LOG).is_file():
-        print(f"real: skipped, no {PANDA_LOG} under EXCITE_DATA or ../shared/data")
-        return
-    log = Measurements.from_csv(folder / PANDA_LOG)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # no acceleration limits in the URDF
-        robot = load_robot("panda", locked_joints=["panda_finger_joint1", "panda_finger_joint2"])
-    base = base_parameters(robot)
-    print(
-        f"real Panda log ({log.samples} samples, {log.t[-1] - log.t[0]:.1f} s): fit on 60 %, "
-        "‖τ - τ̂‖/‖τ‖ on the other 40 % against the raw torques (per joint, then overall); "
-        "the motion repeats every 13.3 s, so a time split measures repeatability more "
-        "than generalisation"
-    )
-    print(
-        f"{'model':<30} {'held out':<10} {'s':>5} {'per joint':>42} {'overall':>8} {'published':>9}"
-    )
-    cases: list[tuple[str, str, float | None]] = [("dynamic, FV FS", "dynamic", None)]
-    cases += [(f"energy, {w:g} s windows, FV FS", "energy", w) for w in (0.05, 0.1)]
-    for label, model, length in cases:
-        for first, theirs in zip((True, False), PANDA_PUBLISHED, strict=True):
-            fit, held = split(log, first=first)
-            started = time.perf_counter()
-            windows = None if length is None else np.arange(fit.t[0], fit.t[-1], length)
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore", ConditionWarning)
-                ident = identify(robot, base, fit, windows, model=model, friction=True)
-            seconds = time.perf_counter() - started
-            residuals = ident.residuals(held)
-            joints = " ".join(f"{e:.3f}" for e in residuals.per_joint)
-            part = "last 40%" if first else "first 40%"
-            print(
-                f"{label:<30} {part:<10} {seconds:>5.1f} {joints:>42} "
-                f"{residuals.overall:>8.2%} {theirs:>9.2%}"
-            )
-
-
 BENCHMARKS: dict[str, Callable[[], None]] = {
     "tables": bench_tables,
     "interpolation": bench_interpolation,
@@ -442,7 +396,7 @@ BENCHMARKS: dict[str, Callable[[], None]] = {
     "excitation": bench_excitation,
     "readme": bench_readme,
     "design": bench_design,
-    "real": bench_real,
+    "real": _realdata.bench_real,
 }
 
 

@@ -61,6 +61,10 @@ __all__ = [
 #: to the normalised residual): breaks the ties of the parameters W does not see.
 _RIDGE = 1e-8
 
+#: windows="auto": rows per unknown, and fewest samples per window.
+AUTO_ROWS_PER_UNKNOWN = 4
+AUTO_SAMPLES = 20
+
 #: Identification models accepted by :func:`identify`.
 MODELS = ("energy", "dynamic")
 
@@ -216,7 +220,7 @@ def identify(
     robot: Robot,
     base: BaseParameters,
     meas: Measurements,
-    windows: WindowsLike | None = None,
+    windows: WindowsLike | str | None = None,
     *,
     friction: bool | str | Sequence[str] = False,
     model: str = "energy",
@@ -239,7 +243,11 @@ def identify(
         Energy model: window bounds in the log's clock (an array, or the Trajectory
         that was run, whose point times are used), or a window length in seconds
         (consecutive windows from the log's first sample; a remainder shorter than
-        one window at the end is not used). Unused by the dynamic model.
+        one window at the end is not used), or ``"auto"``: windows of one length,
+        ``AUTO_ROWS_PER_UNKNOWN`` (4) rows per unknown over the log but at least
+        ``AUTO_SAMPLES`` (20) samples each (on the real Panda log, lengths from 0.02 to
+        0.1 s give held-out errors within 1.5x of each other). Unused by the dynamic
+        model.
     friction
         Joint terms identified with the base parameters (:mod:`excite.terms`):
         ``True`` is viscous and Coulomb friction per joint (FVj, FSj), or name them:
@@ -286,6 +294,15 @@ def identify(
         )
     terms = as_terms(friction, armature)
     columns, regrouped = regrouping(robot, base, terms) if terms else ([], {})
+    if isinstance(windows, str):
+        if windows != "auto":
+            raise OptionError(
+                f"windows: expected times, a Trajectory, seconds or 'auto', got {windows!r}",
+                argument="windows",
+            )
+        unknowns = base.count + len(columns)
+        span = float(meas.t[-1] - meas.t[0])
+        windows = max(AUTO_SAMPLES / meas.rate, span / (AUTO_ROWS_PER_UNKNOWN * unknowns))
     if windows is not None and model == "energy":
         w, y = energy_observations(robot, base, meas, windows, friction=columns, shift=shift)
     else:
