@@ -38,7 +38,7 @@ def test_design_export_identify(tmp_path, capsys, paper_robot, paper_base):
     capsys.readouterr()
     assert main(["identify", "gautier_khalil_3r", str(log), "--windows", str(path)]) == 0
     out = capsys.readouterr().out
-    estimates = [float(line.split()[1]) for line in out.splitlines()[1:]]
+    estimates = [float(line.split()[1]) for line in out.splitlines()[1:16]]
     np.testing.assert_allclose(estimates, paper_base.values(paper_robot), atol=1e-4)
 
 
@@ -85,3 +85,57 @@ def test_console_script_is_installed():
     assert command is not None, "pip install should put the 'excite' command beside python"
     out = subprocess.run([command, "base", "gautier_khalil_3r"], capture_output=True, text=True)
     assert out.returncode == 0 and "15 base parameters" in out.stdout
+
+
+def test_identify_options_and_gains(tmp_path, capsys, paper_robot, paper_base, paper_trajectory):
+    """The model options on the command line: a current log in its own layout, the gains
+    from two logs, then the dynamic model with offsets, armature and WLS."""
+    from excite.simulation import Payload
+
+    gains = [40.0, 25.0, 12.0]
+    terms = {"FV": [0.5, 0.8, 0.3], "FS": [0.2, 0.4, 0.1]}
+    payload = Payload("link3", 2.0, (0.05, 0.02, 0.1))
+    paths = []
+    for name, extra in (("unloaded", {}), ("loaded", {"payload": payload})):
+        log = excite.simulate(paper_robot, paper_trajectory, rate=500.0, friction=terms,
+                              gains=gains, **extra)  # fmt: skip
+        rows = ["time,mode," + ",".join(f"pos{j}" for j in range(3)) + ","
+                + ",".join(f"amps{j}" for j in range(3))]  # fmt: skip
+        rows += [f"{float(t)!r},run," + ",".join(repr(float(v)) for v in [*q, *i])
+                 for t, q, i in zip(log.t, log.q, log.current, strict=True)]  # fmt: skip
+        path = tmp_path / f"{name}.csv"
+        path.write_text("\n".join(rows) + "\n")
+        paths.append(str(path))
+    columns = json.dumps({"t": "time", "q": ["pos0", "pos1", "pos2"],
+                          "current": ["amps0", "amps1", "amps2"]})  # fmt: skip
+    out_json = tmp_path / "gains.json"
+    argv = ["gains", "gautier_khalil_3r", *paths, "--payload-mass", "2", "--payload-link",
+            "link3", "--columns", columns, "--out", str(out_json)]  # fmt: skip
+    assert main(argv) == 0
+    document = json.loads(out_json.read_text())
+    # velocities estimated from the positions: the gains to 2e-3
+    np.testing.assert_allclose(document["gains"], gains, rtol=2e-3)
+    capsys.readouterr()
+    assert main(["identify", "gautier_khalil_3r", paths[0], "--columns", columns,
+                 "--gains", str(out_json), "--model", "dynamic", "--friction",
+                 "viscous,coulomb,offset", "--armature", "--weighted"]) == 0  # fmt: skip
+    out = capsys.readouterr().out
+    assert "FO3" in out and "IA3" in out and "IA1 regrouped: ZZR1 includes 1 IA1" in out
+    assert re.search(r"torque residual on this log \d+\.\d+%; per joint", out)
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["--columns", "{not json"], "--columns: expected a JSON map"),
+        (["--columns", '{"t": "time", "q": ["x"], "tau": ["y"]}'], "names column 'time'"),
+        (["--windows", "soon"], "--windows: expected a number"),
+        (["--gains", "1,two,3"], "--gains: expected a number"),
+        (["--cutoff", "fast"], "--cutoff: expected a number"),
+    ],
+)
+def test_identify_option_errors(tmp_path, capsys, paper_robot, paper_trajectory, extra, message):
+    log = excite.simulate(paper_robot, paper_trajectory, rate=100.0).to_csv(tmp_path / "l.csv")
+    assert main(["identify", "gautier_khalil_3r", str(log), *extra]) == 2
+    err = capsys.readouterr().err
+    assert message in err and len(err.strip().splitlines()) == 1

@@ -5,6 +5,7 @@
     excite export traj.json --csv out.csv --rate 1000  samples for a robot controller
     excite export traj.json --html replay.html         standalone replay page
     excite identify ROBOT log.csv --windows traj.json  estimates with σ (section 6.3)
+    excite gains ROBOT unloaded.csv loaded.csv --payload-mass 2 --payload-link L --out g.json
 
 ROBOT is anything :func:`excite.load_robot` accepts. Bad arguments and bad input give
 one line on stderr and exit status 2, never a traceback.
@@ -13,15 +14,20 @@ one line on stderr and exit status 2, never a traceback.
 from __future__ import annotations
 
 import argparse
+import json
+import math
 import sys
 import warnings
 from collections.abc import Sequence
+from pathlib import Path
 from typing import NoReturn
 
 from ._moved import forward
 from .base import BaseParameters, base_parameters
 from .design import exciting_trajectory
+from .dynamic import TorqueFilter
 from .errors import ExciteError
+from .gains import drive_gains
 from .identification import MODELS, identify
 from .measurements import Measurements
 from .robot import Robot, load_robot
@@ -109,16 +115,133 @@ def _export(args) -> int:
     return 0
 
 
+def _read_log(path: str, args) -> Measurements:
+    """A log with the column map, header and resampling the arguments give."""
+    columns = None
+    if args.columns is not None:
+        text = args.columns
+        try:
+            if text.startswith("@"):
+                text = Path(text[1:]).read_text()
+            columns = json.loads(text)
+        except (OSError, json.JSONDecodeError) as exc:
+            raise _Usage(f"--columns: expected a JSON map or @file.json ({exc})") from None
+    header = {"auto": None, "yes": True, "no": False}[args.header]
+    log = Measurements.from_csv(path, columns=columns, header=header)
+    if args.resample is not None:
+        rate = None if args.resample == "median" else _number(args.resample, "--resample")
+        log = log.resample(rate)
+    return log
+
+
+def _number(text: str, flag: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        raise _Usage(f"{flag}: expected a number, got {text!r}") from None
+
+
+def _gains(text: str) -> list[float]:
+    """Gains from 'g1,g2,...' or a JSON file written by 'excite gains --out'."""
+    if Path(text).suffix == ".json":
+        try:
+            return [float(g) for g in json.loads(Path(text).read_text())["gains"]]
+        except (OSError, json.JSONDecodeError, KeyError, TypeError, ValueError) as exc:
+            raise _Usage(f"--gains: cannot read gains from {text} ({exc})") from None
+    return [_number(g, "--gains") for g in text.split(",")]
+
+
+def _torque_filter(args) -> TorqueFilter:
+    cutoff: float | str | None
+    if args.cutoff == "auto":
+        cutoff = "auto"
+    elif args.cutoff == "none":
+        cutoff = math.inf
+    else:
+        cutoff = _number(args.cutoff, "--cutoff")
+    return TorqueFilter(cutoff=cutoff, order=args.order, step=args.step, edge=args.edge)
+
+
 def _identify(args) -> int:
     robot = load_robot(args.robot)
     base = base_parameters(robot)
-    log = Measurements.from_csv(args.log)
-    windows = Trajectory.from_json(args.windows) if args.windows is not None else None
+    log = _read_log(args.log, args)
+    if args.gains is not None:
+        log = log.to_torques(_gains(args.gains))
+    windows: Trajectory | float | str | None = None
+    if args.windows is not None:
+        if args.windows == "auto":
+            windows = "auto"
+        elif args.windows.endswith(".json"):
+            windows = Trajectory.from_json(args.windows)
+        else:
+            windows = _number(args.windows, "--windows")
+    friction = False if args.friction is None else tuple(args.friction.split(","))
     ident = identify(
-        robot, base, log, windows, friction=args.friction, model=args.model, shift=args.shift
-    )
+        robot, base, log, windows, friction=friction, model=args.model, shift=args.shift,
+        armature=args.armature, weighted=args.weighted, filter=_torque_filter(args),
+    )  # fmt: skip
     print(ident.table())
+    for name, into in ident.regrouped.items():
+        print(f"{name} regrouped: " + ", ".join(f"{k} includes {c:g} {name}" for k, c in
+                                               into.items()))  # fmt: skip
+    residuals = ident.residuals(log)
+    print(
+        f"torque residual on this log {residuals.overall:.2%}; per joint "
+        + ", ".join(f"{e:.2%}" for e in residuals.per_joint)
+    )
     return 0
+
+
+def _drive_gains(args) -> int:
+    robot = load_robot(args.robot)
+    base = base_parameters(robot)
+    unloaded, loaded = _read_log(args.unloaded, args), _read_log(args.loaded, args)
+    result = drive_gains(robot, base, unloaded, loaded, payload_mass=args.payload_mass,
+                         payload_link=args.payload_link, filter=_torque_filter(args))  # fmt: skip
+    print(result.table())
+    if args.out is not None:
+        document = {
+            "format": "excite.gains/1",
+            "joints": list(result.joint_names),
+            "gains": result.gains.tolist(),
+            "std": result.std.tolist(),
+            "payload_link": args.payload_link,
+            "payload_mass": args.payload_mass,
+        }
+        try:
+            Path(args.out).write_text(json.dumps(document, indent=2) + "\n")
+        except OSError as exc:
+            raise _Usage(f"--out: cannot write {args.out}: {exc}") from None
+        print(f"wrote {args.out}")
+    return 0
+
+
+def _log_options(parser: argparse.ArgumentParser) -> None:
+    """Reading a log, and the torque model's preprocessing."""
+    parser.add_argument(
+        "--columns",
+        default=None,
+        help='the file\'s own columns, JSON: \'{"t": "time", "q": ["q0", '
+        '...], "current": [...]}\' (names or 0-based indices) or @map.json',
+    )
+    parser.add_argument(
+        "--header",
+        choices=("auto", "yes", "no"),
+        default="auto",
+        help="whether the first row is a header (auto: detect)",
+    )
+    parser.add_argument(
+        "--resample", default=None, help="resample to a uniform clock: a rate in Hz, or 'median'"
+    )
+    parser.add_argument(
+        "--cutoff",
+        default="auto",
+        help="torque model low-pass (Hz), 'auto' (10x the motion's bandwidth) or 'none'",
+    )
+    parser.add_argument("--order", type=int, default=4, help="Butterworth order")
+    parser.add_argument("--step", type=int, default=None, help="keep every step-th row")
+    parser.add_argument("--edge", type=float, default=0.1, help="seconds left out at each end")
 
 
 class _Usage(Exception):
@@ -147,12 +270,31 @@ def _parser() -> argparse.ArgumentParser:
     export.set_defaults(run=_export)
     ident = commands.add_parser("identify", help="identify the base parameters from a log")
     ident.add_argument("robot")
-    ident.add_argument("log", help="CSV: t, q1.., [qd1..,] tau1..")
-    ident.add_argument("--windows", default=None, help="the trajectory JSON that was run")
+    ident.add_argument("log", help="CSV: t, q1.., [qd1..,] tau1.. (or --columns)")
+    ident.add_argument("--windows", default=None,
+                       help="energy model: the trajectory JSON that was run, a window "
+                            "length in seconds, or 'auto'")  # fmt: skip
     ident.add_argument("--shift", type=float, default=0.0, help="window times + shift")
-    ident.add_argument("--friction", action="store_true")
+    ident.add_argument("--friction", nargs="?", const="viscous,coulomb", default=None,
+                       help="joint terms, comma-separated from viscous, coulomb, offset "
+                            "(alone: viscous,coulomb)")  # fmt: skip
+    ident.add_argument("--armature", action="store_true", help="rotor inertias (IAj)")
+    ident.add_argument("--weighted", action="store_true", help="weighted least squares")
+    ident.add_argument("--gains", default=None,
+                       help="the log holds currents: drive gains g1,g2,... or the JSON of "
+                            "'excite gains --out'")  # fmt: skip
     ident.add_argument("--model", choices=MODELS, default="energy")
+    _log_options(ident)
     ident.set_defaults(run=_identify)
+    gains = commands.add_parser("gains", help="drive gains from two current logs")
+    gains.add_argument("robot")
+    gains.add_argument("unloaded", help="current log without the payload")
+    gains.add_argument("loaded", help="current log with the payload")
+    gains.add_argument("--payload-mass", type=float, required=True, help="kg")
+    gains.add_argument("--payload-link", required=True, help="the link it is fixed to")
+    gains.add_argument("--out", default=None, help="gains JSON to write")
+    _log_options(gains)
+    gains.set_defaults(run=_drive_gains)
     return parser
 
 
