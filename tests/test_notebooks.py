@@ -8,6 +8,8 @@ import nbformat
 import pytest
 from nbclient import NotebookClient
 
+from excite._realdata import PANDA_LOG, data_folder
+
 NOTEBOOKS = sorted((Path(__file__).resolve().parents[1] / "notebooks").glob("*.ipynb"))
 
 
@@ -19,7 +21,12 @@ def test_notebooks_are_found_and_stored_without_outputs():
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
-def test_notebook_runs(path, tmp_path):
+def test_notebook_runs(path, tmp_path, monkeypatch):
+    if "real" in path.stem:  # reads a real robot's log that excite does not ship
+        folder = data_folder()
+        if folder is None or not (folder / PANDA_LOG).is_file():
+            pytest.skip("the real Panda log (../shared/data/panda_gaz2019) is absent")
+        monkeypatch.setenv("EXCITE_DATA", str(folder.resolve()))
     notebook = nbformat.read(path, as_version=4)
     client = NotebookClient(
         notebook,
