@@ -114,3 +114,46 @@ def test_torque_noise_estimate(paper_robot, paper_trajectory):
     # joints 2 and 3 within 5 %; joint 1's small noise sits on torque content above 20 Hz
     np.testing.assert_allclose(estimate[1:], sigma[1:], rtol=0.05)
     assert sigma[0] < estimate[0] < 2 * sigma[0]
+
+
+def test_armature_json_and_metadata_round_trip(tmp_path, paper_robot, paper_base, terms_log):
+    """The identified IA3 goes to the estimate's JSON and to the [armature] table of a
+    TOML beside a copy of the URDF; load_robot reads it back and RNEA adds Ia q̈."""
+    import json
+    import shutil
+
+    ident = excite.identify(paper_robot, paper_base, terms_log, model="dynamic",
+                            friction=("viscous", "coulomb", "offset"), armature=True,
+                            filter=TorqueFilter(cutoff=math.inf))  # fmt: skip
+    document = json.loads(ident.to_json(tmp_path / "estimate.json").read_text())
+    assert document["format"] == "excite.identification/1"
+    assert document["regrouped"] == {"IA1": {"ZZR1": 1.0}, "IA2": {"ZZR2": 1.0}}
+    assert document["armature"]["joint3"] == pytest.approx(TERMS["IA"][2], rel=1e-4)
+    assert document["terms"][-1] == ["armature", "joint3"]
+
+    urdf = shutil.copy(paper_robot.urdf_path, tmp_path / "arm.urdf")
+    toml = tmp_path / "arm.toml"
+    toml.write_text(
+        '[limits]\njoints = ["joint1", "joint2", "joint3"]\nqdd_max = [5.0, 5.0, 5.0]\n'
+    )
+    ident.write_metadata(toml)
+    with pytest.raises(excite.OptionError, match="has an \\[armature\\] table already"):
+        ident.write_metadata(toml)
+    loaded = excite.load_robot(urdf)
+    assert loaded.armature["joint3"] == pytest.approx(TERMS["IA"][2], rel=1e-4)
+    assert set(loaded.armature) == {"joint3"}
+    q, qd, qdd = np.zeros(3), np.zeros(3), np.array([0.0, 0.0, 1.0])
+    difference = loaded.inverse_dynamics(q, qd, qdd) - paper_robot.inverse_dynamics(q, qd, qdd)
+    np.testing.assert_allclose(difference[0], [0.0, 0.0, loaded.armature["joint3"]], atol=1e-12)
+
+
+def test_armature_table_errors(tmp_path, paper_robot):
+    import shutil
+
+    urdf = shutil.copy(paper_robot.urdf_path, tmp_path / "arm.urdf")
+    base_toml = '[limits]\njoints = ["joint1", "joint2", "joint3"]\nqdd_max = [5.0, 5.0, 5.0]\n'
+    for table, match in (("[armature]\nelbow = 0.1\n", "names 'elbow'"),
+                         ("[armature]\njoint2 = -0.1\n", "inertia >= 0")):  # fmt: skip
+        (tmp_path / "arm.toml").write_text(base_toml + table)
+        with pytest.raises(excite.RobotError, match=match):
+            excite.load_robot(urdf)

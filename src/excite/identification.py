@@ -22,12 +22,15 @@ URDF).
 from __future__ import annotations
 
 import dataclasses
+import os
 import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
+from . import estimates
 from ._lstsq import solve
 from ._moved import forward
 from ._tolerances import CONSISTENT_GAP
@@ -206,6 +209,17 @@ class Identification:
             samples=int(rows.sum()),
             filtered=filtered,
         )
+
+    def to_json(self, path: str | os.PathLike[str]) -> Path:
+        """Write the estimates with their σ, terms and regroupings
+        (:func:`excite.estimates.to_json`)."""
+        return estimates.to_json(self, path)
+
+    def write_metadata(self, path: str | os.PathLike[str]) -> Path:
+        """Record the identified rotor inertias as the ``[armature]`` table of a robot
+        metadata TOML that :func:`~excite.robot.load_robot` reads
+        (:func:`excite.estimates.write_metadata`)."""
+        return estimates.write_metadata(self, path)
 
     def table(self, reference: Sequence[float] | None = None) -> str:
         """Estimates with σ (and a reference column when given)."""

@@ -120,6 +120,10 @@ class Robot:
         The limit keywords ``load_robot`` was given, as ``{field: {joint: value}}``.
     given_package_dirs
         The mesh folders ``load_robot`` was given (absolute).
+    armature
+        ``{joint: Ia}`` rotor inertias (kg m², table ``[armature]`` of ``NAME.toml``, e.g.
+        written by :meth:`~excite.identification.Identification.write_metadata`): the
+        URDF has no field for them; :meth:`inverse_dynamics` adds Ia q̈.
     """
 
     name: str
@@ -135,6 +139,7 @@ class Robot:
     reference_source: str = ""
     limit_overrides: Mapping[str, Mapping[str, float]] = field(default_factory=dict)
     given_package_dirs: tuple[str, ...] = ()
+    armature: Mapping[str, float] = field(default_factory=dict)
     _idx_q: np.ndarray = field(init=False, repr=False)
     _continuous: np.ndarray = field(init=False, repr=False)
 
@@ -225,14 +230,18 @@ class Robot:
 
     # -- dynamics ----------------------------------------------------------------
     def inverse_dynamics(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike) -> np.ndarray:
-        """Joint torques τ = M(q) q̈ + C(q, q̇) q̇ + g(q) by Pinocchio's RNEA, (N, n) for
-        N states (one coordinate per DOF), with this robot's URDF inertials."""
+        """Joint torques τ = M(q) q̈ + C(q, q̇) q̇ + g(q) (+ Ia q̈ with ``armature``) by
+        Pinocchio's RNEA, (N, n) for N states (one coordinate per DOF), with this
+        robot's URDF inertials."""
         (qs, vs, accs), _ = as_states(self.n, self.joint_names, q=q, qd=qd, qdd=qdd)
         data = self.model.createData()
         configurations = self.configuration(qs)
         tau = np.empty_like(vs)
         for i in range(qs.shape[0]):
             tau[i] = pin.rnea(self.model, data, configurations[i], vs[i], accs[i])
+        if self.armature:
+            ia = np.array([self.armature.get(name, 0.0) for name in self.joint_names])
+            tau = tau + ia * accs
         return tau
 
     # -- limits ------------------------------------------------------------------
@@ -356,6 +365,7 @@ def load_robot(
                 for joint, v in zip(joint_names, given, strict=True)
                 if not np.isnan(v)
             }
+    armature = _armature(metadata.get("armature", {}), joint_names, metadata_path)
     reference = metadata.get("reference_values", {})
     reference_values = {str(k): float(v) for k, v in reference.get("values", {}).items()}
     return Robot(
@@ -372,6 +382,7 @@ def load_robot(
         reference_source=str(reference.get("source", "")),
         limit_overrides=overrides,
         given_package_dirs=given_dirs,
+        armature=armature,
     )
 
 
@@ -446,6 +457,26 @@ def _resolve(
         f"unknown robot {text!r}: not a URDF file, not a robot shipped in {robots_dir()} "
         f"({names}), nor an example-robot-data robot (e.g. 'ur5', 'panda')"
     )
+
+
+def _armature(table: object, joints: Sequence[str], path: Path | None) -> dict[str, float]:
+    """The ``[armature]`` table: ``joint = Ia`` (>= 0, finite) for joints of the robot."""
+    if not isinstance(table, Mapping):
+        raise RobotError(f"{path}: [armature] must be a table of joint = value", path=str(path))
+    out = {}
+    for joint, value in table.items():
+        if joint not in joints:
+            raise RobotError(f"{path}: [armature] names {joint!r}, not a joint of the robot "
+                             f"{list(joints)}", path=str(path), joint=str(joint))  # fmt: skip
+        if (
+            isinstance(value, bool)
+            or not isinstance(value, (int, float))
+            or not (np.isfinite(value) and value >= 0)
+        ):
+            raise RobotError(f"{path}: [armature] {joint} = {value!r}: expected a rotor "
+                             "inertia >= 0", path=str(path), joint=str(joint))  # fmt: skip
+        out[str(joint)] = float(value)
+    return out
 
 
 def _read_metadata(path: Path) -> dict[str, Any]:
