@@ -16,21 +16,22 @@ from excite.simulation import Payload
 GAINS = np.array([40.0, 25.0, 12.0])
 FRICTION = {"FV": [0.5, 0.8, 0.3], "FS": [0.2, 0.4, 0.1]}
 PAYLOAD = Payload("link3", 2.0, (0.05, 0.02, 0.1), ((0.01, 0, 0), (0, 0.02, 0), (0, 0, 0.015)))
-NO_FILTER = TorqueFilter(cutoff=math.inf)  # noise-free logs: no low-pass needed
+# noise-free logs: no low-pass, and a short differentiator for the jerk's jumps
+NO_FILTER = TorqueFilter(cutoff=math.inf, derivative=0.005)
 
 
 @pytest.fixture(scope="module")
 def current_logs(paper_robot, paper_trajectory):
-    unloaded = excite.simulate(paper_robot, paper_trajectory, rate=500.0, friction=FRICTION,
+    unloaded = excite.simulate(paper_robot, paper_trajectory, rate=1000.0, friction=FRICTION,
                                gains=GAINS)  # fmt: skip
-    loaded = excite.simulate(paper_robot, paper_trajectory, rate=500.0, friction=FRICTION,
+    loaded = excite.simulate(paper_robot, paper_trajectory, rate=1000.0, friction=FRICTION,
                              gains=GAINS, payload=PAYLOAD)  # fmt: skip
     return unloaded, loaded
 
 
 def test_simulated_currents_are_torques_over_gains(paper_robot, paper_trajectory, current_logs):
     unloaded, _ = current_logs
-    torques = excite.simulate(paper_robot, paper_trajectory, rate=500.0, friction=FRICTION)
+    torques = excite.simulate(paper_robot, paper_trajectory, rate=1000.0, friction=FRICTION)
     assert unloaded.tau is None
     np.testing.assert_allclose(unloaded.current * GAINS, torques.tau, rtol=1e-12, atol=1e-12)
 
@@ -50,13 +51,13 @@ def test_payload_torques_are_those_of_a_heavier_last_body(paper_robot, paper_tra
 
 @pytest.mark.parametrize("filter", [None, NO_FILTER])
 def test_drive_gains_recovered(paper_robot, paper_base, current_logs, filter):
-    """Noise-free: gains, base parameters and friction to 1e-5 without a low-pass (the
-    q̈ estimate across the points' jerk jumps), the gains to 5e-4 with the default 20 Hz
-    one (the Coulomb steps it smooths)."""
+    """Noise-free: gains, base parameters and friction to 1e-6 without a low-pass (and a
+    5 ms differentiator for q̈ across the points' jerk jumps), the gains to 5e-4 with
+    the default low-pass (the Coulomb steps it smooths)."""
     unloaded, loaded = current_logs
     result = drive_gains(paper_robot, paper_base, unloaded, loaded, payload_mass=2.0,
                          payload_link="link3", filter=filter)  # fmt: skip
-    tol = 1e-5 if filter is NO_FILTER else 5e-4
+    tol = 1e-6 if filter is NO_FILTER else 5e-4
     np.testing.assert_allclose(result.gains, GAINS, rtol=tol)
     if filter is NO_FILTER:  # the 20 Hz low-pass smooths the Coulomb steps: 3 % in FS
         truth = np.concatenate([paper_base.values(paper_robot), FRICTION["FV"], FRICTION["FS"]])

@@ -40,15 +40,19 @@ def test_the_first_vertical_axis_armature_regroups_with_zzr1(paper_robot, paper_
     assert columns == [("offset", 0), ("offset", 1), ("offset", 2), ("armature", 2)]
 
 
-@pytest.mark.parametrize("model", ["energy", "dynamic"])
+@pytest.mark.parametrize(("model", "rate"), [("energy", 4000.0), ("dynamic", 1000.0)])
 def test_friction_offsets_and_armature_recovered(paper_robot, paper_base, paper_trajectory,
-                                                 terms_log, model):  # fmt: skip
-    """Noise-free, every identifiable combination: the base parameters (ZZR1 with IA1),
-    FV, FS, FO per joint and IA2, IA3."""
+                                                 model, rate):  # fmt: skip
+    """Noise-free, every identifiable combination to 1e-6 of the largest: the base
+    parameters (ZZR1 with IA1, ZZR2 with IA2), FV, FS, FO per joint and IA3. What is
+    left is the quintics' jerk jumps at the points: in the bound states (energy; 5e-6
+    at 1 kHz, 9e-7 at 4 kHz) and in q̈ (dynamic; 4e-6 with an 11 ms differentiator,
+    9e-7 with 5 ms)."""
+    log = excite.simulate(paper_robot, paper_trajectory, rate=rate, friction=TERMS)
     windows = paper_trajectory if model == "energy" else None
-    ident = excite.identify(paper_robot, paper_base, terms_log, windows, model=model,
+    ident = excite.identify(paper_robot, paper_base, log, windows, model=model,
                             friction=("viscous", "coulomb", "offset"), armature=True,
-                            filter=TorqueFilter(cutoff=math.inf))  # fmt: skip
+                            filter=TorqueFilter(cutoff=math.inf, derivative=0.005))  # fmt: skip
     beta = paper_base.values(paper_robot).copy()
     beta[paper_base.names.index("ZZR1")] += TERMS["IA"][0]
     beta[paper_base.names.index("ZZR2")] += TERMS["IA"][1]
@@ -56,10 +60,8 @@ def test_friction_offsets_and_armature_recovered(paper_robot, paper_base, paper_
     assert ident.names[15:] == ("FV1", "FV2", "FV3", "FS1", "FS2", "FS3", "FO1", "FO2", "FO3",
                                 "IA3")  # fmt: skip
     assert ident.regrouped == {"IA1": {"ZZR1": 1.0}, "IA2": {"ZZR2": 1.0}}
-    # the jerk's jumps at the points: the bound states (energy) and q̈ (dynamic)
-    np.testing.assert_allclose(ident.estimate, truth, rtol=0, atol=1e-4 * np.abs(truth).max())
-    residuals = ident.residuals(terms_log, filtered=True)
-    assert residuals.overall < 1e-3
+    np.testing.assert_allclose(ident.estimate, truth, rtol=0, atol=1e-6 * np.abs(truth).max())
+    assert ident.residuals(log, filtered=True).overall < 1e-3
 
 
 def test_physical_fit_keeps_offsets_free(paper_robot, paper_base, paper_trajectory, terms_log):

@@ -21,7 +21,7 @@ import scipy.signal
 
 from .base import BaseParameters
 from .errors import DataError, OptionError
-from .measurements import Measurements, estimate_velocity
+from .measurements import SAVGOL_WINDOW, Measurements, estimate_velocity
 from .regressor import torque_regressor
 from .robot import Robot
 from .terms import Column, as_columns, torque_columns
@@ -73,12 +73,17 @@ class TorqueFilter:
         without a low-pass).
     edge
         Seconds not used at each end of the log (where the filter lacks data on one side).
+    derivative
+        Window (s) of the Savitzky-Golay differentiator that gives q̈ from the filtered
+        q̇ (:func:`~excite.measurements.estimate_velocity`); a shorter one follows the
+        jerk's jumps of a noise-free simulation more closely.
     """
 
     cutoff: float | str | None = "auto"
     order: int = DYNAMIC_ORDER
     step: int | None = None
     edge: float = DYNAMIC_EDGE
+    derivative: float = SAVGOL_WINDOW
 
     def __post_init__(self) -> None:
         c = self.cutoff
@@ -105,6 +110,11 @@ class TorqueFilter:
         if isinstance(edge, bool) or not isinstance(edge, (int, float)) or not edge >= 0:
             raise OptionError(
                 f"filter.edge: expected seconds >= 0, got {edge!r}", argument="filter"
+            )
+        d = self.derivative
+        if isinstance(d, bool) or not isinstance(d, (int, float)) or not (np.isfinite(d) and d > 0):
+            raise OptionError(
+                f"filter.derivative: expected seconds > 0, got {d!r}", argument="filter"
             )
 
     def at(self, rate: float, qd: np.ndarray | None = None) -> tuple[float, int]:
@@ -175,7 +185,7 @@ def filtered_states(
             ) from None
     else:
         q, qd, tau = meas.q, meas.qd, signal
-    qdd = estimate_velocity(meas.t, qd)
+    qdd = estimate_velocity(meas.t, qd, settings.derivative)
     inner = (meas.t >= meas.t[0] + settings.edge) & (meas.t <= meas.t[-1] - settings.edge)
     return q, qd, qdd, tau, inner
 

@@ -35,13 +35,13 @@ SAVGOL_WINDOW = 0.011
 SAVGOL_ORDER = 4
 
 
-def estimate_velocity(t: ArrayLike, q: ArrayLike) -> np.ndarray:
+def estimate_velocity(t: ArrayLike, q: ArrayLike, window: float = SAVGOL_WINDOW) -> np.ndarray:
     """Velocities from sampled positions.
 
     On a uniform clock (steps equal to 1e-6 relative), a Savitzky-Golay differentiator
-    (``scipy.signal.savgol_filter``, order 4, a window of 11 ms rounded to an odd
-    number of samples and at least 5, ``mode="interp"`` at the ends): exact for
-    polynomials of degree 4, and a low-pass filter for measurement noise. On a
+    (``scipy.signal.savgol_filter``, order 4, a ``window`` of 11 ms by default, rounded
+    to an odd number of samples and at least 5, ``mode="interp"`` at the ends): exact
+    for polynomials of degree 4, and a low-pass filter for measurement noise. On a
     non-uniform clock, second-order central differences (``numpy.gradient``).
     """
     t = np.asarray(t, dtype=float)
@@ -49,7 +49,7 @@ def estimate_velocity(t: ArrayLike, q: ArrayLike) -> np.ndarray:
     steps = np.diff(t)
     if np.allclose(steps, steps[0], rtol=UNIFORM_CLOCK_RTOL, atol=0):
         dt = float(np.mean(steps))
-        window = max(5, round(SAVGOL_WINDOW / dt) | 1)
+        window = max(5, round(window / dt) | 1)
         if window > len(t):
             window = len(t) if len(t) % 2 else len(t) - 1
         if window > SAVGOL_ORDER:
