@@ -139,3 +139,75 @@ def test_identify_option_errors(tmp_path, capsys, paper_robot, paper_trajectory,
     assert main(["identify", "gautier_khalil_3r", str(log), *extra]) == 2
     err = capsys.readouterr().err
     assert message in err and len(err.strip().splitlines()) == 1
+
+
+def test_version(capsys):
+    with pytest.raises(SystemExit) as exit_:
+        main(["--version"])
+    assert exit_.value.code == 0
+    assert capsys.readouterr().out.strip() == f"excite {excite.__version__}"
+
+
+def test_robot_options_lock_and_limits(capsys):
+    """--lock and the limit flags reach load_robot: a Panda with its fingers locked."""
+    argv = ["base", "panda", "--lock", "panda_finger_joint1=0.02", "--lock",
+            "panda_finger_joint2=0.02", "--qdd-max", "10"]  # fmt: skip
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("panda: 7 joints, 43 base parameters of 70")
+    assert main(["base", "panda", "--lock", "panda_finger_joint1=0.5"]) == 2
+    assert "panda_finger_joint1" in capsys.readouterr().err
+    assert main(["base", "panda", "--lock", "panda_finger_joint1=0.02", "--lock",
+                 "panda_finger_joint2"]) == 2  # fmt: skip
+    assert "give every locked joint a value" in capsys.readouterr().err
+
+
+def test_round_trip_design_export_simulate_identify_urdf(tmp_path, capsys):
+    """The README's round trip: design → export CSV → simulate → identify → URDF."""
+    pytest.importorskip("cvxpy")
+    traj, csv_path, log = tmp_path / "traj.json", tmp_path / "traj.csv", tmp_path / "log.csv"
+    estimate, urdf = tmp_path / "estimate.json", tmp_path / "identified.urdf"
+    assert main(["design", "gautier_khalil_3r", "--rows", "20", "--out", str(traj)]) == 0
+    assert main(["export", str(traj), "--csv", str(csv_path)]) == 0
+    assert main(["simulate", str(traj), "--rate", "500", "--friction", "FV=0.5,0.8,0.3;FS=0.2",
+                 "--noise-tau", "0.001", "--out", str(log)]) == 0  # fmt: skip
+    argv = ["identify", "gautier_khalil_3r", str(log), "--windows", str(traj), "--friction",
+            "--physical", "--out", str(estimate), "--urdf", str(urdf)]  # fmt: skip
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    assert f"wrote {estimate}" in out and f"wrote {urdf}" in out
+    document = json.loads(estimate.read_text())
+    assert document["names"][15:18] == ["FV1", "FV2", "FV3"]
+    np.testing.assert_allclose(document["estimate"][15:18], [0.5, 0.8, 0.3], rtol=0.05)
+    robot = excite.load_robot(urdf, qdd_max=5.0)  # a URDF holds no acceleration limits
+    assert robot.n == 3
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["design", "gautier_khalil_3r", "--seed", "-1"], "seed: expected an integer >= 0"),
+        (["design", "gautier_khalil_3r", "--out", "/missing/dir/t.json"], "--out: cannot write"),
+        (["simulate", "t.json", "--out", "/missing/l.csv"], "--out: cannot write"),
+        (["identify", "gautier_khalil_3r", "l.csv", "--urdf", "x.urdf"], "add --physical"),
+        (["export", "t.json", "--csv", "/missing/x.csv"], "--csv: cannot write"),
+    ],
+)
+def test_bad_arguments_before_any_work(argv, message, capsys):
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert message in err and len(err.strip().splitlines()) == 1
+
+
+def test_identify_refuses_another_robots_windows(tmp_path, capsys, paper_robot, paper_trajectory):
+    """Windows from a trajectory designed for another robot are refused, not fitted."""
+    other = excite.load_robot("ur5", qdd_max=10.0)
+    ur5_traj = excite.exciting_trajectory(other, 36, seed=0, maxiter=30)
+    path = tmp_path / "ur5.json"
+    ur5_traj.to_json(path)
+    log = excite.simulate(paper_robot, paper_trajectory, rate=200.0).to_csv(tmp_path / "l.csv")
+    assert main(["identify", "gautier_khalil_3r", str(log), "--windows", str(path)]) == 2
+    assert "the trajectory was made for 'ur5'" in capsys.readouterr().err
+    wide = excite.simulate(other, ur5_traj, rate=50.0).to_csv(tmp_path / "wide.csv")
+    assert main(["identify", "gautier_khalil_3r", str(wide), "--model", "dynamic"]) == 2
+    assert "the log has 6 joints, the robot 3" in capsys.readouterr().err

@@ -32,5 +32,13 @@ def test_main_job(capsys, tmp_path):
 def test_main_reports_bad_robot_in_one_line(capsys):
     assert main(["no_such_robot"]) == 2
     err = capsys.readouterr().err
-    assert err.startswith("error: unknown robot 'no_such_robot'")
+    assert err.startswith("excite: error: unknown robot 'no_such_robot'")
     assert len(err.strip().splitlines()) == 1
+
+
+def test_main_checks_the_page_path_before_any_work(capsys, tmp_path):
+    """A missing folder for --html fails at once (it used to fail after the pipeline)."""
+    assert main(["--html", str(tmp_path / "missing" / "r.html")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("excite: error: --html: cannot write") and "no folder" in err
+    assert capsys.readouterr().out == ""  # nothing computed, nothing printed

@@ -18,6 +18,7 @@ import importlib
 from typing import Any
 
 from ._moved import forward
+from ._version import __version__
 from .base import BaseParameters, base_parameters
 from .criteria import condition_number, scaling
 from .design import exciting_trajectory
@@ -43,8 +44,6 @@ from .robot import Robot, load_robot
 from .simulation import simulate
 from .studies import noise_study
 from .trajectory import Trajectory
-
-__version__ = "0.2.0"
 
 #: Names served on demand from the modules that import meshcat or matplotlib, so that
 #: ``import excite`` imports neither.

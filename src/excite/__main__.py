@@ -13,12 +13,20 @@ from __future__ import annotations
 
 import argparse
 import sys
+import warnings
 
 from .base import base_parameters
-from .cli import print_base, print_trajectory
+from .cli import (
+    UsageError,
+    add_robot_options,
+    check_output,
+    print_base,
+    print_trajectory,
+    robot_from,
+    show_warning,
+)
 from .design import exciting_trajectory
 from .errors import ExciteError
-from .robot import load_robot
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -33,9 +41,17 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=0, help="seed of the optimisation")
     parser.add_argument("--starts", type=int, default=3, help="seeded starts, best kept")
     parser.add_argument("--html", default="replay.html", help="replay page to write")
+    add_robot_options(parser)
     args = parser.parse_args(argv)
+    with warnings.catch_warnings():
+        warnings.showwarning = show_warning  # one form for both entry points
+        return _run(args)
+
+
+def _run(args: argparse.Namespace) -> int:
     try:
-        robot = load_robot(args.robot)
+        check_output(args.html, "--html")  # before any work
+        robot = robot_from(args)
         base = base_parameters(robot)
         print_base(robot, base)
         rows = args.rows if args.rows is not None else 2 * base.count
@@ -47,8 +63,8 @@ def main(argv: list[str] | None = None) -> int:
 
             path = export_html(robot, traj, args.html)
             print(f"\nreplay: open {path.resolve()} in a browser")
-    except ExciteError as exc:
-        print(f"error: {exc}", file=sys.stderr)
+    except (ExciteError, UsageError) as exc:
+        print(f"excite: error: {exc}", file=sys.stderr)
         return 2
     return 0
 

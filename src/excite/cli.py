@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 import warnings
 from collections.abc import Sequence
@@ -23,6 +24,7 @@ from pathlib import Path
 from typing import NoReturn
 
 from ._moved import forward
+from ._version import __version__
 from .base import BaseParameters, base_parameters
 from .design import exciting_trajectory
 from .dynamic import TorqueFilter
@@ -30,10 +32,21 @@ from .errors import ExciteError
 from .gains import drive_gains
 from .identification import MODELS, identify
 from .measurements import Measurements
+from .physical import write_urdf
 from .robot import Robot, load_robot
+from .simulation import simulate
 from .trajectory import Trajectory
 
-__all__ = ["main", "print_base", "print_trajectory"]
+__all__ = [
+    "UsageError",
+    "add_robot_options",
+    "check_output",
+    "main",
+    "print_base",
+    "print_trajectory",
+    "robot_from",
+    "show_warning",
+]
 
 
 class _Parser(argparse.ArgumentParser):
@@ -41,8 +54,62 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
-def _warning(message, category, filename, lineno, file=None, line=None) -> None:
+def show_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    """Warnings as one line, ``excite: warning: ...`` (both entry points)."""
     print(f"excite: warning: {message}", file=sys.stderr)
+
+
+def add_robot_options(parser: argparse.ArgumentParser) -> None:
+    """--lock, --qd-max, --qdd-max, --tau-max, --package-dir: what load_robot takes."""
+    parser.add_argument("--lock", action="append", default=[], metavar="JOINT[=VALUE]",
+                        help="lock a joint (at VALUE, rad or m); repeatable")  # fmt: skip
+    for flag in ("qd-max", "qdd-max", "tau-max"):
+        parser.add_argument(f"--{flag}", default=None, metavar="X[,X...]",
+                            help=f"{flag.replace('-', '_')}: one value for all joints or a "
+                                 "comma list")  # fmt: skip
+    parser.add_argument("--package-dir", action="append", default=[], metavar="DIR",
+                        help="a folder searched for package:// meshes; repeatable")  # fmt: skip
+
+
+def _limit(text: str | None, flag: str) -> float | list[float] | None:
+    if text is None:
+        return None
+    values = [_number(v, flag) for v in text.split(",")]
+    return values[0] if len(values) == 1 else values
+
+
+def robot_from(args: argparse.Namespace) -> Robot:
+    """load_robot(args.robot) with the robot options of :func:`add_robot_options`."""
+    locks = [item.split("=", 1) for item in args.lock]
+    locked: list[str] | dict[str, float]
+    if all(len(item) == 1 for item in locks):
+        locked = [item[0] for item in locks]
+    elif all(len(item) == 2 for item in locks):
+        locked = {name: _number(value, "--lock") for name, value in locks}
+    else:
+        raise UsageError("--lock: give every locked joint a value (JOINT=VALUE) or none")
+    return load_robot(
+        args.robot,
+        locked_joints=locked,
+        package_dirs=args.package_dir,
+        qd_max=_limit(args.qd_max, "--qd-max"),
+        qdd_max=_limit(args.qdd_max, "--qdd-max"),
+        tau_max=_limit(args.tau_max, "--tau-max"),
+    )
+
+
+def check_output(path: str | None, flag: str) -> None:
+    """Before any work: an output path must be a file in an existing, writable folder."""
+    if path is None or path == "":
+        return
+    target = Path(path)
+    folder = target.parent if str(target.parent) else Path(".")
+    if target.is_dir():
+        raise UsageError(f"{flag}: {path} is a folder, not a file")
+    if not folder.is_dir():
+        raise UsageError(f"{flag}: cannot write {path}: no folder {folder}")
+    if not os.access(folder, os.W_OK) or (target.exists() and not os.access(target, os.W_OK)):
+        raise UsageError(f"{flag}: cannot write {path}: permission denied")
 
 
 def print_base(robot: Robot, base: BaseParameters) -> None:
@@ -82,13 +149,14 @@ def print_trajectory(robot: Robot, traj: Trajectory) -> None:
 
 
 def _base(args) -> int:
-    robot = load_robot(args.robot)
+    robot = robot_from(args)
     print_base(robot, base_parameters(robot))
     return 0
 
 
 def _design(args) -> int:
-    robot = load_robot(args.robot)
+    check_output(args.out, "--out")
+    robot = robot_from(args)
     base = base_parameters(robot)
     rows = args.rows if args.rows is not None else 2 * base.count
     traj = exciting_trajectory(
@@ -101,9 +169,11 @@ def _design(args) -> int:
 
 
 def _export(args) -> int:
-    traj = Trajectory.from_json(args.trajectory)
     if args.csv is None and args.html is None:
-        raise _Usage("export: give --csv and/or --html")
+        raise UsageError("export: give --csv and/or --html")
+    check_output(args.csv, "--csv")
+    check_output(args.html, "--html")
+    traj = Trajectory.from_json(args.trajectory)
     if args.csv is not None:
         traj.to_csv(args.csv, rate=args.rate)
         print(f"wrote {args.csv} ({args.rate:g} Hz, {traj.duration:.2f} s)")
@@ -125,7 +195,7 @@ def _read_log(path: str, args) -> Measurements:
                 text = Path(text[1:]).read_text()
             columns = json.loads(text)
         except (OSError, json.JSONDecodeError) as exc:
-            raise _Usage(f"--columns: expected a JSON map or @file.json ({exc})") from None
+            raise UsageError(f"--columns: expected a JSON map or @file.json ({exc})") from None
     header = {"auto": None, "yes": True, "no": False}[args.header]
     log = Measurements.from_csv(path, columns=columns, header=header)
     if args.resample is not None:
@@ -138,7 +208,7 @@ def _number(text: str, flag: str) -> float:
     try:
         return float(text)
     except ValueError:
-        raise _Usage(f"{flag}: expected a number, got {text!r}") from None
+        raise UsageError(f"{flag}: expected a number, got {text!r}") from None
 
 
 def _gains(text: str) -> list[float]:
@@ -147,7 +217,7 @@ def _gains(text: str) -> list[float]:
         try:
             return [float(g) for g in json.loads(Path(text).read_text())["gains"]]
         except (OSError, json.JSONDecodeError, KeyError, TypeError, ValueError) as exc:
-            raise _Usage(f"--gains: cannot read gains from {text} ({exc})") from None
+            raise UsageError(f"--gains: cannot read gains from {text} ({exc})") from None
     return [_number(g, "--gains") for g in text.split(",")]
 
 
@@ -163,7 +233,11 @@ def _torque_filter(args) -> TorqueFilter:
 
 
 def _identify(args) -> int:
-    robot = load_robot(args.robot)
+    check_output(args.out, "--out")
+    check_output(args.urdf, "--urdf")
+    if args.urdf is not None and not args.physical:
+        raise UsageError("--urdf: a URDF needs a physically consistent estimate: add --physical")
+    robot = robot_from(args)
     base = base_parameters(robot)
     log = _read_log(args.log, args)
     if args.gains is not None:
@@ -180,6 +254,7 @@ def _identify(args) -> int:
     ident = identify(
         robot, base, log, windows, friction=friction, model=args.model, shift=args.shift,
         armature=args.armature, weighted=args.weighted, filter=_torque_filter(args),
+        physical=args.physical,
     )  # fmt: skip
     print(ident.table())
     for name, into in ident.regrouped.items():
@@ -190,11 +265,42 @@ def _identify(args) -> int:
         f"torque residual on this log {residuals.overall:.2%}; per joint "
         + ", ".join(f"{e:.2%}" for e in residuals.per_joint)
     )
+    if args.out is not None:
+        ident.to_json(args.out)
+        print(f"wrote {args.out}")
+    if args.urdf is not None:
+        assert ident.standard is not None
+        write_urdf(robot, ident.standard, args.urdf)
+        print(f"wrote {args.urdf}")
+    return 0
+
+
+def _simulate(args) -> int:
+    check_output(args.out, "--out")
+    traj = Trajectory.from_json(args.trajectory)
+    robot = traj.load_robot()
+    friction: dict[str, float | list[float]] | None = None
+    if args.friction is not None:
+        friction = {}
+        for item in args.friction.split(";"):
+            key, _, values = item.partition("=")
+            value = _limit(values, "--friction")
+            if value is None:
+                raise UsageError(f"--friction: expected KEY=VALUES, got {item!r}")
+            friction[key.strip()] = value
+    log = simulate(robot, traj, rate=args.rate, friction=friction)
+    if args.noise_tau:
+        log = log.with_noise(tau=args.noise_tau, relative=True, seed=args.seed)
+    if args.noise_q:
+        log = log.with_noise(q=args.noise_q, seed=args.seed + 1)
+    log.to_csv(args.out, velocities=not args.no_velocities)
+    print(f"wrote {args.out} ({log.samples} samples at {args.rate:g} Hz, {robot.name})")
     return 0
 
 
 def _drive_gains(args) -> int:
-    robot = load_robot(args.robot)
+    check_output(args.out, "--out")
+    robot = robot_from(args)
     base = base_parameters(robot)
     unloaded, loaded = _read_log(args.unloaded, args), _read_log(args.loaded, args)
     result = drive_gains(robot, base, unloaded, loaded, payload_mass=args.payload_mass,
@@ -212,7 +318,7 @@ def _drive_gains(args) -> int:
         try:
             Path(args.out).write_text(json.dumps(document, indent=2) + "\n")
         except OSError as exc:
-            raise _Usage(f"--out: cannot write {args.out}: {exc}") from None
+            raise UsageError(f"--out: cannot write {args.out}: {exc}") from None
         print(f"wrote {args.out}")
     return 0
 
@@ -244,18 +350,21 @@ def _log_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--edge", type=float, default=0.1, help="seconds left out at each end")
 
 
-class _Usage(Exception):
-    pass
+class UsageError(Exception):
+    """A bad command-line argument (one line on stderr, exit status 2)."""
 
 
 def _parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="excite", description="Exciting trajectories and identification.")
+    parser.add_argument("--version", action="version", version=f"excite {__version__}")
     commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     base = commands.add_parser("base", help="base parameters and their relations")
     base.add_argument("robot", help="robots/ name, example-robot-data name or URDF path")
+    add_robot_options(base)
     base.set_defaults(run=_base)
     design = commands.add_parser("design", help="optimise the points and interpolate them")
     design.add_argument("robot")
+    add_robot_options(design)
     design.add_argument("--rows", type=int, default=None, help="r (default 2b)")
     design.add_argument("--seed", type=int, default=0)
     design.add_argument("--starts", type=int, default=1)
@@ -268,6 +377,19 @@ def _parser() -> argparse.ArgumentParser:
     export.add_argument("--html", default=None)
     export.add_argument("--fps", type=float, default=30.0, help="HTML frames per second")
     export.set_defaults(run=_export)
+    sim = commands.add_parser("simulate", help="the log a perfect robot gives along a trajectory")
+    sim.add_argument("trajectory", help="a JSON written by 'excite design' (names its robot)")
+    sim.add_argument("--rate", type=float, default=1000.0, help="samples per second")
+    sim.add_argument("--friction", default=None, metavar="FV=..;FS=..",
+                     help="joint terms, e.g. 'FV=0.5,0.8,0.3;FS=0.2' (FV, FS, FO, IA)")  # fmt: skip
+    sim.add_argument("--noise-tau", type=float, default=0.0,
+                     help="torque noise, share of each joint's peak |tau|")  # fmt: skip
+    sim.add_argument("--noise-q", type=float, default=0.0, help="position noise (rad or m)")
+    sim.add_argument("--seed", type=int, default=0, help="seed of the noise")
+    sim.add_argument("--no-velocities", action="store_true",
+                     help="leave out qd (identify then estimates them)")  # fmt: skip
+    sim.add_argument("--out", default="log.csv", help="log CSV to write")
+    sim.set_defaults(run=_simulate)
     ident = commands.add_parser("identify", help="identify the base parameters from a log")
     ident.add_argument("robot")
     ident.add_argument("log", help="CSV: t, q1.., [qd1..,] tau1.. (or --columns)")
@@ -284,6 +406,11 @@ def _parser() -> argparse.ArgumentParser:
                        help="the log holds currents: drive gains g1,g2,... or the JSON of "
                             "'excite gains --out'")  # fmt: skip
     ident.add_argument("--model", choices=MODELS, default="energy")
+    ident.add_argument("--physical", action="store_true",
+                       help="physically consistent estimate (needs cvxpy)")  # fmt: skip
+    ident.add_argument("--out", default=None, help="estimate JSON to write")
+    ident.add_argument("--urdf", default=None, help="identified URDF to write (with --physical)")
+    add_robot_options(ident)
     _log_options(ident)
     ident.set_defaults(run=_identify)
     gains = commands.add_parser("gains", help="drive gains from two current logs")
@@ -293,6 +420,7 @@ def _parser() -> argparse.ArgumentParser:
     gains.add_argument("--payload-mass", type=float, required=True, help="kg")
     gains.add_argument("--payload-link", required=True, help="the link it is fixed to")
     gains.add_argument("--out", default=None, help="gains JSON to write")
+    add_robot_options(gains)
     _log_options(gains)
     gains.set_defaults(run=_drive_gains)
     return parser
@@ -303,10 +431,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = _parser()
     args = parser.parse_args(argv)
     with warnings.catch_warnings():
-        warnings.showwarning = _warning
+        warnings.showwarning = show_warning
         try:
             return args.run(args)
-        except (ExciteError, _Usage) as exc:
+        except (ExciteError, UsageError) as exc:
             print(f"excite: error: {exc}", file=sys.stderr)
             return 2
         except OSError as exc:

@@ -171,6 +171,15 @@ def energy_observations(
         (m, b + k) and (m,) for the m windows.
     """
     check_width(robot, meas)
+    if isinstance(windows, Trajectory) and (
+        windows.joint_names != robot.joint_names or windows.robot_source != robot.source
+    ):
+        raise OptionError(
+            f"windows: the trajectory was made for {windows.robot_source!r} with joints "
+            f"{list(windows.joint_names)}, not for {robot.source!r} with joints "
+            f"{list(robot.joint_names)}",
+            argument="windows",
+        )
     columns = as_columns(friction, robot.n)
     times = window_times(meas, windows, shift)
     spans = _windows(meas, times)
