@@ -382,3 +382,45 @@ def test_generated_urdf_matches_the_script(tmp_path, paper_robot):
     np.testing.assert_allclose(
         regenerated.standard_parameters, paper_robot.standard_parameters, rtol=1e-6, atol=1e-8
     )
+
+
+def _inertial_urdf(
+    tmp_path, mass="1", inertia='ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"'
+):
+    link = (f'<link name="link1"><inertial><mass value="{mass}"/><inertia {inertia}/>'
+            "</inertial></link><link name=\"tool0\"/>")  # fmt: skip
+    fixed = '<joint name="tool" type="fixed"><parent link="link1"/><child link="tool0"/></joint>'
+    path = tmp_path / "one.urdf"
+    path.write_text(f'<robot name="one"><link name="base"/>{link}{joint()}{fixed}</robot>')
+    return str(path)
+
+
+@pytest.mark.parametrize(
+    ("mass", "inertia", "match"),
+    [
+        ("-5", None, "link 'link1' has mass -5"),
+        (
+            "1",
+            'ixx="0.01" ixy="0.05" ixz="0" iyy="0.01" iyz="0" izz="0.01"',
+            "positive semidefinite",
+        ),
+    ],
+)
+def test_impossible_inertials_are_refused(tmp_path, mass, inertia, match):
+    path = _inertial_urdf(tmp_path, mass, *([inertia] if inertia else []))
+    with pytest.raises(excite.RobotError, match=match):
+        excite.load_robot(path, qdd_max=1.0)
+
+
+def test_massless_frames_load_and_bent_inertias_are_announced(tmp_path):
+    assert excite.load_robot(_inertial_urdf(tmp_path), qdd_max=1.0).n == 1  # tool0: no mass
+    bent = 'ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.05"'
+    with pytest.warns(excite.ExciteWarning, match=r"links \['link1'\] break the triangle"):
+        excite.load_robot(_inertial_urdf(tmp_path, "1", bent), qdd_max=1.0)
+
+
+def test_implausible_velocity_limits_are_announced(tmp_path):
+    limit = '<limit lower="-1" upper="1" velocity="1000" effort="10"/>'
+    path = urdf(tmp_path, joint(limit=limit) + joint("j2", "link1", "link2"))
+    with pytest.warns(excite.ExciteWarning, match=r"joints \['j1'\] have velocity limits above"):
+        excite.load_robot(path, qdd_max=1.0)

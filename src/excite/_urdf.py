@@ -23,6 +23,7 @@ from .errors import ExciteWarning, LimitError, OptionError, RobotError
 from .limits import LIMIT_FIELDS, UNLIMITED
 
 __all__ = [
+    "check_inertials",
     "check_joints",
     "locks",
     "parse",
@@ -113,6 +114,56 @@ def parse(path: Path, xml: str) -> Any:  # yourdfpy.Robot
     return urdf.robot
 
 
+#: Velocity limits above this (rad/s, revolute joints) are announced as implausible.
+PLAUSIBLE_SPEED = 100.0
+
+
+def check_inertials(description: Any, path: Path) -> None:
+    """Refuse a negative mass or an inertia that is not positive semidefinite (massless
+    frames such as ``tool0`` stay allowed); announce inertias that break the triangle
+    inequality (no rigid body has them) and implausible velocity limits."""
+    bent = []
+    for link in description.links:
+        inertial = link.inertial
+        if inertial is None:
+            continue
+        mass = float(inertial.mass or 0.0)
+        if not np.isfinite(mass) or mass < 0:
+            raise RobotError(
+                f"{path}: link {link.name!r} has mass {mass:g}; a mass must be >= 0",
+                path=str(path),
+            )
+        inertia = np.asarray(inertial.inertia, dtype=float)
+        moments = np.linalg.eigvalsh(0.5 * (inertia + inertia.T))
+        scale = max(float(np.abs(moments).max()), 1e-300)
+        if moments[0] < -1e-9 * scale:
+            raise RobotError(
+                f"{path}: link {link.name!r} has an inertia with eigenvalue {moments[0]:.4g} "
+                "kg m²; an inertia must be positive semidefinite",
+                path=str(path),
+            )
+        if mass > 0 and moments[2] > (moments[0] + moments[1]) * (1 + 1e-6) + 1e-12 * scale:
+            bent.append(link.name)
+    if bent:
+        warnings.warn(
+            f"{path}: the inertias of links {bent} break the triangle inequality (a principal "
+            "moment larger than the sum of the other two): no rigid body has them",
+            ExciteWarning,
+            stacklevel=3,
+        )
+    fast = [j.name for j in description.joints if j.type in ("revolute", "continuous")
+            and j.limit is not None and j.limit.velocity is not None
+            and PLAUSIBLE_SPEED < float(j.limit.velocity) < UNLIMITED]  # fmt: skip
+    if fast:
+        warnings.warn(
+            f"{path}: joints {fast} have velocity limits above {PLAUSIBLE_SPEED:g} rad/s in the "
+            "URDF, probably placeholders: the design will move them that fast (pass qd_max=, "
+            "excite --qd-max)",
+            ExciteWarning,
+            stacklevel=3,
+        )
+
+
 def build_model(path: Path, xml: str) -> pin.Model:
     """Pinocchio's model of the URDF, or a RobotError naming the file."""
     try:
@@ -130,7 +181,9 @@ def visual_model(model: pin.Model, path: Path, dirs: Sequence[str]) -> pin.Geome
     except Exception as exc:  # missing meshes: identification works without them
         warnings.warn(
             f"{path}: visual meshes could not be loaded ({exc}); the robot loads "
-            "without a visual model and cannot be replayed",
+            "without a visual model and cannot be replayed (give the folders that hold "
+            "the package:// meshes: load_robot(..., package_dirs=[...]), excite "
+            "--package-dir DIR, or ROS_PACKAGE_PATH)",
             ExciteWarning,
             stacklevel=3,
         )

@@ -335,6 +335,7 @@ def load_robot(
     dirs = tuple(dict.fromkeys([*given_dirs, *found_dirs]))
     xml = _urdf.read(urdf_path)
     description = _urdf.parse(urdf_path, xml)
+    _urdf.check_inertials(description, urdf_path)
     metadata = _read_metadata(metadata_path) if metadata_path is not None else {}
 
     full_model = _urdf.build_model(urdf_path, xml)
