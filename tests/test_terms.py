@@ -159,3 +159,22 @@ def test_armature_table_errors(tmp_path, paper_robot):
         (tmp_path / "arm.toml").write_text(base_toml + table)
         with pytest.raises(excite.RobotError, match=match):
             excite.load_robot(urdf)
+
+
+def test_negative_friction_is_announced(paper_robot, paper_base, paper_trajectory):
+    """Torques logged with the wrong sign of friction: FV fitted negative, far beyond σ."""
+    log = excite.simulate(paper_robot, paper_trajectory, rate=500.0, friction={"FV": -0.5})
+    with pytest.warns(excite.ExciteWarning, match=r"FV1 = -0\.5 .*negative beyond 3 σ"):
+        excite.identify(paper_robot, paper_base, log, model="dynamic", friction=True)
+
+
+def test_an_ill_conditioned_fit_is_announced(paper_robot, paper_base, paper_trajectory):
+    """The first second of the log, leaving the rest point: little is excited yet, the
+    fit says so (column-scaled Cond 9.6e3; the whole log's is 17)."""
+    from excite.criteria import POOR_SCALED_CONDITION
+
+    log = excite.simulate(paper_robot, paper_trajectory, rate=200.0)
+    start = log.select(log.t < 1.0)
+    with pytest.warns(excite.ConditionWarning, match="columns scaled") as record:
+        excite.identify(paper_robot, paper_base, start, model="dynamic")
+    assert f"above {POOR_SCALED_CONDITION:g}" in str(record[0].message)

@@ -36,6 +36,7 @@ from .errors import ConditionWarning, OptionError
 __all__ = [
     "CONDITION_KINDS",
     "CRITERIA",
+    "POOR_SCALED_CONDITION",
     "condition_number",
     "cost",
     "cost_and_gradient",
@@ -57,6 +58,13 @@ SMOOTH_TAU = 10.0
 #: r = 30 is 11, its random sequences at r >= 50 about 400 (Table 2); at 50, a relative
 #: error of 1 % in the data may cost 50 % in the weakest parameter (eq. 12).
 POOR_CONDITION = 50.0
+#: Above this condition of an identification's W with unit-norm columns, identify
+#: warns (1 % of error in the data may then cost 10x in the weakest direction). Measured
+#: below it: the paper robot's energy model with friction 81 (r = 30 design) and 222
+#: (r = 20), with offsets and armature 109, its dynamic model 4; the real Panda's
+#: dynamic fits 12-20 and its energy fit 187 (which is 5-7x worse held out: conditioning
+#: is not the whole story there, information is).
+POOR_SCALED_CONDITION = 1000.0
 
 
 def _matrix(w: ArrayLike) -> np.ndarray:
@@ -227,17 +235,31 @@ def weak_parameters(w: ArrayLike, names: Sequence[str], count: int = 3) -> tuple
 
 
 def poorly_conditioned(
-    w: ArrayLike, names: Sequence[str], what: str, *, stacklevel: int = 3
+    w: ArrayLike,
+    names: Sequence[str],
+    what: str,
+    *,
+    stacklevel: int = 3,
+    scaled: bool = False,
+    threshold: float = POOR_CONDITION,
+    hint: str = "more rows, other limits or another seed may help",
 ) -> float:
-    """The 2-norm condition of W (:func:`condition_number`, the figure designs report);
-    above ``POOR_CONDITION`` a ConditionWarning names the parameters the weakest
-    direction loads."""
-    cond = condition_number(w)
-    if cond > POOR_CONDITION:
-        weak = ", ".join(weak_parameters(w, names))
+    """The 2-norm condition of W (:func:`condition_number`, the figure designs report),
+    or with ``scaled`` of W with unit-norm columns (the figure that does not depend on
+    the parameters' units, for identification matrices whose columns mix inertias,
+    masses and friction); above ``threshold`` a ConditionWarning names the parameters
+    the weakest direction loads."""
+    a = _matrix(w)
+    if scaled:
+        norms = np.linalg.norm(a, axis=0)
+        a = a / np.where(norms > 0, norms, 1.0)
+    cond = condition_number(a)
+    if cond > threshold:
+        weak = ", ".join(weak_parameters(a, names))
+        label = "Cond(W), columns scaled," if scaled else "Cond(W)"
         warnings.warn(
-            f"{what}: Cond(W) = {cond:.4g} is above {POOR_CONDITION:g}; the weakest "
-            f"direction loads {weak} most (more rows, other limits or another seed may help)",
+            f"{what}: {label} = {cond:.4g} is above {threshold:g}; the weakest direction "
+            f"loads {weak} most ({hint})",
             ConditionWarning,
             stacklevel=stacklevel,
         )

@@ -35,6 +35,7 @@ from ._lstsq import solve
 from ._moved import forward
 from ._tolerances import CONSISTENT_GAP
 from .base import BaseParameters
+from .criteria import POOR_SCALED_CONDITION, poorly_conditioned
 from .dynamic import (
     TorqueFilter,
     as_filter,
@@ -43,7 +44,7 @@ from .dynamic import (
     predicted_torques,
 )
 from .energy import WindowsLike, energy_observations
-from .errors import OptionError
+from .errors import ExciteWarning, OptionError
 from .measurements import Measurements
 from .physical import consistent_fit
 from .robot import Robot
@@ -332,6 +333,11 @@ def identify(
             scale = _window_weights(robot, base, meas, windows, shift, filter)
         fit = solve(w * scale[:, None], y * scale)
     residual = float(np.linalg.norm(y - w @ fit.x) / np.linalg.norm(y))  # unweighted
+    poorly_conditioned(w * scale[:, None], names, f"{robot.name}: the {model} model's fit",
+                       scaled=True, threshold=POOR_SCALED_CONDITION, stacklevel=3,
+                       hint="a richer trajectory, or fewer joint terms")  # fmt: skip
+    if not physical:
+        _implausible(names, fit.x, fit.std, robot.name)
     plain = Identification(
         estimate=fit.x, std=fit.std, names=tuple(names), cond=fit.cond, residual=residual,
         W=w, Y=y, model=model, friction=bool(columns), robot=robot, base=base, filter=filter,
@@ -351,6 +357,29 @@ def identify(
         consistent=consistent,
         unconstrained=fit.x,
     )
+
+
+#: A friction or armature estimate this many σ below zero is announced.
+IMPLAUSIBLE_SIGMAS = 3.0
+
+
+def _implausible(names: Sequence[str], x: np.ndarray, std: np.ndarray, robot: str) -> None:
+    """Warn about friction and rotor-inertia estimates that are negative beyond
+    ``IMPLAUSIBLE_SIGMAS`` σ (noise alone rarely puts them there)."""
+    bad = [
+        f"{name} = {value:.4g} (σ {sigma:.2g})"
+        for name, value, sigma in zip(names, x, std, strict=True)
+        if name[:2] in ("FV", "FS", "IA") and value < -IMPLAUSIBLE_SIGMAS * np.nan_to_num(sigma)
+    ]
+    if bad:
+        warnings.warn(
+            f"{robot}: {', '.join(bad)}: negative beyond {IMPLAUSIBLE_SIGMAS:g} σ, where "
+            "friction and rotor inertia are >= 0; check the signs of the velocities and "
+            "torques, the velocity estimate and filter, the friction model (offsets?), or "
+            "constrain the fit with physical=True",
+            ExciteWarning,
+            stacklevel=3,
+        )
 
 
 def _joint_weights(residual: np.ndarray, n: int, parameters: int) -> np.ndarray:
