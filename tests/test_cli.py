@@ -211,3 +211,22 @@ def test_identify_refuses_another_robots_windows(tmp_path, capsys, paper_robot, 
     wide = excite.simulate(other, ur5_traj, rate=50.0).to_csv(tmp_path / "wide.csv")
     assert main(["identify", "gautier_khalil_3r", str(wide), "--model", "dynamic"]) == 2
     assert "the log has 6 joints, the robot 3" in capsys.readouterr().err
+
+
+def test_hints_name_the_command_line_flags(tmp_path, capsys, paper_robot, paper_trajectory):
+    """The out-of-clock hint says --shift on the command line (shift= in Python), and the
+    default-acceleration warning says --qdd-max."""
+    from excite.cli import as_command_line
+
+    late = excite.simulate(paper_robot, paper_trajectory, rate=100.0)
+    shifted = excite.Measurements(late.t + 50.0, late.q, late.qd, late.tau)
+    log = shifted.to_csv(tmp_path / "late.csv")
+    traj = tmp_path / "traj.json"
+    paper_trajectory.to_json(traj)
+    assert main(["identify", "gautier_khalil_3r", str(log), "--windows", str(traj)]) == 2
+    err = capsys.readouterr().err
+    assert "with --shift)" in err and "shift=" not in err
+    assert "Pass --qdd-max" in as_command_line(
+        "... (full speed in 0.2 s). Pass qdd_max= to load_robot to set them."
+    )
+    assert as_command_line("lock it with locked_joints=['finger']") == "lock it with --lock finger"

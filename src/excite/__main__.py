@@ -19,6 +19,7 @@ from .base import base_parameters
 from .cli import (
     UsageError,
     add_robot_options,
+    as_command_line,
     check_output,
     print_base,
     print_trajectory,
@@ -64,7 +65,7 @@ def _run(args: argparse.Namespace) -> int:
             path = export_html(robot, traj, args.html)
             print(f"\nreplay: open {path.resolve()} in a browser")
     except (ExciteError, UsageError) as exc:
-        print(f"excite: error: {exc}", file=sys.stderr)
+        print(f"excite: error: {as_command_line(str(exc))}", file=sys.stderr)
         return 2
     return 0
 

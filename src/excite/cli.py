@@ -17,6 +17,7 @@ import argparse
 import json
 import math
 import os
+import re
 import sys
 import warnings
 from collections.abc import Sequence
@@ -54,9 +55,36 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
+#: Python keywords named in messages, and the command line's flags for them.
+_FLAGS = (
+    (re.compile(r"\(shift the windows with shift=\)"), "(shift the windows with --shift)"),
+    (re.compile(r"locked_joints=\[('[^']*')\]"), lambda m: f"--lock {m.group(1)[1:-1]}"),
+    (re.compile(r"\bpass qd_max= or tau_max="), "pass --qd-max or --tau-max"),
+    (re.compile(r"\bPass qdd_max= to load_robot"), "Pass --qdd-max"),
+    (re.compile(r"\bpass q_min= and q_max= to load_robot"), "pass --q-min and --q-max (API only)"),
+    (
+        re.compile(r"\bpass (qd_max|qdd_max|tau_max)= to load_robot or Robot.with_limits"),
+        lambda m: f"pass --{m.group(1).replace('_', '-')}",
+    ),
+    (re.compile(r"\(pass qd_max=, excite --qd-max\)"), "(pass --qd-max)"),
+    (
+        re.compile(r"load_robot\(\.\.\., package_dirs=\[\.\.\.\]\), excite --package-dir DIR"),
+        "--package-dir DIR",
+    ),
+)
+
+
+def as_command_line(message: str) -> str:
+    """A message with its Python keyword hints replaced by the command line's flags."""
+    for pattern, flag in _FLAGS:
+        message = pattern.sub(flag, message)
+    return message
+
+
 def show_warning(message, category, filename, lineno, file=None, line=None) -> None:
-    """Warnings as one line, ``excite: warning: ...`` (both entry points)."""
-    print(f"excite: warning: {message}", file=sys.stderr)
+    """Warnings as one line, ``excite: warning: ...`` (both entry points), with the
+    command line's flags in their hints."""
+    print(f"excite: warning: {as_command_line(str(message))}", file=sys.stderr)
 
 
 def add_robot_options(parser: argparse.ArgumentParser) -> None:
@@ -435,7 +463,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         try:
             return args.run(args)
         except (ExciteError, UsageError) as exc:
-            print(f"excite: error: {exc}", file=sys.stderr)
+            print(f"excite: error: {as_command_line(str(exc))}", file=sys.stderr)
             return 2
         except OSError as exc:
             print(f"excite: error: {exc}", file=sys.stderr)
