@@ -209,3 +209,16 @@ def test_resample_a_jittery_clock_with_repeated_samples():
     np.testing.assert_allclose(uniform.tau[:, 1], uniform.t, atol=1e-9)
     with pytest.warns(excite.ExciteWarning), pytest.raises(excite.OptionError, match="median"):
         log.resample(5000.0)
+
+
+def test_messages_show_plain_numbers():
+    """numpy values in messages read as plain numbers (0.101, not np.float64(0.101))."""
+    t = np.linspace(0, 1, 20)
+    log = excite.Measurements(t, t[:, None], tau=t[:, None])
+    with pytest.raises(excite.OptionError) as error:
+        log.resample(np.float64(1e6))
+    assert "1000000.0" in str(error.value) and "np.float64" not in str(error.value)
+    currents = excite.Measurements(t, t[:, None], current=t[:, None])
+    with pytest.raises(excite.OptionError) as error:
+        currents.to_torques(np.array([0.0]))
+    assert "got [0.0]" in str(error.value)

@@ -14,6 +14,16 @@ from numpy.typing import ArrayLike
 from .errors import DataError, ExciteError, LimitError, OptionError
 
 
+def shown(value: object) -> str:
+    """A value as a message shows it: numpy scalars and arrays as plain numbers and lists
+    (``0.101``, not ``np.float64(0.101)``), anything else by its repr."""
+    if isinstance(value, (np.generic, np.ndarray)):
+        return repr(np.asarray(value).tolist())
+    if isinstance(value, (list, tuple)) and any(isinstance(v, np.generic) for v in value):
+        return repr([v.item() if isinstance(v, np.generic) else v for v in value])
+    return repr(value)
+
+
 def _error(
     error: type[ExciteError],
     message: str,
@@ -147,7 +157,8 @@ def per_joint(
     except (TypeError, ValueError):
         raise _error(
             error,
-            f"{name}: expected a number, {n} numbers or a {{joint: number}} mapping, got {value!r}",
+            f"{name}: expected a number, {n} numbers or a {{joint: number}} mapping, "
+            f"got {shown(value)}",
             name,
         ) from None
     if array.ndim == 0:
@@ -173,14 +184,14 @@ def _scalar(value: object, name: str, error: type[ExciteError]) -> float:
     try:
         out = float(value)  # type: ignore[arg-type]
     except (TypeError, ValueError):
-        raise _error(error, f"{name}: expected a number, got {value!r}", name) from None
+        raise _error(error, f"{name}: expected a number, got {shown(value)}", name) from None
     return out
 
 
 def positive(value: object, name: str, what: str = "a positive number") -> float:
     """``value`` as a positive finite float, or an OptionError naming ``name``."""
     if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
-        raise OptionError(f"{name}: expected {what}, got {value!r}", argument=name)
+        raise OptionError(f"{name}: expected {what}, got {shown(value)}", argument=name)
     if not (np.isfinite(value) and value > 0):
-        raise OptionError(f"{name}: expected {what}, got {value!r}", argument=name)
+        raise OptionError(f"{name}: expected {what}, got {shown(value)}", argument=name)
     return float(value)

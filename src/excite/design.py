@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ._checks import shown
 from ._tolerances import LIMIT_RTOL
 from .criteria import condition_number, poorly_conditioned, scaling
 from .errors import ExciteWarning, LimitError, OptionError
@@ -122,7 +123,8 @@ def exciting_trajectory(
         or not (np.isfinite(max_duration) and max_duration > 0)
     ):
         raise OptionError(
-            f"max_duration: expected a positive number of seconds or None, got {max_duration!r}",
+            "max_duration: expected a positive number of seconds or None, got "
+            f"{shown(max_duration)}",
             argument="max_duration",
         )
     if not isinstance(feasibility, str) or feasibility not in FEASIBILITY:

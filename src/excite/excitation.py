@@ -36,7 +36,7 @@ import numpy as np
 import scipy.optimize
 from numpy.typing import ArrayLike
 
-from ._checks import as_points
+from ._checks import as_points, shown
 from ._moved import forward
 from .base import BaseParameters
 from .criteria import condition_number, scaling
@@ -124,7 +124,7 @@ class ExcitationResult:
         W, figures and history; the per-start figures stay those of all starts."""
         if not 0 <= index < len(self.outcomes):
             raise OptionError(
-                f"index: expected a start in [0, {len(self.outcomes)}), got {index!r}",
+                f"index: expected a start in [0, {len(self.outcomes)}), got {shown(index)}",
                 argument="index",
             )
         x, history = self.outcomes[index]

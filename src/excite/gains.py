@@ -47,6 +47,7 @@ import pinocchio as pin
 import scipy.linalg
 import scipy.optimize
 
+from ._checks import shown
 from ._lstsq import solve
 from .base import BaseParameters
 from .dynamic import TorqueFilter, check_width, filtered_states, torque_rows, usable_rows
@@ -163,7 +164,7 @@ def drive_gains(
         or not (np.isfinite(payload_mass) and payload_mass > 0)
     ):
         raise OptionError(
-            f"payload_mass: expected a positive mass in kg, got {payload_mass!r}",
+            f"payload_mass: expected a positive mass in kg, got {shown(payload_mass)}",
             argument="payload_mass",
         )
     k = payload_joint(robot, payload_link)

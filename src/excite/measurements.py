@@ -21,6 +21,7 @@ import scipy.interpolate
 import scipy.signal
 from numpy.typing import ArrayLike
 
+from ._checks import shown
 from ._logcsv import ColumnMap, read_columns
 from ._tolerances import UNIFORM_CLOCK_RTOL
 from .errors import DataError, ExciteWarning, OptionError
@@ -167,11 +168,11 @@ class Measurements:
             g = np.broadcast_to(np.asarray(gains, dtype=float), (self.n,))
         except (TypeError, ValueError):
             raise OptionError(
-                f"gains: expected one drive gain per joint ({self.n}), got {gains!r}",
+                f"gains: expected one drive gain per joint ({self.n}), got {shown(gains)}",
                 argument="gains",
             ) from None
         if not (np.isfinite(g).all() and np.all(g != 0)):
-            raise OptionError(f"gains: expected finite non-zero gains, got {gains!r}",
+            raise OptionError(f"gains: expected finite non-zero gains, got {shown(gains)}",
                               argument="gains")  # fmt: skip
         return Measurements(self.t, self.q, self.qd, self.current * g, self.qd_estimated)
 
@@ -222,7 +223,7 @@ class Measurements:
         ):
             raise OptionError(
                 f"rate: expected a positive rate up to the log's median rate {median:.6g} Hz, "
-                f"got {rate!r}",
+                f"got {shown(rate)}",
                 argument="rate",
             )
         grid = t[0] + np.arange(int(np.floor((t[-1] - t[0]) * rate * (1 + 1e-12))) + 1) / rate
@@ -328,7 +329,8 @@ class Measurements:
                 sigma = np.broadcast_to(np.asarray(sigma, dtype=float), (self.n,))
             except ValueError:
                 raise OptionError(
-                    f"{name}: expected a standard deviation or {self.n} of them, got {sigma!r}",
+                    f"{name}: expected a standard deviation or {self.n} of them, "
+                    f"got {shown(sigma)}",
                     argument=name,
                 ) from None
             if np.any(sigma < 0) or not np.isfinite(sigma).all():

@@ -39,7 +39,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from . import criteria
-from ._checks import as_points
+from ._checks import as_points, shown
 from ._sampling import random_states
 from ._tolerances import INERT_RTOL
 from .base import BaseParameters, base_parameters
@@ -432,7 +432,7 @@ def build_problem(
     if isinstance(rows, bool) or not isinstance(rows, (int, np.integer)) or rows < base.count:
         raise OptionError(
             f"rows: expected an integer r >= b = {base.count} (W must have at least as many "
-            f"rows as base parameters), got {rows!r}",
+            f"rows as base parameters), got {shown(rows)}",
             argument="rows",
         )
     if criterion not in CRITERIA:

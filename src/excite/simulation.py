@@ -14,7 +14,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
-from ._checks import positive
+from ._checks import positive, shown
 from ._moved import forward
 from .errors import OptionError
 from .gains import payload_joint
@@ -60,10 +60,12 @@ def _gains(gains: ArrayLike, n: int) -> np.ndarray:
     try:
         g = np.broadcast_to(np.asarray(gains, dtype=float), (n,))
     except (TypeError, ValueError):
-        raise OptionError(f"gains: expected one gain per joint ({n}), got {gains!r}",
+        raise OptionError(f"gains: expected one gain per joint ({n}), got {shown(gains)}",
                           argument="gains") from None  # fmt: skip
     if not (np.isfinite(g).all() and np.all(g != 0)):
-        raise OptionError(f"gains: expected finite non-zero gains, got {gains!r}", argument="gains")
+        raise OptionError(
+            f"gains: expected finite non-zero gains, got {shown(gains)}", argument="gains"
+        )
     return np.array(g)
 
 
