@@ -20,7 +20,7 @@ def test_import_excite_imports_neither_meshcat_nor_matplotlib():
     assert out.stdout.strip() == "[]"
 
 
-def chromium_screenshot(page, png, tmp_path):
+def chromium_screenshot(page, png, tmp_path, budget_ms=5000):
     browser = shutil.which("chromium") or shutil.which("chromium-browser")
     if browser is None:
         if os.environ.get("CI"):
@@ -31,7 +31,8 @@ def chromium_screenshot(page, png, tmp_path):
         browser, "--headless", "--no-sandbox", "--disable-gpu", "--use-angle=swiftshader",
         "--enable-unsafe-swiftshader", "--disable-background-networking",
         "--disable-component-update", "--disable-sync", "--no-first-run",
-        f"--user-data-dir={profile}", "--window-size=800,600", "--virtual-time-budget=5000",
+        f"--user-data-dir={profile}", "--window-size=800,600",
+        f"--virtual-time-budget={budget_ms}",
         f"--screenshot={png}", page.as_uri(),
     ]  # fmt: skip
     subprocess.run(command, capture_output=True, timeout=180, check=False)
@@ -41,24 +42,46 @@ def chromium_screenshot(page, png, tmp_path):
     return np.asarray(Image.open(png).convert("RGB"), dtype=int)
 
 
-def test_exported_page_draws_the_robot(tmp_path, paper_robot, paper_trajectory):
-    from excite.viz import _new_viewer, close_viewer, frame_camera
+def _blank_page(robot, traj, fps, tmp_path):
+    """The page's view without the robot: the same camera, fitted to the same motion."""
+    from excite.viz import _frames, _new_viewer, close_viewer, frame_camera
 
-    page = excite.export_html(paper_robot, paper_trajectory, tmp_path / "replay.html", fps=10)
-    text = page.read_text()
-    assert text.lstrip().lower().startswith("<!doctype html") or "<html" in text[:500].lower()
     viewer = _new_viewer()
     try:
-        frame_camera(viewer, paper_robot)  # the same view, without the robot
+        configurations = robot.configuration(traj.sample(_frames(traj, fps, 1.0))[0])
+        frame_camera(viewer, robot, configurations)
         empty = tmp_path / "empty.html"
         empty.write_text(viewer.static_html())
     finally:
         close_viewer(viewer)
-    drawn = chromium_screenshot(page, tmp_path / "replay.png", tmp_path)
-    blank = chromium_screenshot(empty, tmp_path / "empty.png", tmp_path)
-    assert drawn.shape == blank.shape
-    changed = np.any(np.abs(drawn - blank) > 40, axis=2).mean()
-    assert changed > 0.01, f"only {changed:.2%} of the pixels differ from an empty scene"
+    return empty
+
+
+def test_exported_page_draws_the_whole_robot_all_along(tmp_path, paper_robot, paper_trajectory):
+    """Headless Chromium at three moments of the animation: the robot is drawn, and
+    no drawn pixel touches the picture's border (the whole robot stays in view); the
+    title names the robot and the trajectory."""
+    page = excite.export_html(paper_robot, paper_trajectory, tmp_path / "replay.html", fps=10)
+    text = page.read_text()
+    assert text.lstrip().lower().startswith("<!doctype html") or "<html" in text[:500].lower()
+    assert "<title>gautier_khalil_3r: exciting trajectory, 32 segments, 36.8 s" in text
+    blank = chromium_screenshot(_blank_page(paper_robot, paper_trajectory, 10, tmp_path),
+                                tmp_path / "empty.png", tmp_path)  # fmt: skip
+    for moment in (3000, 12000, 25000):
+        drawn = chromium_screenshot(page, tmp_path / f"replay-{moment}.png", tmp_path, moment)
+        assert drawn.shape == blank.shape
+        changed = np.any(np.abs(drawn - blank) > 40, axis=2)
+        assert changed.mean() > 0.01, f"t = {moment} ms: only {changed.mean():.2%} drawn"
+        border = np.concatenate([changed[:4].ravel(), changed[-4:].ravel(),
+                                 changed[:, :4].ravel(), changed[:, -4:].ravel()])  # fmt: skip
+        assert border.mean() < 0.002, f"t = {moment} ms: the robot leaves the picture"
+
+
+def test_a_ur5_page_fits_in_5_mb(tmp_path, ur5, ur5_trajectory):
+    """Meshes once (0.1 loaded them twice), simplified and fewer frames when needed."""
+    page = excite.export_html(ur5, ur5_trajectory, tmp_path / "ur5.html")
+    assert page.stat().st_size < 5e6
+    assert "<title>ur5: exciting trajectory" in page.read_text()[:20000]
 
 
 def test_replay_plays_and_closes(paper_robot, paper_base, capsys):
