@@ -42,3 +42,25 @@ def test_notebook_runs(path, tmp_path, monkeypatch):
         if output.get("output_type") == "error"
     ]
     assert not errors
+
+
+def test_the_notebooks_extra_runs_every_notebook():
+    """pip install ".[notebooks]" brings what the notebooks use, and a front end."""
+    import re
+
+    import tomllib
+
+    pyproject = Path(__file__).resolve().parents[1] / "pyproject.toml"
+    extra = tomllib.loads(pyproject.read_text())["project"]["optional-dependencies"]["notebooks"]
+    names = {re.split(r"[<>=\[; ]", requirement)[0] for requirement in extra}
+    code = "\n".join(
+        cell.source for path in NOTEBOOKS for cell in nbformat.read(path, as_version=4).cells
+        if cell.cell_type == "code"
+    )  # fmt: skip
+    needs = {"ipykernel", "nbclient", "nbformat"}
+    if "physical=True" in code:
+        needs.add("cvxpy")
+    if "plot_" in code or "matplotlib" in code:
+        needs.add("matplotlib")
+    assert needs <= names, f"missing from the extra: {sorted(needs - names)}"
+    assert names & {"jupyterlab", "notebook"}, "no notebook front end in the extra"

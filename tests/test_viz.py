@@ -114,4 +114,7 @@ def test_plots(paper_robot, paper_base, paper_trajectory):
     log = excite.simulate(paper_robot, paper_trajectory, rate=200.0)
     ident = excite.identify(paper_robot, paper_base, log, paper_trajectory)
     fig = excite.plot_identification(ident, paper_base.values(paper_robot))
-    assert [t.get_text() for t in fig.axes[0].get_xticklabels()] == list(paper_base.names)
+    assert [t.get_text() for t in fig.axes[1].get_xticklabels()] == list(paper_base.names)
+    assert fig.axes[1].get_ylabel() == "(estimate - truth) / σ"
+    fig = excite.plot_trajectory(paper_trajectory, paper_robot.limits)
+    assert fig.axes[0].get_ylabel().endswith("q (rad | m)")

@@ -42,7 +42,7 @@ def plot_trajectory(traj: Trajectory, limits: Limits | None = None, *, samples: 
               (-limits.qdd_max, limits.qdd_max)]  # fmt: skip
     for j in range(n):
         for column, (values, label, (lo, hi)) in enumerate(
-            zip((q, qd, qdd), ("q", "qd", "qdd"), bounds, strict=True)
+            zip((q, qd, qdd), _QUANTITIES, bounds, strict=True)
         ):
             ax = axes[j, column]
             ax.plot(t, values[:, j], lw=1.0)
@@ -50,12 +50,16 @@ def plot_trajectory(traj: Trajectory, limits: Limits | None = None, *, samples: 
                 if np.isfinite(bound):
                     ax.axhline(bound, color="k", ls="--", lw=0.8)
             ax.plot(traj.times, np.interp(traj.times, t, values[:, j]), "o", ms=2.5, color="C3")
-            ax.set_ylabel(f"{label} {traj.joint_names[j]}")
+            ax.set_ylabel(f"{traj.joint_names[j]}\n{label}", fontsize=8)
     for ax in axes[-1]:
         ax.set_xlabel("t (s)")
     fig.suptitle(f"exciting trajectory, {traj.segments} segments, {traj.duration:.1f} s")
     fig.tight_layout()
     return fig
+
+
+#: Axis labels with units (a joint is revolute, in rad, or prismatic, in m).
+_QUANTITIES = ("q (rad | m)", "q̇ (rad/s | m/s)", "q̈ (rad/s² | m/s²)")
 
 
 def plot_condition_vs_rows(
@@ -87,18 +91,32 @@ def plot_condition_vs_rows(
 
 
 def plot_identification(ident: Identification, truth: ArrayLike | None = None) -> Any:
-    """Estimates with 2σ bars, beside the true values when given. Returns the Figure."""
+    """Estimates with 2σ bars (SI units: kg m², kg m, kg; N m s/rad, N m for friction),
+    beside the true values when given, and then a second panel with each estimate's
+    error in units of its σ, (estimate - truth) / σ, which stays finite where a true
+    value is 0 (19 of a UR5's 36 base parameters). Returns the Figure."""
     plt = _pyplot()
     count = len(ident.names)
     x = np.arange(count)
-    fig, ax = plt.subplots(figsize=(max(6, 0.45 * count), 4))
+    rows = 2 if truth is not None else 1
+    fig, axes = plt.subplots(rows, 1, figsize=(max(6, 0.45 * count), 3.5 * rows),
+                             sharex=True, squeeze=False)  # fmt: skip
+    ax = axes[0, 0]
     ax.errorbar(x, ident.estimate, yerr=2 * ident.std, fmt="o", capsize=3, label="estimate ± 2σ")
+    ax.set_ylabel("value (SI)")
     if truth is not None:
         values = np.asarray(truth, dtype=float)
         if values.shape != (count,) and values.shape[0] <= count:
             values = np.concatenate([values, np.full(count - values.shape[0], np.nan)])
         ax.plot(x, values, "x", color="C3", label="truth")
-    ax.set_xticks(x, ident.names, rotation=60)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            z = (ident.estimate - values) / ident.std
+        low = axes[1, 0]
+        low.bar(x, z, color="C0")
+        for level in (-3.0, 3.0):
+            low.axhline(level, color="k", ls="--", lw=0.8)
+        low.set_ylabel("(estimate - truth) / σ")
+    axes[-1, 0].set_xticks(x, ident.names, rotation=60)
     ax.axhline(0.0, color="k", lw=0.5)
     ax.set_title(f"{ident.model} model, Cond(W) = {ident.cond:.3g}")
     ax.legend()
