@@ -384,9 +384,10 @@ def test_generated_urdf_matches_the_script(tmp_path, paper_robot):
     )
 
 
-def _inertial_urdf(
-    tmp_path, mass="1", inertia='ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"'
-):
+ROUND = 'ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"'
+
+
+def _inertial_urdf(tmp_path, mass="1", inertia=ROUND):
     link = (f'<link name="link1"><inertial><mass value="{mass}"/><inertia {inertia}/>'
             "</inertial></link><link name=\"tool0\"/>")  # fmt: skip
     fixed = '<joint name="tool" type="fixed"><parent link="link1"/><child link="tool0"/></joint>'
@@ -424,3 +425,15 @@ def test_implausible_velocity_limits_are_announced(tmp_path):
     path = urdf(tmp_path, joint(limit=limit) + joint("j2", "link1", "link2"))
     with pytest.warns(excite.ExciteWarning, match=r"joints \['j1'\] have velocity limits above"):
         excite.load_robot(path, qdd_max=1.0)
+
+
+def test_missing_meshes_warn_with_the_ways_to_find_them(tmp_path):
+    visual = ('<visual><geometry><mesh filename="package://nowhere/arm.stl"/></geometry>'
+              "</visual>")  # fmt: skip
+    link = (f'<link name="link1"><inertial><mass value="1"/><inertia {ROUND}/></inertial>'
+            f"{visual}</link>")  # fmt: skip
+    path = tmp_path / "meshes.urdf"
+    path.write_text(f'<robot name="m"><link name="base"/>{link}{joint()}</robot>')
+    with pytest.warns(excite.ExciteWarning, match="package_dirs=.*--package-dir.*ROS_PACKAGE_PATH"):
+        robot = excite.load_robot(path, qdd_max=1.0)
+    assert robot.visual_model is None

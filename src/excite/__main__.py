@@ -27,7 +27,7 @@ from .cli import (
     show_warning,
 )
 from .design import exciting_trajectory
-from .errors import ExciteError
+from .errors import ExciteError, ExciteWarning
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -45,6 +45,7 @@ def main(argv: list[str] | None = None) -> int:
     add_robot_options(parser)
     args = parser.parse_args(argv)
     with warnings.catch_warnings():
+        warnings.simplefilter("default", ExciteWarning)  # each shown once, as one line
         warnings.showwarning = show_warning  # one form for both entry points
         return _run(args)
 

@@ -29,7 +29,7 @@ from ._version import __version__
 from .base import BaseParameters, base_parameters
 from .design import exciting_trajectory
 from .dynamic import TorqueFilter
-from .errors import ExciteError
+from .errors import ExciteError, ExciteWarning
 from .gains import drive_gains
 from .identification import MODELS, identify
 from .measurements import Measurements
@@ -61,7 +61,10 @@ _FLAGS = (
     (re.compile(r"locked_joints=\[('[^']*')\]"), lambda m: f"--lock {m.group(1)[1:-1]}"),
     (re.compile(r"\bpass qd_max= or tau_max="), "pass --qd-max or --tau-max"),
     (re.compile(r"\bPass qdd_max= to load_robot"), "Pass --qdd-max"),
-    (re.compile(r"\bpass q_min= and q_max= to load_robot"), "pass --q-min and --q-max (API only)"),
+    (
+        re.compile(r"\bpass q_min= and q_max=( to load_robot)?"),
+        "pass q_min= and q_max= to load_robot (Python; the command line has no flag for them)",
+    ),
     (
         re.compile(r"\bpass (qd_max|qdd_max|tau_max)= to load_robot or Robot.with_limits"),
         lambda m: f"pass --{m.group(1).replace('_', '-')}",
@@ -459,6 +462,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = _parser()
     args = parser.parse_args(argv)
     with warnings.catch_warnings():
+        warnings.simplefilter("default", ExciteWarning)  # each shown once, as one line
         warnings.showwarning = show_warning
         try:
             return args.run(args)

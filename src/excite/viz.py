@@ -79,7 +79,7 @@ def frame_camera(viewer, robot: Robot, configurations: np.ndarray | None = None)
     given configurations; the neutral one by default), the base included, and back it
     off so that the whole box is in view: meshcat's orbit target is the node
     ``/Cameras/default`` (z up), its camera sits in the y-up frame under it. The floor
-    grid stays where meshcat puts it, at z = 0, the base's plane."""
+    grid goes under the robot's lowest visual point at rest (its base's foot)."""
     points = _link_origins(robot, configurations)
     low, high = points.min(axis=0), points.max(axis=0)
     centre = 0.5 * (low + high)
@@ -94,6 +94,38 @@ def frame_camera(viewer, robot: Robot, configurations: np.ndarray | None = None)
     viewer["/Cameras/default/rotated/<object>"].set_property(
         "position", (distance * direction / np.linalg.norm(direction)).tolist()
     )
+    floor = np.eye(4)
+    floor[2, 3] = _lowest_point(robot)
+    viewer["/Grid"].set_transform(floor)
+
+
+def _lowest_point(robot: Robot) -> float:
+    """The lowest z of the visual geometry's bounding boxes at the neutral configuration
+    (0 without a visual model, or for geometry without a box)."""
+    import itertools
+
+    import pinocchio as pin
+
+    visual = robot.visual_model
+    if visual is None:
+        return 0.0
+    model = robot.model
+    data, geometry_data = model.createData(), visual.createData()
+    pin.forwardKinematics(model, data, pin.neutral(model))
+    pin.updateGeometryPlacements(model, data, visual, geometry_data)
+    lowest = 0.0
+    for geometry, placement in zip(visual.geometryObjects, geometry_data.oMg, strict=True):
+        try:
+            geometry.geometry.computeLocalAABB()
+            box = geometry.geometry.aabb_local
+            low, high = np.array(box.min_), np.array(box.max_)
+        except Exception:  # a geometry without a bounding box does not move the floor
+            continue
+        scale = np.asarray(geometry.meshScale, dtype=float)
+        corners = np.array(list(itertools.product(*zip(low * scale, high * scale, strict=True))))
+        world = corners @ np.asarray(placement.rotation).T + np.asarray(placement.translation)
+        lowest = min(lowest, float(world[:, 2].min()))
+    return lowest
 
 
 #: How much farther than the distance at which the box's sphere just fills the view.
