@@ -222,3 +222,22 @@ def test_messages_show_plain_numbers():
     with pytest.raises(excite.OptionError) as error:
         currents.to_torques(np.array([0.0]))
     assert "got [0.0]" in str(error.value)
+
+
+def test_stale_samples_are_found_when_velocities_are_estimated():
+    """No qd column: stale q and τ still repeat, the estimated q̇ does not; resampling
+    drops them and estimates q̇ again on the uniform clock."""
+    rng = np.random.default_rng(1)
+    t = np.cumsum(rng.choice([0.0008, 0.001, 0.0012], size=2000))
+    q, tau = np.sin(6.0 * t)[:, None], np.cos(6.0 * t)[:, None]
+    q[9::10], tau[9::10] = q[8::10], tau[8::10]  # every tenth sample stale
+    log = excite.Measurements(t, q, tau=tau)
+    assert log.qd_estimated and log.repeated().sum() == 200
+    with pytest.warns(excite.ExciteWarning, match="dropped 200 of 2000"):
+        uniform = log.resample(900.0)
+    assert uniform.qd_estimated
+    inner = slice(20, -20)
+    np.testing.assert_allclose(uniform.qd[inner, 0], 6.0 * np.cos(6.0 * uniform.t[inner]),
+                               atol=1e-3)  # fmt: skip
+    with pytest.raises(excite.OptionError, match="keep: expected a mask of 2000"):
+        log.select(np.ones(5, dtype=bool))

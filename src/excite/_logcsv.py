@@ -139,6 +139,12 @@ def _mapped_layout(
             continue
         if isinstance(keys, (str, int)):
             keys = [keys]
+        if not isinstance(keys, (list, tuple)):
+            raise OptionError(
+                f"columns[{name!r}]: expected a column or a list of columns (names or "
+                f"0-based indices), got {keys!r}",
+                argument="columns",
+            )
         layout[name] = [index(name, key) for key in keys]
     widths = {name: len(ids) for name, ids in layout.items() if name != "t"}
     if len(set(widths.values())) != 1:

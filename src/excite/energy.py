@@ -49,6 +49,12 @@ WindowsLike = ArrayLike | Trajectory | float
 
 def window_times(meas: Measurements, windows: WindowsLike, shift: float) -> np.ndarray:
     if isinstance(windows, (int, float, np.floating, np.integer)) and not isinstance(windows, bool):
+        if shift:
+            raise OptionError(
+                "shift: windows of a given length are laid on the log's own clock; a shift "
+                "applies to window times or a Trajectory",
+                argument="shift",
+            )
         length = float(windows)
         span = float(meas.t[-1] - meas.t[0])
         if not (np.isfinite(length) and 0 < length <= span / 2):

@@ -74,8 +74,8 @@ class DriveGains:
     parameters
         The robot's base parameters identified with them (b,), then FV1.., FS1...
     residual, cond
-        ‖y - A x‖ / ‖y‖ of the stacked least squares (y: the payload's mass torques)
-        and the 2-norm condition of A.
+        ‖i - î‖ / ‖i‖ of the currents of both logs at the refined gains (step 2), and
+        the 2-norm condition of the stacked linear model of step 1.
     payload_joint
         The joint whose body carries the payload.
     """

@@ -132,7 +132,9 @@ class Identification:
         ``"energy"`` or ``"dynamic"``.
     standard
         With ``physical=True``: the physically consistent standard parameters (10n),
-        with ``estimate = K standard`` (and friction); else None.
+        with ``estimate = K standard`` (and friction), plus the regrouped armatures'
+        share when some regroup (``regrouped``: those rotor inertias are in the
+        estimate, not in the rigid bodies of ``standard``); else None.
     consistent
         With ``physical=True``: whether the unconstrained estimate was already
         physically consistent (some rigid bodies have these base parameters).

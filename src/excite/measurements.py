@@ -178,16 +178,25 @@ class Measurements:
 
     def select(self, keep: ArrayLike) -> Measurements:
         """The log restricted to some samples (a boolean mask or indices, in order)."""
-        index = np.arange(self.samples)[np.asarray(keep)]
+        try:
+            index = np.arange(self.samples)[np.asarray(keep)]
+        except (IndexError, TypeError, ValueError):
+            raise OptionError(
+                f"keep: expected a mask of {self.samples} booleans or indices below "
+                f"{self.samples}, got shape {np.shape(keep)}",
+                argument="keep",
+            ) from None
         sub = {name: None if (v := getattr(self, name)) is None else v[index]
                for name in ("tau", "current")}  # fmt: skip
         return Measurements(self.t[index], self.q[index], self.qd[index], sub["tau"],
                             self.qd_estimated, current=sub["current"])  # fmt: skip
 
     def repeated(self) -> np.ndarray:
-        """Mask of the samples whose values (q, q̇, τ, current) all equal the previous
-        sample's: a logger that wrote a stale value again at a new time."""
-        blocks = [v for v in (self.q, self.qd, self.tau, self.current) if v is not None]
+        """Mask of the samples whose logged values (q, q̇ unless estimated, τ, current)
+        all equal the previous sample's: a logger that wrote a stale value again at a new
+        time (an estimated q̇ is not logged: it differs even where the log repeats)."""
+        velocity = None if self.qd_estimated else self.qd
+        blocks = [v for v in (self.q, velocity, self.tau, self.current) if v is not None]
         values = np.hstack(blocks)
         out = np.zeros(self.samples, dtype=bool)
         out[1:] = np.all(values[1:] == values[:-1], axis=1)
@@ -200,8 +209,9 @@ class Measurements:
         first, with an :class:`~excite.errors.ExciteWarning` that counts them; q, q̇, τ
         (and currents) are then interpolated by cubic splines
         (``scipy.interpolate.make_interp_spline``) at ``rate`` Hz from the first sample
-        on. ``rate`` defaults to the median rate of the remaining steps; a rate above
-        it would invent samples and is an OptionError.
+        on; velocities that were estimated are estimated again on the uniform clock.
+        ``rate`` defaults to the median rate of the remaining steps; a rate above it
+        would invent samples and is an OptionError.
         """
         keep = ~self.repeated()
         dropped = int((~keep).sum())
@@ -218,7 +228,7 @@ class Measurements:
             rate = median
         if (
             isinstance(rate, bool)
-            or not isinstance(rate, (int, float, np.floating))
+            or not isinstance(rate, (int, float, np.number))
             or not (np.isfinite(rate) and 0 < rate <= median * (1 + UNIFORM_CLOCK_RTOL))
         ):
             raise OptionError(
@@ -234,8 +244,10 @@ class Measurements:
 
         tau = None if self.tau is None else interpolate(self.tau)
         current = None if self.current is None else interpolate(self.current)
-        return Measurements(grid, interpolate(self.q), interpolate(self.qd), tau,
-                            self.qd_estimated, current=current)  # fmt: skip
+        q = interpolate(self.q)
+        if self.qd_estimated:  # estimated again on the uniform clock, from clean samples
+            return Measurements(grid, q, None, tau, current=current)  # type: ignore[arg-type]
+        return Measurements(grid, q, interpolate(self.qd), tau, current=current)
 
     # -- CSV --------------------------------------------------------------------------
     def to_csv(self, path: str | os.PathLike[str], *, velocities: bool = True) -> Path:

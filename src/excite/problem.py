@@ -451,6 +451,11 @@ def build_problem(
         )
     if criterion == "noise" and noise is None:
         noise = noise_model(robot, seed=seed)
+    if noise is not None and noise.torque.shape != (robot.n,):
+        raise OptionError(
+            f"noise: made for {noise.torque.size} joints, the robot has {robot.n}",
+            argument="noise",
+        )
     try:
         l1, l2 = (float(v) for v in weights)
     except (TypeError, ValueError):

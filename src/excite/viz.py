@@ -121,8 +121,8 @@ def _lowest_point(robot: Robot) -> float:
             low, high = np.array(box.min_), np.array(box.max_)
         except Exception:  # a geometry without a bounding box does not move the floor
             continue
-        scale = np.asarray(geometry.meshScale, dtype=float)
-        corners = np.array(list(itertools.product(*zip(low * scale, high * scale, strict=True))))
+        # aabb_local is in the geometry's frame, the mesh scale already applied
+        corners = np.array(list(itertools.product(*zip(low, high, strict=True))))
         world = corners @ np.asarray(placement.rotation).T + np.asarray(placement.translation)
         lowest = min(lowest, float(world[:, 2].min()))
     return lowest
