@@ -190,6 +190,18 @@ def filtered_states(
     return q, qd, qdd, tau, inner
 
 
+def correlation_factor(meas: Measurements, filter: TorqueFilter | None = None) -> float:
+    """How much to widen σ computed as if the rows were independent: the low-passed
+    noise is correlated over about 1/(2 f_c), and the rows are ``step`` samples apart, so
+    sqrt(max(1, (f_s / step) / (2 f_c))) rows carry one independent error (sqrt(2.5) by
+    default; 1 without a low-pass). Measured on the paper robot's drive gains under 2 %
+    current noise: the spread over 20 draws was 1.6-1.7x the uncorrected σ."""
+    cutoff, step = as_filter(filter).at(meas.rate, meas.qd)
+    if not np.isfinite(cutoff):
+        return 1.0
+    return float(np.sqrt(max(1.0, meas.rate / step / (2.0 * cutoff))))
+
+
 def usable_rows(meas: Measurements, inner: np.ndarray, filter: TorqueFilter | None) -> np.ndarray:
     """Indices of the samples the fit uses: away from the edges, decimated."""
     _, step = as_filter(filter).at(meas.rate, meas.qd)

@@ -27,7 +27,8 @@ f, c) and τ_M the payload's mass torques: min over g of min over θ of the resi
 (variable projection, ``scipy.optimize.least_squares`` on the n gains, θ by linear
 least squares inside), the maximum-likelihood estimate under white current noise (the
 same case: 0.04-0.3 % off, within σ). σ of the gains from the Jacobian of the
-projected residual, σ̂² (JᵀJ)⁻¹, σ̂ from the residual.
+projected residual, σ̂² (JᵀJ)⁻¹, σ̂ from the residual, widened for the correlation of
+the filtered rows (:func:`~excite.dynamic.correlation_factor`).
 
 Assumptions: the two logs excite the robot well (each alone would identify β up to the
 scale), the payload is rigid, friction does not change with the load, and the gains
@@ -50,7 +51,14 @@ import scipy.optimize
 from ._checks import shown
 from ._lstsq import solve
 from .base import BaseParameters
-from .dynamic import TorqueFilter, check_width, filtered_states, torque_rows, usable_rows
+from .dynamic import (
+    TorqueFilter,
+    check_width,
+    correlation_factor,
+    filtered_states,
+    torque_rows,
+    usable_rows,
+)
 from .errors import DataError, ExciteWarning, OptionError
 from .measurements import Measurements
 from .robot import Robot
@@ -212,6 +220,7 @@ def drive_gains(
     sigma2 = float(rho @ rho) / dof
     jac = refined.jac
     std = np.sqrt(np.diag(sigma2 * np.linalg.pinv(jac.T @ jac)))
+    std = std * max(correlation_factor(unloaded, filter), correlation_factor(loaded, filter))
     scale = 1.0 / gains[joint]
     x = scipy.linalg.lstsq(theta * scale[:, None], current - scale * known)[0]
     weak = [name for name, g, e in zip(robot.joint_names, gains, std, strict=True)

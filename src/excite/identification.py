@@ -39,6 +39,7 @@ from .criteria import POOR_SCALED_CONDITION, poorly_conditioned
 from .dynamic import (
     TorqueFilter,
     as_filter,
+    correlation_factor,
     dynamic_observations,
     filtered_states,
     predicted_torques,
@@ -334,6 +335,8 @@ def identify(
             assert windows is not None
             scale = _window_weights(robot, base, meas, windows, shift, filter)
         fit = solve(w * scale[:, None], y * scale)
+    if model == "dynamic":  # neighbouring filtered rows share their noise
+        fit = dataclasses.replace(fit, std=fit.std * correlation_factor(meas, filter))
     residual = float(np.linalg.norm(y - w @ fit.x) / np.linalg.norm(y))  # unweighted
     poorly_conditioned(w * scale[:, None], names, f"{robot.name}: the {model} model's fit",
                        scaled=True, threshold=POOR_SCALED_CONDITION, stacklevel=3,
