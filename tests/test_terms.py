@@ -106,7 +106,7 @@ def test_weighted_least_squares_under_unequal_noise(paper_robot, paper_base, pap
 
 
 def test_torque_noise_estimate(paper_robot, paper_trajectory):
-    from excite.identification import torque_noise
+    from excite.dynamic import torque_noise
 
     clean = excite.simulate(paper_robot, paper_trajectory, rate=1000.0)
     sigma = np.array([0.05, 2.0, 0.2])
@@ -178,3 +178,35 @@ def test_an_ill_conditioned_fit_is_announced(paper_robot, paper_base, paper_traj
     with pytest.warns(excite.ConditionWarning, match="columns scaled") as record:
         excite.identify(paper_robot, paper_base, start, model="dynamic")
     assert f"above {POOR_SCALED_CONDITION:g}" in str(record[0].message)
+
+
+@pytest.mark.parametrize("model", ["energy", "dynamic"])
+def test_a_recorded_armature_is_taken_out_of_the_fit(tmp_path, paper_robot, paper_base,
+                                                     paper_trajectory, model):  # fmt: skip
+    """A robot whose TOML records IA2, IA3: simulate puts Ia q̈ in the torques, identify
+    takes it out again, and the rigid-body parameters come back as without it."""
+    import shutil
+
+    urdf = shutil.copy(paper_robot.urdf_path, tmp_path / "arm.urdf")
+    (tmp_path / "arm.toml").write_text(
+        '[limits]\njoints = ["joint1", "joint2", "joint3"]\nqdd_max = [5, 5, 5]\n'
+        "[armature]\njoint2 = 0.05\njoint3 = 0.02\n"
+    )
+    robot = excite.load_robot(urdf)
+    traj = _retarget(paper_trajectory, robot)
+    log = excite.simulate(robot, traj, rate=1000.0)
+    windows = traj if model == "energy" else None
+    ident = excite.identify(robot, paper_base, log, windows, model=model,
+                            filter=TorqueFilter(cutoff=math.inf, derivative=0.005))  # fmt: skip
+    truth = paper_base.values(paper_robot)
+    np.testing.assert_allclose(ident.estimate, truth, rtol=0, atol=1e-5 * np.abs(truth).max())
+    predicted = ident.torques(log)
+    rows = ~np.isnan(predicted).any(axis=1)
+    np.testing.assert_allclose(predicted[rows], log.tau[rows], atol=1e-3 * np.abs(log.tau).max())
+
+
+def _retarget(traj, robot):
+    """The same trajectory, recorded as made for ``robot`` (same joints, another source)."""
+    import dataclasses
+
+    return dataclasses.replace(traj, robot_source=robot.source)

@@ -18,9 +18,9 @@ from typing import Any
 import numpy as np
 
 from .base import BaseParameters, base_parameters
-from .dynamic import TorqueFilter, filtered_states
+from .dynamic import TorqueFilter, filtered_states, torque_noise
 from .errors import ConditionWarning
-from .identification import identify, torque_noise
+from .identification import identify
 from .measurements import Measurements
 from .robot import Robot, load_robot
 

@@ -31,6 +31,7 @@ __all__ = [
     "dynamic_observations",
     "filtered_states",
     "predicted_torques",
+    "torque_noise",
     "torque_rows",
 ]
 
@@ -43,6 +44,14 @@ DYNAMIC_EDGE = 0.1
 #: cutoff="auto": this many times the motion's bandwidth, and at least this (Hz).
 BANDWIDTH_FACTOR = 10.0
 MIN_CUTOFF_HZ = 1.0
+
+
+def armature_torques(robot: Robot, qdd: np.ndarray) -> np.ndarray:
+    """Ia q̈ of the rotor inertias the robot's metadata records (``Robot.armature``;
+    zero without): known, so identification takes them out of the measured torques
+    (as :meth:`~excite.robot.Robot.inverse_dynamics` puts them in)."""
+    ia = np.array([robot.armature.get(name, 0.0) for name in robot.joint_names])
+    return ia * qdd
 
 
 def check_width(robot: Robot, meas: Measurements) -> None:
@@ -243,7 +252,8 @@ def dynamic_observations(
     if keep.size * robot.n < base.count:
         raise DataError(f"the log holds {keep.size} usable samples: too few for the dynamic model")
     rows = torque_rows(robot, base, q[keep], qd[keep], qdd[keep], friction=friction)
-    return rows, tau[keep].ravel()
+    # a rotor inertia the robot's metadata records is known: its torque is not fitted
+    return rows, (tau[keep] - armature_torques(robot, qdd[keep])).ravel()
 
 
 def predicted_torques(
@@ -260,5 +270,18 @@ def predicted_torques(
     q, qd, qdd, tau, inner = filtered_states(meas, filter=filter)
     out = np.full((meas.samples, robot.n), np.nan)
     rows = torque_rows(robot, base, q[inner], qd[inner], qdd[inner], friction=friction)
-    out[inner] = (rows @ estimate).reshape(-1, robot.n)
+    out[inner] = (rows @ estimate).reshape(-1, robot.n) + armature_torques(robot, qdd[inner])
     return out, tau
+
+
+def torque_noise(meas: Measurements, filter: TorqueFilter | None = None) -> np.ndarray:
+    """σ_j of the white torque noise of each joint, estimated from the log: the part of
+    τ_j above the torque filter's cutoff, scaled by sqrt(f_N / (f_N - f_c))."""
+    _, _, _, smooth, inner = filtered_states(meas, filter=filter)
+    cutoff, _ = as_filter(filter).at(meas.rate, meas.qd)
+    nyquist = meas.rate / 2
+    if not np.isfinite(cutoff):
+        raise OptionError("weighted: the energy model's weights need a finite filter cutoff",
+                          argument="filter")  # fmt: skip
+    high = (meas.torques - smooth)[inner]
+    return np.std(high, axis=0) * np.sqrt(nyquist / (nyquist - cutoff))

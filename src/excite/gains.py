@@ -53,6 +53,7 @@ from ._lstsq import solve
 from .base import BaseParameters
 from .dynamic import (
     TorqueFilter,
+    armature_torques,
     check_width,
     correlation_factor,
     filtered_states,
@@ -130,16 +131,16 @@ def payload_joint(robot: Robot, link: str) -> int:
 
 def _rows(
     robot: Robot, base: BaseParameters, log: Measurements, label: str, filter: TorqueFilter | None
-) -> tuple[np.ndarray, np.ndarray]:
-    """Filtered, decimated rows of the torque model (base columns, then friction) and
-    the currents, sample-major."""
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Filtered, decimated rows of the torque model (base columns, then friction), the
+    currents and the known rotor inertias' torques (``Robot.armature``), sample-major."""
     check_width(robot, log)
     if log.current is None:
         raise DataError(f"{label}: the log holds no motor currents", column="current")
     q, qd, qdd, current, inner = filtered_states(log, log.current, filter)
     keep = usable_rows(log, inner, filter)
     rows = torque_rows(robot, base, q[keep], qd[keep], qdd[keep], friction=True)
-    return rows, current[keep].ravel()
+    return rows, current[keep].ravel(), armature_torques(robot, qdd[keep]).ravel()
 
 
 def drive_gains(
@@ -177,8 +178,8 @@ def drive_gains(
         )
     k = payload_joint(robot, payload_link)
     n, b = robot.n, base.count
-    a_u, i_u = _rows(robot, base, unloaded, "unloaded", filter)
-    a_l, i_l = _rows(robot, base, loaded, "loaded", filter)
+    a_u, i_u, ia_u = _rows(robot, base, unloaded, "unloaded", filter)
+    a_l, i_l, ia_l = _rows(robot, base, loaded, "loaded", filter)
     # the payload's base contribution K π_L: its mass column, and a basis of the others'
     body = base.matrix[:, 10 * k : 10 * k + 10]
     mass_column = body[:, 9]
@@ -198,13 +199,13 @@ def drive_gains(
     # 1. linear: the currents among the regressors (biased under current noise)
     rows_u = np.hstack([theta_u, -_diagonal(i_u, n)])
     rows_l = np.hstack([theta_l, -_diagonal(i_l, n)])
-    y = np.concatenate([np.zeros(a_u.shape[0]), -mass_torque])
+    known = np.concatenate([ia_u, mass_torque + ia_l])  # the payload's mass, rotor inertias
+    y = -known
     first = solve(np.vstack([rows_u, rows_l]), y)
     # 2. the currents as the outputs: min_g min_θ ‖i - diag(1/g)(Θ θ + τ_M)‖ (variable
     # projection, from the linear estimate), consistent under white current noise
     theta = np.vstack([theta_u, theta_l])
     current = np.concatenate([i_u, i_l])
-    known = np.concatenate([np.zeros(a_u.shape[0]), mass_torque])
     joint = np.arange(current.size) % n
 
     def residual(g: np.ndarray) -> np.ndarray:

@@ -38,11 +38,10 @@ from .base import BaseParameters
 from .criteria import POOR_SCALED_CONDITION, poorly_conditioned
 from .dynamic import (
     TorqueFilter,
-    as_filter,
     correlation_factor,
     dynamic_observations,
-    filtered_states,
     predicted_torques,
+    torque_noise,
 )
 from .energy import WindowsLike, energy_observations
 from .errors import ExciteWarning, OptionError
@@ -59,7 +58,6 @@ __all__ = [
     "dynamic_observations",
     "energy_observations",
     "identify",
-    "torque_noise",
 ]
 
 #: Weight of the ridge towards the URDF's parameters in the physical fit (relative
@@ -395,19 +393,6 @@ def _joint_weights(residual: np.ndarray, n: int, parameters: int) -> np.ndarray:
     sigma = np.sqrt(np.sum(per_joint**2, axis=0) / max(dof, 1.0))
     sigma = np.where(sigma > 0, sigma, sigma[sigma > 0].min() if np.any(sigma > 0) else 1.0)
     return np.tile(1.0 / sigma, rows // n)
-
-
-def torque_noise(meas: Measurements, filter: TorqueFilter | None = None) -> np.ndarray:
-    """σ_j of the white torque noise of each joint, estimated from the log: the part of
-    τ_j above the torque filter's cutoff, scaled by sqrt(f_N / (f_N - f_c))."""
-    _, _, _, smooth, inner = filtered_states(meas, filter=filter)
-    cutoff, _ = as_filter(filter).at(meas.rate, meas.qd)
-    nyquist = meas.rate / 2
-    if not np.isfinite(cutoff):
-        raise OptionError("weighted: the energy model's weights need a finite filter cutoff",
-                          argument="filter")  # fmt: skip
-    high = (meas.torques - smooth)[inner]
-    return np.std(high, axis=0) * np.sqrt(nyquist / (nyquist - cutoff))
 
 
 def _window_weights(
