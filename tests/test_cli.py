@@ -230,3 +230,4 @@ def test_hints_name_the_command_line_flags(tmp_path, capsys, paper_robot, paper_
         "... (full speed in 0.2 s). Pass qdd_max= to load_robot to set them."
     )
     assert as_command_line("lock it with locked_joints=['finger']") == "lock it with --lock finger"
+    assert as_command_line("got -1.0; pass qdd_max=").endswith("; pass --qdd-max")

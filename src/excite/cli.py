@@ -71,6 +71,10 @@ _FLAGS = (
     ),
     (re.compile(r"\(pass qd_max=, excite --qd-max\)"), "(pass --qd-max)"),
     (
+        re.compile(r"; pass (qd_max|qdd_max|tau_max)=$"),
+        lambda m: f"; pass --{m.group(1).replace('_', '-')}",
+    ),
+    (
         re.compile(r"load_robot\(\.\.\., package_dirs=\[\.\.\.\]\), excite --package-dir DIR"),
         "--package-dir DIR",
     ),
