@@ -162,6 +162,11 @@ def print_base(robot: Robot, base: BaseParameters) -> None:
         print(f"{name:<{width}}  {value:>10.4f}{ref}  {relation}")
 
 
+def _scaling(value: float) -> str:
+    """S of eq. (19), said plainly when infinite (W has an entry that is exactly 0)."""
+    return f"{value:.3g}" if math.isfinite(value) else "inf (an entry of W is 0)"
+
+
 def print_trajectory(robot: Robot, traj: Trajectory) -> None:
     """Cond(W), duration, segments and the peak ratios to the limits."""
     result = traj.excitation
@@ -170,7 +175,7 @@ def print_trajectory(robot: Robot, traj: Trajectory) -> None:
         runs = "optimisation" if result.attempts == 1 else "optimisations"
         print(
             f"exciting trajectory (sections 4-5): r = {result.rows}, Cond(W) = {result.cond:.2f}, "
-            f"S = {result.scaling:.3g} ({whole}); {result.criterion} criterion "
+            f"S = {_scaling(result.scaling)} ({whole}); {result.criterion} criterion "
             f"{min(result.start_costs):.4g}; {result.n_d} variables; {result.seconds:.2f} s in "
             f"{result.attempts} {runs}"
         )
