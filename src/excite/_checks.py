@@ -188,6 +188,23 @@ def _scalar(value: object, name: str, error: type[ExciteError]) -> float:
     return out
 
 
+def drive_gains_of(gains: ArrayLike, n: int) -> np.ndarray:
+    """Drive gains: one finite non-zero value per joint (a scalar applies to all), or an
+    OptionError naming ``gains``."""
+    try:
+        g = np.broadcast_to(np.asarray(gains, dtype=float), (n,))
+    except (TypeError, ValueError):
+        raise OptionError(
+            f"gains: expected one drive gain per joint ({n}), got {shown(gains)}",
+            argument="gains",
+        ) from None
+    if not (np.isfinite(g).all() and np.all(g != 0)):
+        raise OptionError(
+            f"gains: expected finite non-zero gains, got {shown(gains)}", argument="gains"
+        )
+    return np.array(g)
+
+
 def positive(value: object, name: str, what: str = "a positive number") -> float:
     """``value`` as a positive finite float, or an OptionError naming ``name``."""
     if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):

@@ -23,6 +23,7 @@ from .errors import ExciteWarning, LimitError, OptionError, RobotError
 from .limits import LIMIT_FIELDS, UNLIMITED
 
 __all__ = [
+    "armature_table",
     "check_inertials",
     "check_joints",
     "locks",
@@ -417,3 +418,24 @@ def _absolute_meshes(urdf: Any, urdf_path: Path, package_dirs: Sequence[str]) ->
                 candidate = urdf_path.parent / name
                 if candidate.is_file():
                     mesh.filename = str(candidate.resolve())
+
+
+def armature_table(table: object, joints: Sequence[str], path: Path | None) -> dict[str, float]:
+    """The ``[armature]`` table of a robot's metadata TOML: ``joint = Ia`` (>= 0,
+    finite) for joints of the robot."""
+    if not isinstance(table, Mapping):
+        raise RobotError(f"{path}: [armature] must be a table of joint = value", path=str(path))
+    out = {}
+    for joint, value in table.items():
+        if joint not in joints:
+            raise RobotError(f"{path}: [armature] names {joint!r}, not a joint of the robot "
+                             f"{list(joints)}", path=str(path), joint=str(joint))  # fmt: skip
+        if (
+            isinstance(value, bool)
+            or not isinstance(value, (int, float))
+            or not (np.isfinite(value) and value >= 0)
+        ):
+            raise RobotError(f"{path}: [armature] {joint} = {value!r}: expected a rotor "
+                             "inertia >= 0", path=str(path), joint=str(joint))  # fmt: skip
+        out[str(joint)] = float(value)
+    return out

@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ._checks import shown
+from ._checks import positive
 from ._tolerances import LIMIT_RTOL
 from .criteria import condition_number, poorly_conditioned, scaling
 from .errors import ExciteWarning, LimitError, OptionError
@@ -117,16 +117,8 @@ def exciting_trajectory(
         raise OptionError(
             f"shrink: expected a number in (0, 1) or None, got {shrink!r}", argument="shrink"
         )
-    if max_duration is not None and (
-        isinstance(max_duration, bool)
-        or not isinstance(max_duration, (int, float))
-        or not (np.isfinite(max_duration) and max_duration > 0)
-    ):
-        raise OptionError(
-            "max_duration: expected a positive number of seconds or None, got "
-            f"{shown(max_duration)}",
-            argument="max_duration",
-        )
+    if max_duration is not None:
+        positive(max_duration, "max_duration", "a positive number of seconds or None")
     if not isinstance(feasibility, str) or feasibility not in FEASIBILITY:
         raise OptionError(
             f"feasibility: unknown {feasibility!r}; accepted: {FEASIBILITY}",

@@ -50,8 +50,7 @@ def armature_torques(robot: Robot, qdd: np.ndarray) -> np.ndarray:
     """Ia q̈ of the rotor inertias the robot's metadata records (``Robot.armature``;
     zero without): known, so identification takes them out of the measured torques
     (as :meth:`~excite.robot.Robot.inverse_dynamics` puts them in)."""
-    ia = np.array([robot.armature.get(name, 0.0) for name in robot.joint_names])
-    return ia * qdd
+    return robot.rotor_inertias * qdd
 
 
 def check_width(robot: Robot, meas: Measurements) -> None:

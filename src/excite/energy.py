@@ -206,8 +206,7 @@ def energy_observations(
     a, b = np.array(starts), np.array(ends)
     w = window_matrix(robot, base, (a[:, :n], a[:, n:]), (b[:, :n], b[:, n:]))
     if robot.armature:  # known rotor inertias: their kinetic energy is not fitted
-        ia = np.array([robot.armature.get(name, 0.0) for name in robot.joint_names])
-        y = y - 0.5 * ((b[:, n:] ** 2 - a[:, n:] ** 2) @ ia)
+        y = y - 0.5 * ((b[:, n:] ** 2 - a[:, n:] ** 2) @ robot.rotor_inertias)
     if columns:
         states = energy_states(columns, b[:, :n], b[:, n:]) - energy_states(
             columns, a[:, :n], a[:, n:]

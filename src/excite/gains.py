@@ -48,7 +48,7 @@ import pinocchio as pin
 import scipy.linalg
 import scipy.optimize
 
-from ._checks import shown
+from ._checks import positive
 from ._lstsq import solve
 from .base import BaseParameters
 from .dynamic import (
@@ -167,15 +167,7 @@ def drive_gains(
     DataError
         Logs without currents, or of another joint count than the robot's.
     """
-    if (
-        isinstance(payload_mass, bool)
-        or not isinstance(payload_mass, (int, float))
-        or not (np.isfinite(payload_mass) and payload_mass > 0)
-    ):
-        raise OptionError(
-            f"payload_mass: expected a positive mass in kg, got {shown(payload_mass)}",
-            argument="payload_mass",
-        )
+    payload_mass = positive(payload_mass, "payload_mass", "a positive mass in kg")
     k = payload_joint(robot, payload_link)
     n, b = robot.n, base.count
     a_u, i_u, ia_u = _rows(robot, base, unloaded, "unloaded", filter)

@@ -21,7 +21,7 @@ import scipy.interpolate
 import scipy.signal
 from numpy.typing import ArrayLike
 
-from ._checks import shown
+from ._checks import drive_gains_of, shown
 from ._logcsv import ColumnMap, read_columns
 from ._tolerances import UNIFORM_CLOCK_RTOL
 from .errors import DataError, ExciteWarning, OptionError
@@ -164,16 +164,7 @@ class Measurements:
         e.g. from :func:`~excite.gains.drive_gains`)."""
         if self.current is None:
             raise DataError("current: this log holds no motor currents", column="current")
-        try:
-            g = np.broadcast_to(np.asarray(gains, dtype=float), (self.n,))
-        except (TypeError, ValueError):
-            raise OptionError(
-                f"gains: expected one drive gain per joint ({self.n}), got {shown(gains)}",
-                argument="gains",
-            ) from None
-        if not (np.isfinite(g).all() and np.all(g != 0)):
-            raise OptionError(f"gains: expected finite non-zero gains, got {shown(gains)}",
-                              argument="gains")  # fmt: skip
+        g = drive_gains_of(gains, self.n)
         return Measurements(self.t, self.q, self.qd, self.current * g, self.qd_estimated)
 
     def select(self, keep: ArrayLike) -> Measurements:

@@ -48,6 +48,7 @@ import scipy.linalg
 import scipy.signal
 from numpy.typing import ArrayLike
 
+from ._checks import positive
 from ._sampling import random_states
 from .errors import OptionError
 from .measurements import SAVGOL_ORDER, SAVGOL_WINDOW
@@ -146,7 +147,7 @@ def noise_model(
     """
     n = robot.n
     position = _positive(position, n, "position")
-    rate = float(_positive(rate, 1, "rate")[0])
+    rate = positive(rate, "rate", "a positive sample rate (Hz)")
     limits = robot.limits
     rng = np.random.default_rng([seed, 7])
     q, qd = random_states(limits, _DEFAULT_STATES, rng)
@@ -161,7 +162,7 @@ def noise_model(
         zero = np.zeros_like(qd[1:])
         durations = segment_durations(q[:-1], q[1:], zero, zero, limits.qd_max, limits.qdd_max)
         window = float(np.median(durations))
-    window = float(_positive(window, 1, "window")[0])
+    window = positive(window, "window", "a positive duration (s)")
     return NoiseModel(torque=torque, position=position, rate=rate, window=window)
 
 

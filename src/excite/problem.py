@@ -245,7 +245,7 @@ class ExcitationProblem:
         w = self.matrix(x) if w is None else w
         l1, l2 = self.weights
         if self.criterion == "noise":
-            value = l1 * self._expected_error(x, w)[0] if l1 else 0.0
+            value = l1 * self._expected_error(*self.points(x), w)[0] if l1 else 0.0
             if l2:
                 value += criteria.cost(w, "svd", (0.0, l2), smooth=smooth)
         else:
@@ -254,32 +254,24 @@ class ExcitationProblem:
             value += self.penalties(x)[0]
         return value
 
-    def _variances(
-        self, q: np.ndarray, qd: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray, tuple[np.ndarray, ...]]:
-        """The row and point variances of Σ (:mod:`excite.precision`) at the points
-        (rest points included), with what their gradients need."""
-        noise = self.noise
-        assert noise is not None
+    def _expected_error(
+        self, q: np.ndarray, qd: np.ndarray, w: np.ndarray
+    ) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
+        """ε at the points (W given) and its gradient in W and in the points' q and q̇:
+        Σ's row variances from the velocities at both ends of each row, its point
+        variances from the momenta (:mod:`excite.precision`; the rest points have no
+        velocity and no momentum)."""
+        noise, beta = self.noise, self._beta
+        assert noise is not None and beta is not None
         p, dp_dq, mass = momentum(self.robot, q, qd)
         qd_all = self.with_rest(q, qd)[1]
-        p_all = self.with_rest(q, p)[1]  # the rest points have no momentum
+        p_all = self.with_rest(q, p)[1]
         torque = noise.window / noise.rate * noise.torque**2
         ends = torque * qd_all**2
         row_variance = 0.5 * (ends[:-1] + ends[1:]).sum(axis=1)
         speed = noise.velocity**2
         point_variance = (speed * p_all**2).sum(axis=1)
-        return row_variance, point_variance, (p, dp_dq, mass, torque, speed)
-
-    def _expected_error(
-        self, x: ArrayLike, w: np.ndarray
-    ) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
-        """ε at x (W given) and its gradient in W and in the points' q and q̇."""
-        assert self._beta is not None
-        q, qd = self.points(x)
-        row_variance, point_variance, (p, dp_dq, mass, torque, speed) = self._variances(q, qd)
-        value, g_w, g_rows, g_points = expected_error(w, self._beta, row_variance, point_variance)
-        _, qd_all = self.with_rest(q, qd)
+        value, g_w, g_rows, g_points = expected_error(w, beta, row_variance, point_variance)
         g_ends = np.zeros(len(qd_all))
         g_ends[:-1] += 0.5 * g_rows
         g_ends[1:] += 0.5 * g_rows
@@ -370,7 +362,7 @@ class ExcitationProblem:
             l1, l2 = self.weights
             value, g_w = criteria.cost_and_gradient(w, "svd", (0.0, l2)) if l2 else (0.0, 0.0 * w)
             if l1:
-                error, e_w, e_q, e_qd = self._expected_error(x, w)
+                error, e_w, e_q, e_qd = self._expected_error(q, qd, w)  # points once
                 value, g_w = value + l1 * error, g_w + l1 * e_w
                 extra_q, extra_qd = l1 * e_q, l1 * e_qd
         else:

@@ -240,9 +240,13 @@ class Robot:
         for i in range(qs.shape[0]):
             tau[i] = pin.rnea(self.model, data, configurations[i], vs[i], accs[i])
         if self.armature:
-            ia = np.array([self.armature.get(name, 0.0) for name in self.joint_names])
-            tau = tau + ia * accs
+            tau = tau + self.rotor_inertias * accs
         return tau
+
+    @property
+    def rotor_inertias(self) -> np.ndarray:
+        """(n,) the ``armature`` of each joint, 0 where none is recorded."""
+        return np.array([self.armature.get(name, 0.0) for name in self.joint_names])
 
     # -- limits ------------------------------------------------------------------
     def with_limits(self, *, scale: float | None = None, **overrides: LimitValue) -> Robot:
@@ -366,7 +370,7 @@ def load_robot(
                 for joint, v in zip(joint_names, given, strict=True)
                 if not np.isnan(v)
             }
-    armature = _armature(metadata.get("armature", {}), joint_names, metadata_path)
+    armature = _urdf.armature_table(metadata.get("armature", {}), joint_names, metadata_path)
     reference = metadata.get("reference_values", {})
     reference_values = {str(k): float(v) for k, v in reference.get("values", {}).items()}
     return Robot(
@@ -458,26 +462,6 @@ def _resolve(
         f"unknown robot {text!r}: not a URDF file, not a robot shipped in {robots_dir()} "
         f"({names}), nor an example-robot-data robot (e.g. 'ur5', 'panda')"
     )
-
-
-def _armature(table: object, joints: Sequence[str], path: Path | None) -> dict[str, float]:
-    """The ``[armature]`` table: ``joint = Ia`` (>= 0, finite) for joints of the robot."""
-    if not isinstance(table, Mapping):
-        raise RobotError(f"{path}: [armature] must be a table of joint = value", path=str(path))
-    out = {}
-    for joint, value in table.items():
-        if joint not in joints:
-            raise RobotError(f"{path}: [armature] names {joint!r}, not a joint of the robot "
-                             f"{list(joints)}", path=str(path), joint=str(joint))  # fmt: skip
-        if (
-            isinstance(value, bool)
-            or not isinstance(value, (int, float))
-            or not (np.isfinite(value) and value >= 0)
-        ):
-            raise RobotError(f"{path}: [armature] {joint} = {value!r}: expected a rotor "
-                             "inertia >= 0", path=str(path), joint=str(joint))  # fmt: skip
-        out[str(joint)] = float(value)
-    return out
 
 
 def _read_metadata(path: Path) -> dict[str, Any]:

@@ -14,7 +14,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
-from ._checks import positive, shown
+from ._checks import drive_gains_of, positive
 from ._moved import forward
 from .errors import OptionError
 from .gains import payload_joint
@@ -54,19 +54,6 @@ def _friction(friction: Mapping[str, ArrayLike] | None, n: int) -> dict[str, np.
             raise OptionError(f"friction[{key!r}]: non-finite value", argument="friction")
         out[key] = np.array(value)
     return out
-
-
-def _gains(gains: ArrayLike, n: int) -> np.ndarray:
-    try:
-        g = np.broadcast_to(np.asarray(gains, dtype=float), (n,))
-    except (TypeError, ValueError):
-        raise OptionError(f"gains: expected one gain per joint ({n}), got {shown(gains)}",
-                          argument="gains") from None  # fmt: skip
-    if not (np.isfinite(g).all() and np.all(g != 0)):
-        raise OptionError(
-            f"gains: expected finite non-zero gains, got {shown(gains)}", argument="gains"
-        )
-    return np.array(g)
 
 
 def friction_torques(qd: np.ndarray, fv: np.ndarray, fs: np.ndarray) -> np.ndarray:
@@ -167,7 +154,7 @@ def simulate(
         columns = torque_regressor(robot, q, qd, qdd)[:, 10 * joint : 10 * joint + 10]
         tau = tau + (columns @ params).reshape(-1, robot.n)
     if gains is not None:
-        g = _gains(gains, robot.n)
+        g = drive_gains_of(gains, robot.n)
         t = np.concatenate([moving, resting])
         return Measurements(t, q, qd, None, current=tau / g)
     return Measurements(np.concatenate([moving, resting]), q, qd, tau)
