@@ -1,20 +1,30 @@
-"""The README's "Measured" table, computed (private).
+"""The README's "Measured" table, computed, and where its figures hold (private).
 
 ``python -m excite.benchmarks readme`` runs every row, timings included, and writes the
-table into README.md between its markers; ``tests/test_readme.py`` recomputes the
-figures of the fast, deterministic rows (``Row.checked``) and compares them with the
-README. A figure is what the code computes for a seed (deterministic on a platform);
-a time is what this run measured (medians where repeated), never checked.
+table into README.md between its markers, under a line that names the environment it
+was measured in (:func:`environment`: Python, numpy, scipy, pin, the BLAS kernels, the
+CPU). ``tests/test_readme.py`` recomputes the figures of the fast rows
+(``Row.checked``). A figure is what the code computes for a seed: deterministic for one
+environment, but an optimiser's path through a non-convex problem moves with the last
+bits of the BLAS kernels and with the versions underneath it. So the figures are
+compared exactly only in the README's environment; elsewhere each number must lie
+within its row's ``spread`` of the README's (:meth:`Row.differences`), a factor measured
+from the spread the same code shows over seeds, and discrete figures (counts, names)
+stay exact everywhere. A time is what this run measured (medians where repeated),
+never checked.
 """
 
 from __future__ import annotations
 
 import functools
+import importlib.metadata
+import os
+import platform
 import re
 import statistics
 import time
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -33,21 +43,117 @@ from .simulation import simulate
 from .studies import median_random_points, noise_study, table2_rows
 from .trajectory import Trajectory
 
-__all__ = ["BEGIN", "END", "ROWS", "Row", "table", "write"]
+__all__ = ["BEGIN", "END", "ROWS", "Row", "block_markers", "environment", "table", "write"]
 
 BEGIN = "<!-- BEGIN measured (python -m excite.benchmarks readme) -->"
 END = "<!-- END measured -->"
 HEADER = "| what | figure | time in this run | baseline in the same run |\n|---|---|---|---|"
 
 
+#: The line above the table that names where it was measured.
+MEASURED_WITH = "Measured with "
+
+#: The packages whose versions the figures depend on (the rest of the lock does not
+#: enter the computation of a checked row).
+NUMERICAL_PACKAGES = ("numpy", "scipy", "pin")
+
+_NUMBER = re.compile(r"[-+]?\d+(?:\.\d*)?(?:e[-+]?\d+)?")
+
+
+def _cpu() -> str:
+    """The CPU's model name (Linux's /proc/cpuinfo, else the platform's word for it)."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def environment() -> dict[str, str]:
+    """What the figures depend on, as ``{part: description}``: Python, the numerical
+    packages, the BLAS libraries with their kernels and threads, the CPU and its cores.
+
+    The BLAS entries come from ``threadpoolctl`` (numpy and scipy each bundle an
+    OpenBLAS; ``OPENBLAS_CORETYPE`` changes the kernels it reports)."""
+    import numpy  # noqa: F401  (loads the BLAS libraries threadpoolctl reports)
+    import scipy.linalg  # noqa: F401
+    from threadpoolctl import threadpool_info
+
+    env = {"Python": platform.python_version()}
+    for name in NUMERICAL_PACKAGES:
+        env[name] = importlib.metadata.version(name)
+    blas = sorted(
+        {
+            f"{info.get('internal_api', '?')} {info.get('version', '?')} "
+            f"{info.get('architecture', '?')} x{info.get('num_threads', '?')}"
+            for info in threadpool_info()
+            if info.get("user_api") == "blas"
+        }
+    )
+    env["BLAS"] = ", ".join(blas) or "none found"
+    env["CPU"] = f"{_cpu()}, {os.cpu_count()} cores"
+    return env
+
+
+def environment_line(env: dict[str, str]) -> str:
+    """``Measured with Python 3.11.7 · numpy 2.4.6 · ...``: the README's line."""
+    return MEASURED_WITH + " · ".join(f"{key} {value}" for key, value in env.items())
+
+
+def parse_environment(text: str) -> dict[str, str]:
+    """The environment named by the line above a README's table ({} without one)."""
+    for line in text.splitlines():
+        if line.startswith(MEASURED_WITH):
+            parts = line[len(MEASURED_WITH) :].rstrip(".").split(" · ")
+            return dict(part.split(" ", 1) for part in parts if " " in part)
+    return {}
+
+
+def environment_differences(readme: dict[str, str], here: dict[str, str]) -> list[str]:
+    """What differs between two environments, said plainly (``[]``: the same)."""
+    keys = list(readme) + [key for key in here if key not in readme]
+    return [
+        f"{key}: README {readme.get(key, 'not named')}, here {here.get(key, 'not named')}"
+        for key in keys
+        if readme.get(key) != here.get(key)
+    ]
+
+
 @dataclass(frozen=True)
 class Row:
     """One row: ``compute(timed)`` gives (figure, time, baseline); without ``timed``
-    only the figure, fast. ``checked`` rows are compared with the README by the tests."""
+    only the figure, fast. ``checked`` rows are compared with the README by the tests.
+
+    ``spread`` gives, for each number of the figure in order, the factor by which it may
+    differ from the README's in another environment (1 for discrete figures, which must
+    be identical everywhere); one entry stands for all the figure's numbers."""
 
     what: str
     compute: Callable[[bool], tuple[str, str, str]]
     checked: bool
+    spread: Sequence[float] = (1.0,)
+
+    def differences(self, readme: str, here: str, *, exact: bool) -> list[str]:
+        """How the figure computed ``here`` departs from the README's: everything when
+        ``exact``, else only numbers outside the row's spread and changed words."""
+        if exact:
+            return [] if readme == here else [f"README {readme!r}, here {here!r}"]
+        if _NUMBER.sub("#", readme) != _NUMBER.sub("#", here):
+            return [f"README {readme!r}, here {here!r}: not the same figure"]
+        theirs = [float(x) for x in _NUMBER.findall(readme)]
+        ours = [float(x) for x in _NUMBER.findall(here)]
+        spread = list(self.spread) * len(ours) if len(self.spread) == 1 else list(self.spread)
+        problems = []
+        for i, (a, b, factor) in enumerate(zip(theirs, ours, spread, strict=True)):
+            if factor == 1.0 and a != b:
+                problems.append(f"number {i + 1}: README {a:g}, here {b:g} (must be equal)")
+            elif factor != 1.0 and not (a / factor <= b <= a * factor):
+                problems.append(
+                    f"number {i + 1}: README {a:g}, here {b:g}, beyond the spread x{factor:g}"
+                )
+        return problems
 
 
 def _median_seconds(function: Callable[[], Any], repeats: int) -> float:
@@ -186,20 +292,31 @@ def _noise_free(timed: bool) -> tuple[str, str, str]:
     return f"β to {error:.0e}", f"{seconds * 1e3:.0f} ms (identify)" if timed else "", ""
 
 
+#: Spreads measured over seeds 0-9 of the paper robot at r = 30 (max / min): Cond after
+#: section 4 6.60-10.88 (x1.65), the trajectory's Cond 5.65-12.26 (x2.17) and duration
+#: 35.5-51.2 s (x1.44), always 32 segments; Table 3's optimised error 0.0033-0.0095
+#: (x2.86) while the random points' is the same 0.0556 (seeded, no optimiser). Another
+#: environment moves seed 0's path to another optimum, one the other seeds show.
 ROWS = (
     Row("base parameters b: paper robot, UR5, Panda (fingers locked)", _base, True),
-    Row("paper robot, r = 30: Cond(W) after section 4 (seed 0)", _section_4, True),
+    Row("paper robot, r = 30: Cond(W) after section 4 (seed 0)", _section_4, True, (1.7,)),
     Row("paper robot, r = 30: Cond(W), seeds 0-9 (min / median / max)", _seeds, False),
     Row(
         "paper robot, r = 30: exciting trajectory, sections 4 + 5 (seed 0), "
         "Cond of the W identify gets",
         _sections_4_5,
         True,
+        (2.2, 1.0, 1.45),
     ),
     Row("UR5, r = 2b = 72, one start", _larger("ur5"), False),
     Row("Panda, fingers locked, r = 2b = 86, one start", _larger("panda"), False),
     Row("Table 2, r = 50 ... 500, one start each", _table_2, False),
-    Row("Table 3, k = 0.01, δW = 0: ‖δX‖/‖X‖ optimised vs random (median of 10)", _noise, True),
+    Row(
+        "Table 3, k = 0.01, δW = 0: ‖δX‖/‖X‖ optimised vs random (median of 10)",
+        _noise,
+        True,
+        (2.9, 1.02),
+    ),
     Row(
         "noise-free identification, simulated 1 kHz log of the r = 30 trajectory",
         _noise_free,
@@ -209,8 +326,8 @@ ROWS = (
 
 
 def table(timed: bool = True) -> str:
-    """The Markdown table of every row."""
-    lines = [HEADER]
+    """The Markdown table of every row, under the line naming its environment."""
+    lines = [environment_line(environment()), "", HEADER]
     for row in ROWS:
         figure, seconds, baseline = row.compute(timed)
         lines.append(f"| {row.what} | {figure} | {seconds} | {baseline} |")
@@ -223,16 +340,32 @@ def readme_figures(text: str) -> dict[str, str]:
     if match is None:
         return {}
     out = {}
-    for line in match.group(1).splitlines()[2:]:
+    for line in match.group(1).splitlines():
+        if not line.startswith("| ") or line.startswith(("| what |", "|---")):
+            continue
         cells = [cell.strip() for cell in line.strip().strip("|").split(" | ")]
         out[cells[0]] = cells[1]
     return out
 
 
-def write(path: Path, text: str) -> None:
-    """Put the table between the markers of the README at ``path``."""
+def readme_environment(text: str) -> dict[str, str]:
+    """The environment the README's table names (``{}`` when it names none)."""
+    match = re.search(re.escape(BEGIN) + r"\n(.*?)\n" + re.escape(END), text, flags=re.S)
+    return {} if match is None else parse_environment(match.group(1))
+
+
+def block_markers(name: str) -> tuple[str, str]:
+    """The README's markers around the printed output of ``benchmarks NAME``."""
+    return (f"<!-- BEGIN output of python -m excite.benchmarks {name} -->", f"<!-- END {name} -->")
+
+
+def write(path: Path, text: str, markers: tuple[str, str] = (BEGIN, END)) -> bool:
+    """Put ``text`` between the markers of the README at ``path``; ``False`` (nothing
+    written) when the README has no such markers."""
+    begin, end = markers
     readme = path.read_text()
-    pattern = re.escape(BEGIN) + r".*?" + re.escape(END)
+    pattern = re.escape(begin) + r".*?" + re.escape(end)
     if not re.search(pattern, readme, flags=re.S):
-        raise SystemExit(f"{path}: no markers {BEGIN!r} ... {END!r}")
-    path.write_text(re.sub(pattern, lambda _: f"{BEGIN}\n{text}\n{END}", readme, flags=re.S))
+        return False
+    path.write_text(re.sub(pattern, lambda _: f"{begin}\n{text}\n{end}", readme, flags=re.S))
+    return True

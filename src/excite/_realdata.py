@@ -69,13 +69,13 @@ def split(log: Measurements, *, first: bool = True) -> tuple[Measurements, Measu
 PANDA_PUBLISHED = (0.0534, 0.0478)
 
 
-def bench_real() -> None:
+def bench_real() -> bool:
     """``python -m excite.benchmarks real``: identification from the real Panda log
-    (Gaz et al. 2019), held out."""
+    (Gaz et al. 2019), held out; ``False`` when the log is absent (skipped)."""
     folder = data_folder()
     if folder is None or not (folder / PANDA_LOG).is_file():
         print(f"real: skipped, no {PANDA_LOG} under EXCITE_DATA or ../shared/data")
-        return
+        return False
     log = Measurements.from_csv(folder / PANDA_LOG)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # no acceleration limits in the URDF
@@ -119,6 +119,7 @@ def bench_real() -> None:
     print("synthetic log on the same motion (the dynamic fit's torques + white noise):")
     for label, keywords in (cases[1], cases[6]):
         _held_out(robot, base, synthetic, label, keywords, published=False)
+    return True
 
 
 def _held_out(

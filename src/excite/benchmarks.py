@@ -36,13 +36,21 @@ design
     logs (energy and dynamic models) beside random points with the same rows.
 readme
     Every row of the README's "Measured" table (:mod:`excite._measured`), printed and
-    written into README.md between its markers (in a source checkout);
-    tests/test_readme.py checks the fast, deterministic figures against the code.
+    written into README.md between its markers (in a source checkout), under the line
+    that names the environment; tests/test_readme.py checks the fast figures against
+    the code (exactly in that environment, within each row's spread elsewhere).
+
+Every run starts with the line naming its environment (Python, numpy, scipy, pin, the
+BLAS kernels, the CPU). With ``--readme``, the output of each benchmark whose markers
+README.md holds (``<!-- BEGIN output of python -m excite.benchmarks NAME -->``) is
+written there too: ``.ci/refresh`` uses it to rewrite the README's figures.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import io
 import statistics
 import sys
 import time
@@ -50,7 +58,7 @@ import warnings
 from collections.abc import Callable
 from functools import partial
 from pathlib import Path
-from typing import Any
+from typing import Any, TextIO
 
 import numpy as np
 import pinocchio as pin
@@ -210,14 +218,45 @@ def bench_table2() -> None:
     )
 
 
+#: README.md of a source checkout (absent in an installed package).
+README = Path(__file__).resolve().parents[2] / "README.md"
+
+
 def bench_readme() -> None:
-    """Every row of the README's "Measured" table, written into README.md when found."""
-    text = _measured.table(timed=True)
-    print(text)
-    readme = Path(__file__).resolve().parents[2] / "README.md"
-    if readme.is_file():
-        _measured.write(readme, text)
-        print(f"\nwrote the table into {readme}")
+    """Every row of the README's "Measured" table (written into README.md by _run)."""
+    print(_measured.table(timed=True))
+
+
+class _Tee(io.StringIO):
+    """Keeps what is printed while passing it on."""
+
+    def __init__(self, stream: TextIO) -> None:
+        super().__init__()
+        self.stream = stream
+
+    def write(self, text: str) -> int:
+        self.stream.write(text)
+        return super().write(text)
+
+
+def _run(name: str, readme: Path | None) -> None:
+    """Run one benchmark; with ``readme``, write its output into that file's block for
+    it (the "Measured" table for ``readme``; nothing where the file has no markers)."""
+    tee = _Tee(sys.stdout)
+    with contextlib.redirect_stdout(tee):
+        measured = BENCHMARKS[name]()
+    if readme is None or measured is False:  # False: skipped, nothing measured
+        return
+    if not readme.is_file():
+        raise SystemExit(f"--readme: no file {readme}")
+    if name == "readme":
+        written = _measured.write(readme, tee.getvalue().rstrip("\n"))
+    else:
+        environment = _measured.environment_line(_measured.environment())
+        block = f"```\n{environment}\n{tee.getvalue()}```"
+        written = _measured.write(readme, block, _measured.block_markers(name))
+    if written:
+        print(f"wrote the output of {name} into {readme}")
 
 
 def bench_interpolation(repeats: int = 30) -> None:
@@ -387,7 +426,7 @@ def _cond(robot: Robot, base: Any, traj: Trajectory) -> float:
     return condition_number(observation_matrix(robot, base, traj.q, traj.qd))
 
 
-BENCHMARKS: dict[str, Callable[[], None]] = {
+BENCHMARKS: dict[str, Callable[[], bool | None]] = {
     "tables": bench_tables,
     "interpolation": bench_interpolation,
     "table2": bench_table2,
@@ -407,14 +446,24 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "names", nargs="*", help=f"benchmarks to run (default: all of {list(BENCHMARKS)})"
     )
+    parser.add_argument(
+        "--readme",
+        nargs="?",
+        type=Path,
+        const=README,
+        default=None,
+        metavar="PATH",
+        help="write each benchmark's output into its block of this README (alone: the "
+        "source checkout's README.md; 'readme' writes the Measured table)",
+    )
     args = parser.parse_args(argv)
     unknown = [name for name in args.names if name not in BENCHMARKS]
     if unknown:
         parser.error(f"unknown benchmarks {unknown}; choose from {list(BENCHMARKS)}")
-    for i, name in enumerate(args.names or list(BENCHMARKS)):
-        if i:
-            print()
-        BENCHMARKS[name]()
+    print(_measured.environment_line(_measured.environment()))
+    for name in args.names or list(BENCHMARKS):
+        print()
+        _run(name, args.readme)
     return 0
 
 
