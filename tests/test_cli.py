@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import re
+import shlex
 
 import numpy as np
 import pytest
@@ -177,8 +178,14 @@ def test_round_trip_design_export_simulate_identify_urdf(tmp_path, capsys):
     out = capsys.readouterr().out
     assert f"wrote {estimate}" in out and f"wrote {urdf}" in out
     document = json.loads(estimate.read_text())
-    assert document["names"][15:18] == ["FV1", "FV2", "FV3"]
-    np.testing.assert_allclose(document["estimate"][15:18], [0.5, 0.8, 0.3], rtol=0.05)
+    assert document["names"][15:] == ["FV1", "FV2", "FV3", "FS1", "FS2", "FS3"]
+    paper_robot = excite.load_robot("gautier_khalil_3r")
+    truth = [*excite.base_parameters(paper_robot).values(paper_robot), 0.5, 0.8, 0.3, *[0.2] * 3]
+    # the recovery is judged by the fit's own σ, which follows from the noise: within 4 σ,
+    # and the friction terms determined at all (σ below half their value)
+    error, std = np.subtract(document["estimate"], truth), np.array(document["std"])
+    assert np.all(np.abs(error) < 4 * std), dict(zip(document["names"], error / std, strict=True))
+    assert np.all(std[15:] < 0.5 * np.array(truth[15:]))
     robot = excite.load_robot(urdf, qdd_max=5.0)  # a URDF holds no acceleration limits
     assert robot.n == 3
 
@@ -231,3 +238,73 @@ def test_hints_name_the_command_line_flags(tmp_path, capsys, paper_robot, paper_
     )
     assert as_command_line("lock it with locked_joints=['finger']") == "lock it with --lock finger"
     assert as_command_line("got -1.0; pass qdd_max=").endswith("; pass --qdd-max")
+
+
+def test_the_readmes_gains_example_runs(tmp_path, monkeypatch, capsys):
+    """The README's drive-gains block, line by line: simulated current logs without and
+    with a payload give the gains back within 4 σ (σ below 1 %), and identify takes them."""
+    from pathlib import Path
+
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    block = re.search(r"<!-- BEGIN gains example.*?```bash\n(.*?)```", readme, re.S)
+    assert block is not None, "README.md lost its gains example"
+    commands = block.group(1).replace("\\\n", " ").strip().splitlines()
+    monkeypatch.chdir(tmp_path)
+    for command in commands:
+        argv = shlex.split(command)
+        assert argv[0] == "excite"
+        assert main(argv[1:]) == 0, command
+    document = json.loads((tmp_path / "gains.json").read_text())
+    gains, std = np.array(document["gains"]), np.array(document["std"])
+    assert np.all(std < 0.01 * gains)
+    assert np.all(np.abs(gains - [12.0, 10.0, 8.0]) < 4 * std), (gains, std)
+    assert "torque residual on this log" in capsys.readouterr().out
+
+
+@pytest.fixture()
+def short_log(tmp_path, paper_robot):
+    """A short motion's trajectory JSON and its simulated log, with and without a header."""
+    traj = excite.interpolate(paper_robot, [[0.3, 0.2, -0.4]], [[0.0, 0.5, 0.0]])
+    log = excite.simulate(paper_robot, traj, rate=100.0).to_csv(tmp_path / "log.csv")
+    bare = tmp_path / "bare.csv"
+    bare.write_text("".join(log.read_text().splitlines(keepends=True)[1:]))
+    traj.to_json(tmp_path / "traj.json")
+    return tmp_path / "traj.json", log, bare, traj
+
+
+def test_hints_name_flags_not_keywords(short_log, capsys):
+    """A headerless log's hint names --columns, a missing window names --windows and auto
+    (the Python keywords columns= and windows= mean nothing on the command line)."""
+    _, log, bare, _ = short_log
+    assert main(["identify", "gautier_khalil_3r", str(bare), "--windows", "auto"]) == 2
+    err = capsys.readouterr().err
+    assert "pass --columns" in err and "columns=" not in err
+    assert main(["identify", "gautier_khalil_3r", str(log)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("excite: error: --windows:") and "auto" in err and "--model" in err
+    assert "windows=" not in err and "model=" not in err
+
+
+def test_export_refuses_a_rate_that_cannot_resolve_the_motion(tmp_path, short_log, capsys):
+    traj_json, _, _, traj = short_log
+    csv = tmp_path / "x.csv"
+    assert main(["export", str(traj_json), "--csv", str(csv), "--rate", "1e-3"]) == 2
+    err = capsys.readouterr().err
+    assert "--rate: 0.001 Hz cannot resolve the motion" in err
+    assert f"give at least {traj.lowest_rate:.3g} Hz" in err and not csv.exists()
+    lowest = float(np.ceil(traj.lowest_rate))
+    assert main(["export", str(traj_json), "--csv", str(csv), "--rate", f"{lowest:g}"]) == 0
+    # each segment gets at least MIN_SAMPLES_PER_SEGMENT samples
+    from excite.trajectory import MIN_SAMPLES_PER_SEGMENT
+
+    t = np.loadtxt(csv, delimiter=",", skiprows=1)[:, 0]
+    counts = np.histogram(t, bins=traj.times)[0]
+    assert counts.min() >= MIN_SAMPLES_PER_SEGMENT
+
+
+def test_csv_files_end_lines_with_a_newline_only(tmp_path, short_log):
+    _, log, _, traj = short_log
+    written = [log, traj.to_csv(tmp_path / "traj.csv", rate=100.0)]
+    for path in written:
+        data = path.read_bytes()
+        assert b"\r" not in data and data.endswith(b"\n") and data.count(b"\n") > 10

@@ -35,7 +35,7 @@ from .identification import MODELS, identify
 from .measurements import Measurements
 from .physical import write_urdf
 from .robot import Robot, load_robot
-from .simulation import simulate
+from .simulation import Payload, simulate
 from .trajectory import Trajectory
 
 __all__ = [
@@ -73,6 +73,20 @@ _FLAGS = (
     (
         re.compile(r"; pass (qd_max|qdd_max|tau_max)=$"),
         lambda m: f"; pass --{m.group(1).replace('_', '-')}",
+    ),
+    (re.compile(r"^rate: (.*) Hz cannot resolve"), r"--rate: \1 Hz cannot resolve"),
+    (
+        re.compile(r"\bpass columns= \(0-based indices\)"),
+        "pass --columns (a JSON map of names or 0-based indices)",
+    ),
+    (re.compile(r"\bpass columns= to map"), "pass --columns to map"),
+    (
+        re.compile(
+            r"^windows: the energy model needs the window times, a Trajectory, a window length "
+            r"in seconds or 'auto' \(or model='dynamic'\)"
+        ),
+        "--windows: the energy model needs the trajectory JSON that was run, a window length "
+        "in seconds or auto (or use --model dynamic)",
     ),
     (
         re.compile(r"load_robot\(\.\.\., package_dirs=\[\.\.\.\]\), excite --package-dir DIR"),
@@ -315,6 +329,22 @@ def _identify(args) -> int:
     return 0
 
 
+def _payload(text: str) -> Payload:
+    """A payload from 'LINK:MASS' or 'LINK:MASS:X,Y,Z' (its centre of mass in the link's
+    frame, m; its inertia about it is taken as zero: a point mass)."""
+    parts = text.split(":")
+    if len(parts) not in (2, 3) or not parts[0]:
+        raise UsageError(f"--payload: expected LINK:MASS[:X,Y,Z], got {text!r}")
+    mass = _number(parts[1], "--payload")
+    com = (0.0, 0.0, 0.0)
+    if len(parts) == 3:
+        values = [_number(v, "--payload") for v in parts[2].split(",")]
+        if len(values) != 3:
+            raise UsageError(f"--payload: the centre of mass needs X,Y,Z, got {parts[2]!r}")
+        com = (values[0], values[1], values[2])
+    return Payload(parts[0], mass, com)
+
+
 def _simulate(args) -> int:
     check_output(args.out, "--out")
     traj = Trajectory.from_json(args.trajectory)
@@ -328,13 +358,18 @@ def _simulate(args) -> int:
             if value is None:
                 raise UsageError(f"--friction: expected KEY=VALUES, got {item!r}")
             friction[key.strip()] = value
-    log = simulate(robot, traj, rate=args.rate, friction=friction)
+    gains = None if args.gains is None else _gains(args.gains)
+    payload = None if args.payload is None else _payload(args.payload)
+    log = simulate(robot, traj, rate=args.rate, friction=friction, gains=gains, payload=payload)
     if args.noise_tau:
-        log = log.with_noise(tau=args.noise_tau, relative=True, seed=args.seed)
+        share = args.noise_tau
+        noise = {"current": share} if gains is not None else {"tau": share}
+        log = log.with_noise(**noise, relative=True, seed=args.seed)
     if args.noise_q:
         log = log.with_noise(q=args.noise_q, seed=args.seed + 1)
     log.to_csv(args.out, velocities=not args.no_velocities)
-    print(f"wrote {args.out} ({log.samples} samples at {args.rate:g} Hz, {robot.name})")
+    holds = "motor currents" if gains is not None else "torques"
+    print(f"wrote {args.out} ({log.samples} samples at {args.rate:g} Hz, {robot.name}, {holds})")
     return 0
 
 
@@ -423,7 +458,14 @@ def _parser() -> argparse.ArgumentParser:
     sim.add_argument("--friction", default=None, metavar="FV=..;FS=..",
                      help="joint terms, e.g. 'FV=0.5,0.8,0.3;FS=0.2' (FV, FS, FO, IA)")  # fmt: skip
     sim.add_argument("--noise-tau", type=float, default=0.0,
-                     help="torque noise, share of each joint's peak |tau|")  # fmt: skip
+                     help="torque noise (current noise with --gains), share of each joint's "
+                          "peak")  # fmt: skip
+    sim.add_argument("--gains", default=None,
+                     help="log motor currents tau / g: drive gains g1,g2,... or the JSON of "
+                          "'excite gains --out'")  # fmt: skip
+    sim.add_argument("--payload", default=None, metavar="LINK:MASS[:X,Y,Z]",
+                     help="a point mass (kg) fixed to a link, at X,Y,Z in its frame "
+                          "(m)")  # fmt: skip
     sim.add_argument("--noise-q", type=float, default=0.0, help="position noise (rad or m)")
     sim.add_argument("--seed", type=int, default=0, help="seed of the noise")
     sim.add_argument("--no-velocities", action="store_true",

@@ -304,8 +304,8 @@ def identify(
         raise OptionError(f"model: unknown {model!r}; accepted: {MODELS}", argument="model")
     if model == "energy" and windows is None:
         raise OptionError(
-            "windows: the energy model needs the window times, a Trajectory or a window "
-            "length in seconds",
+            "windows: the energy model needs the window times, a Trajectory, a window "
+            "length in seconds or 'auto' (or model='dynamic')",
             argument="windows",
         )
     terms = as_terms(friction, armature)

@@ -257,7 +257,7 @@ class Measurements:
         path = Path(path)
         try:
             with path.open("w", newline="") as handle:
-                writer = csv.writer(handle)
+                writer = csv.writer(handle, lineterminator="\n")
                 writer.writerow(names)
                 for row in np.hstack(blocks):
                     writer.writerow([repr(float(v)) for v in row])
@@ -306,12 +306,13 @@ class Measurements:
         qd: ArrayLike | None = None,
         relative: bool = False,
         seed: int = 0,
+        current: ArrayLike | None = None,
     ) -> Measurements:
         """A copy with zero-mean Gaussian noise added (for studies like section 6.3).
 
         Parameters
         ----------
-        tau, q, qd
+        tau, q, qd, current
             Standard deviations: a scalar or one value per joint; None adds none.
         relative
             Read the standard deviations as fractions of each column's peak |value|.
@@ -320,7 +321,7 @@ class Measurements:
         """
         rng = np.random.default_rng(seed)
         out = {}
-        for name, sigma in (("q", q), ("qd", qd), ("tau", tau)):
+        for name, sigma in (("q", q), ("qd", qd), ("tau", tau), ("current", current)):
             value = getattr(self, name)
             if sigma is None:
                 out[name] = value
@@ -344,7 +345,7 @@ class Measurements:
                 sigma = sigma * np.abs(value).max(axis=0)
             out[name] = value + rng.normal(size=value.shape) * sigma
         return Measurements(self.t, out["q"], out["qd"], out["tau"], self.qd_estimated,
-                            current=self.current)  # fmt: skip
+                            current=out["current"])  # fmt: skip
 
 
 def _array(value: object, name: str) -> np.ndarray:

@@ -35,6 +35,11 @@ __all__ = ["FORMAT", "LimitCheck", "PeakTorques", "Trajectory"]
 
 #: The JSON format written by :meth:`Trajectory.to_json`.
 FORMAT = "excite.trajectory/2"
+
+#: The fewest samples per segment :meth:`Trajectory.to_csv` writes: a quintic sampled
+#: 10 times, joined linearly, is off by at most h²/8 max|q̈| with h a tenth of its
+#: duration (about 0.1 % of a time-optimal segment's stroke); fewer cannot resolve it.
+MIN_SAMPLES_PER_SEGMENT = 10
 _READABLE = ("excite.trajectory/1", FORMAT)
 
 
@@ -229,10 +234,29 @@ class Trajectory:
         grid = np.arange(0.0, self.duration, 1.0 / rate)
         return np.union1d(grid, self.times)
 
+    @property
+    def lowest_rate(self) -> float:
+        """The lowest rate (Hz) that resolves the motion: ``MIN_SAMPLES_PER_SEGMENT``
+        samples over the shortest segment."""
+        return MIN_SAMPLES_PER_SEGMENT / float(np.min(self.durations))
+
     def to_csv(self, path: str | os.PathLike[str], rate: float = 1000.0) -> Path:
         """Write t, q1.., qd1.., qdd1.. sampled at ``rate`` Hz (the last point included),
-        for a robot controller. Returns the path."""
+        for a robot controller; lines end with ``\\n``. Returns the path.
+
+        Raises
+        ------
+        OptionError
+            A ``rate`` below :attr:`lowest_rate`, which cannot resolve the motion.
+        """
         rate = positive(rate, "rate", "a positive number of samples per second")
+        if rate < self.lowest_rate:
+            raise OptionError(
+                f"rate: {rate:g} Hz cannot resolve the motion (its shortest segment lasts "
+                f"{np.min(self.durations):.3g} s); give at least {self.lowest_rate:.3g} Hz "
+                f"({MIN_SAMPLES_PER_SEGMENT} samples per segment)",
+                argument="rate",
+            )
         times = np.arange(0.0, self.duration, 1.0 / rate)
         if times[-1] < self.duration:
             times = np.append(times, self.duration)
@@ -243,7 +267,7 @@ class Trajectory:
         path = Path(path)
         try:
             with path.open("w", newline="") as handle:
-                writer = csv.writer(handle)
+                writer = csv.writer(handle, lineterminator="\n")
                 writer.writerow(header)
                 for row in np.column_stack([times, q, qd, qdd]):
                     writer.writerow([repr(float(v)) for v in row])
