@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -168,16 +169,22 @@ def test_negative_friction_is_announced(paper_robot, paper_base, paper_trajector
         excite.identify(paper_robot, paper_base, log, model="dynamic", friction=True)
 
 
-def test_an_ill_conditioned_fit_is_announced(paper_robot, paper_base, paper_trajectory):
-    """The first second of the log, leaving the rest point: little is excited yet, the
-    fit says so (column-scaled Cond 9.6e3; the whole log's is 17)."""
+def test_an_ill_conditioned_fit_is_announced(paper_robot, paper_base):
+    """A motion of 0.1 rad on each joint from the rest pose and back excites little: the
+    fit says so (column-scaled Cond 1.7e6 here, far above the threshold of 1e3, whatever
+    the versions underneath)."""
     from excite.criteria import POOR_SCALED_CONDITION
+    from excite.interpolation import rest_position
 
-    log = excite.simulate(paper_robot, paper_trajectory, rate=200.0)
-    start = log.select(log.t < 1.0)
+    small = np.asarray(rest_position(paper_robot.limits)) + 0.1
+    traj = excite.interpolate(paper_robot, [small], [np.zeros(3)])
+    log = excite.simulate(paper_robot, traj, rate=200.0)
     with pytest.warns(excite.ConditionWarning, match="columns scaled") as record:
-        excite.identify(paper_robot, paper_base, start, model="dynamic")
-    assert f"above {POOR_SCALED_CONDITION:g}" in str(record[0].message)
+        excite.identify(paper_robot, paper_base, log, model="dynamic")
+    message = str(record[0].message)
+    assert f"above {POOR_SCALED_CONDITION:g}" in message
+    cond = float(re.search(r"columns scaled, = ([0-9.e+]+)", message).group(1))
+    assert cond > 100 * POOR_SCALED_CONDITION
 
 
 @pytest.mark.parametrize("model", ["energy", "dynamic"])
