@@ -308,3 +308,28 @@ def test_csv_files_end_lines_with_a_newline_only(tmp_path, short_log):
     for path in written:
         data = path.read_bytes()
         assert b"\r" not in data and data.endswith(b"\n") and data.count(b"\n") > 10
+
+
+@pytest.mark.parametrize(
+    "argv", [["--help"], ["design"], ["identify", "r", "l.csv", "--model", "x"]]
+)
+def test_help_and_argument_errors_load_nothing_heavy(argv):
+    """The face and the command line are lazy: answering --help or an argument error
+    imports neither numpy, scipy nor Pinocchio (python -m excite.benchmarks startup
+    times it)."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys\nfrom excite.cli import main\n"
+        f"try:\n    main({argv!r})\nexcept SystemExit:\n    pass\n"
+        "print([m for m in ('numpy', 'scipy', 'pinocchio') if m in sys.modules])"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip().splitlines()[-1] == "[]"
+
+
+def test_the_command_lines_models_are_identifys():
+    from excite import cli, identification
+
+    assert cli.MODELS == identification.MODELS

@@ -15,13 +15,11 @@ from its module (see the README's "Layout"), e.g. ``excite.problem.build_problem
 from __future__ import annotations
 
 import importlib
-from typing import Any
+import importlib.util
+from typing import TYPE_CHECKING, Any
 
 from ._moved import forward
 from ._version import __version__
-from .base import BaseParameters, base_parameters
-from .criteria import condition_number, scaling
-from .design import exciting_trajectory
 from .errors import (
     ConditionWarning,
     DataError,
@@ -31,28 +29,58 @@ from .errors import (
     OptionError,
     RobotError,
 )
-from .excitation import ExcitationResult, optimize_excitation
-from .gains import DriveGains, drive_gains
-from .identification import Identification, identify
-from .interpolation import interpolate
-from .limits import Limits
-from .measurements import Measurements
-from .observation import observation_matrix
-from .physical import write_urdf
-from .regressor import energy_regressor
-from .robot import Robot, load_robot
-from .simulation import simulate
-from .studies import noise_study
-from .trajectory import Trajectory
 
-#: Names served on demand from the modules that import meshcat or matplotlib, so that
-#: ``import excite`` imports neither.
-_LAZY = {
-    "replay": "viz",
-    "export_html": "viz",
-    "plot_trajectory": "plots",
+if TYPE_CHECKING:  # what the names below resolve to, for type checkers and readers
+    from .base import BaseParameters, base_parameters
+    from .criteria import condition_number, scaling
+    from .design import exciting_trajectory
+    from .excitation import ExcitationResult, optimize_excitation
+    from .gains import DriveGains, drive_gains
+    from .identification import Identification, identify
+    from .interpolation import interpolate
+    from .limits import Limits
+    from .measurements import Measurements
+    from .observation import observation_matrix
+    from .physical import write_urdf
+    from .plots import plot_condition_vs_rows, plot_identification, plot_trajectory
+    from .regressor import energy_regressor
+    from .robot import Robot, load_robot
+    from .simulation import simulate
+    from .studies import noise_study
+    from .trajectory import Trajectory
+    from .viz import export_html, replay
+
+#: The face is lazy (PEP 562): ``import excite`` loads the errors and nothing heavy, and
+#: each name below imports its module (numpy, scipy, Pinocchio, meshcat, matplotlib) on
+#: first use, so that ``excite --help`` answers at once. Name -> the module that holds it.
+_HOMES = {
+    "BaseParameters": "base",
+    "base_parameters": "base",
+    "condition_number": "criteria",
+    "scaling": "criteria",
+    "exciting_trajectory": "design",
+    "ExcitationResult": "excitation",
+    "optimize_excitation": "excitation",
+    "DriveGains": "gains",
+    "drive_gains": "gains",
+    "Identification": "identification",
+    "identify": "identification",
+    "interpolate": "interpolation",
+    "Limits": "limits",
+    "Measurements": "measurements",
+    "observation_matrix": "observation",
+    "write_urdf": "physical",
     "plot_condition_vs_rows": "plots",
     "plot_identification": "plots",
+    "plot_trajectory": "plots",
+    "energy_regressor": "regressor",
+    "Robot": "robot",
+    "load_robot": "robot",
+    "simulate": "simulation",
+    "noise_study": "studies",
+    "Trajectory": "trajectory",
+    "export_html": "viz",
+    "replay": "viz",
 }
 
 #: Names that left the top level in 0.2: name -> the module that holds it now.
@@ -91,10 +119,16 @@ _forward = forward(__name__, {name: f"excite.{module}:{name}" for name, module i
 
 
 def __getattr__(name: str) -> Any:
-    if name in _LAZY:
-        return getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+    if name in _HOMES:
+        value = getattr(importlib.import_module(f".{_HOMES[name]}", __name__), name)
+        globals()[name] = value  # the next access does not come here
+        return value
     if name == "validate":  # the function itself warns, with its replacement
         return importlib.import_module(".identification", __name__).validate
+    if name in _MOVED or name.startswith("_"):
+        return _forward(name)
+    if importlib.util.find_spec(f"{__name__}.{name}") is not None:
+        return importlib.import_module(f".{name}", __name__)  # excite.precision, ...
     return _forward(name)
 
 

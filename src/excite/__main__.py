@@ -15,7 +15,6 @@ import argparse
 import sys
 import warnings
 
-from .base import base_parameters
 from .cli import (
     UsageError,
     add_robot_options,
@@ -26,7 +25,6 @@ from .cli import (
     robot_from,
     show_warning,
 )
-from .design import exciting_trajectory
 from .errors import ExciteError, ExciteWarning
 
 
@@ -51,6 +49,9 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
+    from .base import base_parameters  # here, so that --help answers at once
+    from .design import exciting_trajectory
+
     try:
         check_output(args.html, "--html")  # before any work
         robot = robot_from(args)

@@ -34,6 +34,9 @@ design
     (r = 2b), judged by what users get: time, criterion, Cond of the identification W,
     duration, peak ratios, and the parameter error of least squares on simulated noisy
     logs (energy and dynamic models) beside random points with the same rows.
+startup
+    ``excite --help`` (the lazy face and command line) against a bare Python, ``import
+    pinocchio`` and importing every stage (what each call cost before they were lazy).
 readme
     Every row of the README's "Measured" table (:mod:`excite._measured`), printed and
     written into README.md between its markers (in a source checkout), under the line
@@ -216,6 +219,27 @@ def bench_table2() -> None:
         "(our robot's inertials are the consistent fit of robots/README.md and its limits "
         "are documented there; the paper's are not published, so compare the trends)"
     )
+
+
+def bench_startup(repeats: int = 5) -> None:
+    """``excite --help`` against a bare Python, Pinocchio alone and every stage."""
+    import subprocess
+
+    cases = {
+        "python -c pass (baseline)": "pass",
+        "excite --help": "from excite.cli import main\n"
+        "try: main(['--help'])\nexcept SystemExit: pass",
+        "import pinocchio": "import pinocchio",
+        "every stage imported": "import excite.cli, excite.design, excite.identification, "
+        "excite.gains, excite.simulation, excite.physical",
+    }
+    print(f"start-up, seconds (median of {repeats} fresh processes)")
+    medians = {}
+    for label, code in cases.items():
+        run = partial(subprocess.run, [sys.executable, "-c", code], capture_output=True, check=True)
+        medians[label] = _median_seconds(run, repeats)
+        ratio = medians[label] / medians["python -c pass (baseline)"]
+        print(f"  {label:<28} {medians[label]:6.3f}  {ratio:5.1f}x the bare Python")
 
 
 #: README.md of a source checkout (absent in an installed package).
@@ -433,6 +457,7 @@ BENCHMARKS: dict[str, Callable[[], bool | None]] = {
     "regressor": bench_regressor,
     "base": bench_base,
     "excitation": bench_excitation,
+    "startup": bench_startup,
     "readme": bench_readme,
     "design": bench_design,
     "real": _realdata.bench_real,

@@ -22,21 +22,25 @@ import sys
 import warnings
 from collections.abc import Sequence
 from pathlib import Path
-from typing import NoReturn
+from typing import TYPE_CHECKING, NoReturn
 
 from ._moved import forward
 from ._version import __version__
-from .base import BaseParameters, base_parameters
-from .design import exciting_trajectory
-from .dynamic import TorqueFilter
 from .errors import ExciteError, ExciteWarning
-from .gains import drive_gains
-from .identification import MODELS, identify
-from .measurements import Measurements
-from .physical import write_urdf
-from .robot import Robot, load_robot
-from .simulation import Payload, simulate
-from .trajectory import Trajectory
+
+if TYPE_CHECKING:
+    from .base import BaseParameters
+    from .dynamic import TorqueFilter
+    from .measurements import Measurements
+    from .robot import Robot
+    from .simulation import Payload
+    from .trajectory import Trajectory
+
+# Each command imports the stages it needs when it runs: `excite --help` and argument
+# errors answer without loading numpy, scipy or Pinocchio.
+
+#: identify's models (excite.identification.MODELS; tests/test_cli.py holds them equal).
+MODELS = ("energy", "dynamic")
 
 __all__ = [
     "UsageError",
@@ -129,6 +133,8 @@ def _limit(text: str | None, flag: str) -> float | list[float] | None:
 
 def robot_from(args: argparse.Namespace) -> Robot:
     """load_robot(args.robot) with the robot options of :func:`add_robot_options`."""
+    from .robot import load_robot
+
     locks = [item.split("=", 1) for item in args.lock]
     locked: list[str] | dict[str, float]
     if all(len(item) == 1 for item in locks):
@@ -203,12 +209,17 @@ def print_trajectory(robot: Robot, traj: Trajectory) -> None:
 
 
 def _base(args) -> int:
+    from .base import base_parameters
+
     robot = robot_from(args)
     print_base(robot, base_parameters(robot))
     return 0
 
 
 def _design(args) -> int:
+    from .base import base_parameters
+    from .design import exciting_trajectory
+
     check_output(args.out, "--out")
     robot = robot_from(args)
     base = base_parameters(robot)
@@ -223,6 +234,8 @@ def _design(args) -> int:
 
 
 def _export(args) -> int:
+    from .trajectory import Trajectory
+
     if args.csv is None and args.html is None:
         raise UsageError("export: give --csv and/or --html")
     check_output(args.csv, "--csv")
@@ -241,6 +254,8 @@ def _export(args) -> int:
 
 def _read_log(path: str, args) -> Measurements:
     """A log with the column map, header and resampling the arguments give."""
+    from .measurements import Measurements
+
     columns = None
     if args.columns is not None:
         text = args.columns
@@ -276,6 +291,8 @@ def _gains(text: str) -> list[float]:
 
 
 def _torque_filter(args) -> TorqueFilter:
+    from .dynamic import TorqueFilter
+
     cutoff: float | str | None
     if args.cutoff == "auto":
         cutoff = "auto"
@@ -287,6 +304,11 @@ def _torque_filter(args) -> TorqueFilter:
 
 
 def _identify(args) -> int:
+    from .base import base_parameters
+    from .identification import identify
+    from .physical import write_urdf
+    from .trajectory import Trajectory
+
     check_output(args.out, "--out")
     check_output(args.urdf, "--urdf")
     if args.urdf is not None and not args.physical:
@@ -332,6 +354,8 @@ def _identify(args) -> int:
 def _payload(text: str) -> Payload:
     """A payload from 'LINK:MASS' or 'LINK:MASS:X,Y,Z' (its centre of mass in the link's
     frame, m; its inertia about it is taken as zero: a point mass)."""
+    from .simulation import Payload
+
     parts = text.split(":")
     if len(parts) not in (2, 3) or not parts[0]:
         raise UsageError(f"--payload: expected LINK:MASS[:X,Y,Z], got {text!r}")
@@ -346,6 +370,9 @@ def _payload(text: str) -> Payload:
 
 
 def _simulate(args) -> int:
+    from .simulation import simulate
+    from .trajectory import Trajectory
+
     check_output(args.out, "--out")
     traj = Trajectory.from_json(args.trajectory)
     robot = traj.load_robot()
@@ -374,6 +401,9 @@ def _simulate(args) -> int:
 
 
 def _drive_gains(args) -> int:
+    from .base import base_parameters
+    from .gains import drive_gains
+
     check_output(args.out, "--out")
     robot = robot_from(args)
     base = base_parameters(robot)
