@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import re
+import warnings
+import xml.etree.ElementTree as ElementTree
 
 import numpy as np
 import pinocchio as pin
@@ -146,6 +148,18 @@ def test_continuous_joints_speak_one_angle(pendulum):
     np.testing.assert_allclose(pendulum.coordinates(config), q, atol=1e-15)
 
 
+def test_summary_says_continuous_joints_are_limited_to_one_turn(pendulum, paper_robot):
+    turn = "continuous joints ['joint1', 'joint2'] are limited to [-π, π], one turn about 0"
+    assert turn in pendulum.summary()
+    assert pendulum.summary().startswith("double_pendulum_continuous: 2 joints: joint1 (continu")
+    wider = excite.load_robot("double_pendulum_continuous", q_min=-2 * np.pi, q_max=2 * np.pi,
+                              qd_max=3.0, qdd_max=10.0, tau_max=5.0)  # fmt: skip
+    assert "continuous joints" not in wider.summary()
+    np.testing.assert_array_equal(wider.limits.q_max, [2 * np.pi, 2 * np.pi])
+    assert "continuous" not in paper_robot.summary()
+    assert "joint3 (revolute)" in paper_robot.summary()
+
+
 def test_zero_placeholder_limits_load_as_unlimited_with_a_warning():
     with pytest.warns(excite.ExciteWarning, match=r"read as 'no limit'.*joint1: velocity=0"):
         robot = excite.load_robot("double_pendulum_continuous", qdd_max=1.0)
@@ -221,6 +235,108 @@ def test_malformed_urdf(tmp_path):
     path.write_text("<robot name='x'><link name='a'></robot")
     with pytest.raises(excite.RobotError, match=r"broken\.urdf: malformed URDF"):
         excite.load_robot(path)
+
+
+INERTIAL = ('<inertial><mass value="1"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" '
+            'iyz="0" izz="0.01"/></inertial>')  # fmt: skip
+
+
+def lined_urdf(tmp_path, joint_element: str, links: str = "", root: str = '<robot name="arm">'):
+    """A URDF with one element per line: base (line 2), link1 (3), the joint (4)."""
+    text = "\n".join([root, '<link name="base"/>', f'<link name="link1">{INERTIAL}</link>',
+                      joint_element, links, "</robot>"])  # fmt: skip
+    path = tmp_path / "lined.urdf"
+    path.write_text(text)
+    return path
+
+
+@pytest.mark.parametrize(
+    ("joint_element", "extra", "match", "joint"),
+    [
+        ('<joint type="fixed"><parent link="base"/><child link="link1"/></joint>', "",
+         r"line 4: malformed URDF: <joint> has no 'name' attribute; a URDF <joint> has 'name', "
+         r"'type', <parent>, <child>", None),
+        ('<joint name="j1"><parent link="base"/><child link="link1"/></joint>', "",
+         "line 4: malformed URDF: joint 'j1' has no 'type' attribute", "j1"),
+        ('<joint name="j1" type="fixed"><child link="link1"/></joint>', "",
+         "line 4: malformed URDF: joint 'j1' has no <parent>", "j1"),
+        ('<joint name="j1" type="fixed"><parent link="base"/></joint>', "",
+         "line 4: malformed URDF: joint 'j1' has no <child>", "j1"),
+        ('<joint name="j1" type="fixed"><parent/><child link="link1"/></joint>', "",
+         "line 4: malformed URDF: the <parent> of joint 'j1' has no 'link' attribute", "j1"),
+        ('<joint name="j1" type="hinge"><parent link="base"/><child link="link1"/></joint>', "",
+         "line 4: malformed URDF: joint 'j1' has type 'hinge'; URDF's joint types are", "j1"),
+        ('<joint name="j1" type="fixed"><parent link="base"/><child link="link9"/></joint>', "",
+         "line 4: malformed URDF: joint 'j1' has child link 'link9', not a <link>", "j1"),
+        (joint(limit='<limit lower="-1" upper="1" velocity="fast" effort="10"/>'), "",
+         "line 4: malformed URDF: the <limit> of joint 'j1': velocity='fast' is not a finite "
+         "number", "j1"),
+        (joint(limit='<limit lower="nan" upper="1" velocity="2" effort="10"/>'), "",
+         "line 4: malformed URDF: the <limit> of joint 'j1': lower='nan' is not a finite "
+         "number", "j1"),
+        (joint().replace('<axis xyz="0 0 1"/>', '<axis xyz="0 1"/>'), "",
+         "line 4: malformed URDF: the <axis> of joint 'j1': xyz='0 1' is not 3 finite "
+         "numbers", "j1"),
+        (joint(), '<link name="link2"><inertial><mass value="1"/><inertia ixx="1"/></inertial>'
+         "</link>", "line 5: malformed URDF: the <inertia> of the <inertial> of link 'link2' has "
+         "no 'ixy' attribute", None),
+        (joint(), '<link name="link2"><inertial><mass value="1"/></inertial></link>',
+         r"line 5: .*the <inertial> of link 'link2' has no <inertia>", None),
+        (joint(), "<link/>", "line 5: malformed URDF: <link> has no 'name' attribute", None),
+        (joint(), '<link name="link1"/>', "line 5: malformed URDF: a second <link name='link1'>",
+         None),
+        (joint(), '<link name="orphan"/>', r"line 1: malformed URDF: links \['base', 'orphan'\] "
+         "have no parent joint; a URDF is a tree with one root link", None),
+    ],
+)  # fmt: skip
+def test_what_a_urdf_lacks_is_named(tmp_path, joint_element, extra, match, joint):
+    """Element, attribute, file and line, instead of the parser's KeyError text."""
+    path = lined_urdf(tmp_path, joint_element, extra)
+    with pytest.raises(excite.RobotError, match=f"^{re.escape(str(path))}: {match}") as error:
+        excite.load_robot(path, qdd_max=1.0)
+    assert (error.value.path, error.value.joint) == (str(path), joint)
+
+
+@pytest.mark.parametrize(
+    ("root", "match"),
+    [
+        ("<foo>", r"line 1: not a URDF: the root element <foo> is not <robot>"),
+        ("<robot>", r"line 1: not a URDF: the root element <robot> has no 'name' attribute"),
+    ],
+)
+def test_xml_that_is_not_a_urdf(tmp_path, root, match):
+    path = lined_urdf(tmp_path, joint(), root=root)
+    path.write_text(path.read_text().replace("</robot>", f"</{root.strip('<>')}>"))
+    with pytest.raises(excite.RobotError, match=f"^{re.escape(str(path))}: {match}"):
+        excite.load_robot(path, qdd_max=1.0)
+
+
+@pytest.mark.parametrize("kind", ["revolute", "prismatic", "continuous"])
+@pytest.mark.parametrize("axis", ["0 0 0", "0 0 1e200", "0 0 1e-170"])
+def test_an_axis_pinocchio_cannot_normalise_is_refused(tmp_path, kind, axis):
+    """Pinocchio turns these into wrong joints (a zero axis, or one it leaves unnormalised)."""
+    element = joint(kind=kind).replace('xyz="0 0 1"', f'xyz="{axis}"')
+    path = lined_urdf(tmp_path, element)
+    with pytest.raises(excite.RobotError, match=re.escape(
+            f"{path}: line 4: joint 'j1' ({kind}) has axis xyz='{axis}', which Pinocchio cannot "
+            "normalise")) as error:  # fmt: skip
+        excite.load_robot(path, qdd_max=1.0)
+    assert error.value.joint == "j1"
+
+
+@pytest.mark.parametrize("kind", ["revolute", "prismatic", "continuous"])
+def test_a_non_unit_axis_is_normalised(tmp_path, kind):
+    """Pinocchio normalises the axis, as URDF intends: xyz="0 2 0" is the joint of "0 1 0"."""
+    robots = []
+    for k, axis in enumerate(("0 1 0", "0 2 0", "0 1e-150 0")):
+        element = joint(kind=kind).replace('xyz="0 0 1"', f'xyz="{axis}"')
+        path = urdf(tmp_path, element + joint("j2", "link1", "link2"), f"axis{k}.urdf")
+        robots.append(excite.load_robot(path, qdd_max=1.0))
+    q, qd, qdd = np.array([[0.7, 0.2], [-0.4, 0.5]]), np.full((2, 2), 0.3), np.full((2, 2), -1.0)
+    unit = robots[0].inverse_dynamics(q, qd, qdd)
+    assert np.abs(unit).min() > 0.01  # gravity and inertia about the axis
+    for other in robots[1:]:
+        np.testing.assert_allclose(other.inverse_dynamics(q, qd, qdd), unit, rtol=1e-12)
 
 
 @pytest.mark.parametrize(
@@ -363,10 +479,41 @@ def test_configuration_rejects_wrong_width(paper_robot):
         paper_robot.configuration(np.zeros(4))
 
 
+def _non_inertial(text: str) -> list[tuple[str, str, object]]:
+    """Every element's attributes but the ``<inertial>``s, numbers read as floats (a
+    writer may spell -0.0 or 1e-05 differently), in document order."""
+    root = ElementTree.fromstring(text)
+    for link in root.iter("link"):
+        for inertial in link.findall("inertial"):
+            link.remove(inertial)
+    out: list[tuple[str, str, object]] = []
+    for element in root.iter():
+        for key, value in sorted(element.attrib.items()):
+            try:
+                out.append((element.tag, key, tuple(float(v) for v in value.split())))
+            except ValueError:
+                out.append((element.tag, key, value))
+    return out
+
+
 def test_generated_urdf_matches_the_script(tmp_path, paper_robot):
-    """The URDF is the generating script's output (the script is the source of truth)."""
+    """The shipped URDF is the generating script's output (the script is the source of
+    truth), to what a semidefinite fit can promise across solver versions.
+
+    The fit's solution is unique (a ridge of 1e-6) but only the base parameters are
+    well determined: within the solver's tolerance (1e-8 on the objective) the
+    parameters that only the ridge pins down move by up to sqrt(1e-8 / 1e-6) = 0.1, so
+    standard parameters are not compared. What both the shipped and the regenerated fit
+    must satisfy is: every pseudo-inertia at least the script's margin (to the solver's
+    feasibility tolerance), base parameters at the distance from Table 6 that
+    robots/README.md reports (to its 4 decimals), the same objective (to twice the
+    solver's gap: each is within it of the optimum), and everything but the inertials
+    (geometry, joints, limits) identical.
+    """
     import importlib.util
 
+    pytest.importorskip("cvxpy")
+    settings = pytest.importorskip("clarabel").DefaultSettings()  # cvxpy's CLARABEL defaults
     script = robots_dir() / "make_gautier_khalil_3r.py"
     if not script.is_file():  # the wheel ships the script too; a checkout has it in place
         pytest.fail(f"{script} is missing")
@@ -378,10 +525,29 @@ def test_generated_urdf_matches_the_script(tmp_path, paper_robot):
     )
     module.HERE = robots_dir()
     assert module.main(["--out", str(tmp_path)]) == 0
-    regenerated = excite.load_robot(tmp_path / "gautier_khalil_3r.urdf")
-    np.testing.assert_allclose(
-        regenerated.standard_parameters, paper_robot.standard_parameters, rtol=1e-6, atol=1e-8
+    shipped_text = (robots_dir() / "gautier_khalil_3r.urdf").read_text()
+    assert _non_inertial((tmp_path / "gautier_khalil_3r.urdf").read_text()) == _non_inertial(
+        shipped_text
     )
+    regenerated = excite.load_robot(tmp_path / "gautier_khalil_3r.urdf")
+
+    readme = (robots_dir() / "README.md").read_text()
+    reported = float(re.search(r"\|\|beta_URDF - X\|\| / \|\|X\|\| = ([0-9.]+)\.", readme)[1])
+    assert 0.04 < reported < 0.06  # "about 5 %": Table 6's link 3 is not a rigid body
+    base = excite.base_parameters(paper_robot)
+    target = np.array([paper.TABLE_6[name] for name in base.names])
+    objective = {}
+    for label, robot in (("shipped", paper_robot), ("regenerated", regenerated)):
+        x = robot.standard_parameters
+        for pseudo in pseudo_inertias(x):
+            slack = settings.tol_feas * max(1.0, np.linalg.norm(pseudo, 2))
+            assert np.linalg.eigvalsh(pseudo).min() >= module.MARGIN - slack, label
+        beta = base.matrix @ x
+        distance = np.linalg.norm(beta - target) / np.linalg.norm(target)
+        assert abs(distance - reported) <= 0.5e-4, (label, distance)
+        objective[label] = np.sum((beta - target) ** 2) + module.RIDGE * np.sum(x**2)
+    gap = settings.tol_gap_abs + settings.tol_gap_rel * objective["shipped"]
+    assert abs(objective["regenerated"] - objective["shipped"]) <= 2 * gap, objective
 
 
 ROUND = 'ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"'
@@ -420,11 +586,106 @@ def test_massless_frames_load_and_bent_inertias_are_announced(tmp_path):
         excite.load_robot(_inertial_urdf(tmp_path, "1", bent), qdd_max=1.0)
 
 
-def test_implausible_velocity_limits_are_announced(tmp_path):
+def implausible(what: str, source: str, values: str) -> str:
+    """The pattern of the warning on implausible limits (velocity or acceleration)."""
+    return (rf"implausible {what} limits \(above [0-9]+ rad/s.*\) from {re.escape(source)}: "
+            rf"{re.escape(values)}; probably placeholders.*\(pass q")  # fmt: skip
+
+
+def test_implausible_limits_from_the_urdf_or_the_metadata_are_announced(tmp_path):
     limit = '<limit lower="-1" upper="1" velocity="1000" effort="10"/>'
     path = urdf(tmp_path, joint(limit=limit) + joint("j2", "link1", "link2"))
-    with pytest.warns(excite.ExciteWarning, match=r"joints \['j1'\] have velocity limits above"):
-        excite.load_robot(path, qdd_max=1.0)
+    with pytest.warns(
+        excite.ExciteWarning, match=implausible("velocity", "the URDF", "{'j1': 1000}")
+    ):
+        robot = excite.load_robot(path, qdd_max=1.0)
+    assert robot.limits.qd_max[0] == 1000.0
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # the URDF's value is not in use: nothing to say
+        excite.load_robot(path, qd_max=2.0, qdd_max=1.0)
+    metadata = tmp_path / "arm.toml"
+    metadata.write_text("[limits]\nqdd_max = {j1 = 5000.0, j2 = 10.0}\nqd_max = [2.0, 300.0]\n")
+    with pytest.warns(excite.ExciteWarning) as record:
+        excite.load_robot(path)
+    where = f"{metadata} [limits]"
+    messages = [str(w.message) for w in record]
+    assert len(messages) == 2, messages
+    assert re.search(implausible("velocity", where, "{'j2': 300}"), messages[0])
+    assert re.search(implausible("acceleration", where, "{'j1': 5000}"), messages[1])
+
+
+@pytest.mark.parametrize(
+    ("keywords", "what", "source", "values"),
+    [
+        ({"qd_max": 1e6, "qdd_max": 5.0}, "velocity", "qd_max= given to load_robot",
+         "{'joint1': 1e+06, 'joint2': 1e+06, 'joint3': 1e+06}"),
+        ({"qdd_max": {"joint2": 1e9}}, "acceleration", "qdd_max= given to load_robot",
+         "{'joint2': 1e+09}"),
+    ],
+)  # fmt: skip
+def test_implausible_limits_given_as_keywords_are_announced(keywords, what, source, values):
+    """excite --qd-max 1e6 --qdd-max 1e9 passes these keywords: a 0.00 s design otherwise."""
+    with pytest.warns(excite.ExciteWarning, match=implausible(what, source, values)):
+        excite.load_robot("gautier_khalil_3r", **keywords)
+
+
+def test_with_limits_announces_the_implausible_limits_it_raises(paper_robot):
+    source = "qd_max= given to Robot.with_limits"
+    with pytest.warns(
+        excite.ExciteWarning, match=implausible("velocity", source, "{'joint1': 500}")
+    ):
+        fast = paper_robot.with_limits(qd_max={"joint1": 500.0, "joint2": 100.0})
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # at the thresholds, or lowered: nothing to say
+        paper_robot.with_limits(qd_max=100.0, qdd_max=1000.0)
+        fast.with_limits(scale=0.5)
+        fast.with_limits(qd_max={"joint1": 400.0})
+    source = "qdd_max= given to Robot.with_limits"
+    with pytest.warns(
+        excite.ExciteWarning, match=implausible("acceleration", source, "{'joint3': 1001}")
+    ):
+        paper_robot.with_limits(qdd_max={"joint3": 1001.0})
+
+
+def test_moving_links_with_geometry_and_no_inertial_are_announced(tmp_path):
+    """A link that a joint moves, with a <visual> or <collision> and no <inertial>, is
+    massless in the model; one welded to the base, or a frame without geometry, is not
+    worth a word."""
+    box = '<geometry><box size="0.1 0.1 0.1"/></geometry>'
+    links = (f'<link name="base"><visual>{box}</visual></link>'
+             f'<link name="pedestal"><collision>{box}</collision></link>'
+             f'<link name="link1"><visual>{box}</visual></link>'
+             f'<link name="flange"><collision>{box}</collision></link><link name="tool0"/>'
+             f'<link name="link2">{INERTIAL}<visual>{box}</visual></link>')  # fmt: skip
+    fixed = '<joint name="{0}" type="fixed"><parent link="{1}"/><child link="{2}"/></joint>'
+    joints = (fixed.format("f0", "base", "pedestal") + joint(parent="pedestal")
+              + fixed.format("f1", "link1", "flange") + fixed.format("f2", "flange", "tool0")
+              + joint("j2", "flange", "link2"))  # fmt: skip
+    path = tmp_path / "bare.urdf"
+    path.write_text(f'<robot name="bare">{links}{joints}</robot>')
+    match = (re.escape(f"{path}: links ['link1', 'flange'] have <visual> or <collision> geometry "
+             "but no <inertial>, so the model takes them as massless"))  # fmt: skip
+    with pytest.warns(excite.ExciteWarning, match=match):
+        robot = excite.load_robot(path, qdd_max=1.0)
+    assert robot.standard_parameters[9] == 0.0 and robot.standard_parameters[19] == 1.0
+
+
+@pytest.mark.parametrize(
+    ("name", "keywords"),
+    [
+        ("gautier_khalil_3r", {}),  # base_link: visuals, no inertial, welded to the world
+        ("ur5", {"qdd_max": 10.0}),
+        ("ur10", {"qdd_max": 10.0}),
+        ("xarm7", {"qdd_max": 10.0}),
+        ("kinova", {"qdd_max": 10.0}),
+        ("panda", {"locked_joints": PANDA_FINGERS, "qdd_max": 10.0}),
+        ("double_pendulum_continuous", {"qd_max": 3.0, "qdd_max": 10.0, "tau_max": 5.0}),
+    ],
+)
+def test_the_robots_the_suite_loads_load_without_a_word(name, keywords):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        excite.load_robot(name, **keywords)
 
 
 def test_missing_meshes_warn_with_the_ways_to_find_them(tmp_path):

@@ -75,6 +75,15 @@ Clocks
   uniformly sampled (a controller's clock written in decimal: rounding of ~1e-12 at
   most), and gets the Savitzky-Golay differentiator; a jittery clock does not.
 
+URDF
+----
+* ``AXIS_SQUARE`` (the smallest normal double, 2.2e-308): a moving joint's axis whose
+  squared norm is below this (or not finite) is refused. Pinocchio normalises an axis
+  by dividing it by the square root of that squared norm: below the smallest normal
+  number the square loses its digits or vanishes (an axis of 1e-170 is kept
+  unnormalised, 1e-160 comes out of norm 1.0000056), above the largest it overflows
+  (1e200 comes out zero). Any other axis is normalised to rounding, as URDF intends.
+
 Physical consistency
 --------------------
 * ``PSD_RTOL`` (relative, 1e-12): an inertia about the centre of mass whose smallest
@@ -120,6 +129,7 @@ ROOT_WINDOW = 1e-7
 NEWTON_STEPS = 3
 CLOCK_RTOL = 1e-9
 UNIFORM_CLOCK_RTOL = 1e-6
+AXIS_SQUARE = float(np.finfo(float).tiny)
 PSD_RTOL = 1e-12
 CONSISTENT_GAP = 1e-6
 NEGLIGIBLE_RTOL = 1e-9

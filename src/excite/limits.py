@@ -20,7 +20,12 @@ stands in for missing data:
   announced with an :class:`~excite.errors.ExciteWarning`. A step that needs a finite
   limit calls :meth:`Limits.require_finite`, which names the joint and the keyword;
 * acceleration: URDF has none. The default ``qdd_max = qd_max / 0.2 s`` (full speed
-  in ``DEFAULT_TIME_TO_FULL_SPEED``) is used and announced with an ExciteWarning.
+  in ``DEFAULT_TIME_TO_FULL_SPEED``) is used and announced with an ExciteWarning;
+* implausible values, finite velocity limits above ``PLAUSIBLE_SPEED`` (100 rad/s) or
+  acceleration limits above ``PLAUSIBLE_ACCELERATION`` (1000 rad/s²), are announced
+  with an ExciteWarning naming the joints, the values and their source (URDF,
+  metadata, keywords, or :meth:`~excite.robot.Robot.with_limits` where it raises a
+  limit): a design moves the joints that fast (:func:`announce_implausible`).
 
 An invalid value from any source (NaN, zero or negative, an empty or inverted range)
 is a :class:`~excite.errors.LimitError` naming the joint.
@@ -42,8 +47,12 @@ from .errors import ExciteError, ExciteWarning, LimitError, OptionError, RobotEr
 __all__ = [
     "DEFAULT_TIME_TO_FULL_SPEED",
     "LIMIT_FIELDS",
+    "PLAUSIBLE_ACCELERATION",
+    "PLAUSIBLE_SPEED",
     "UNLIMITED",
     "Limits",
+    "announce_implausible",
+    "given_limits",
     "merge_limits",
     "rest_position",
 ]
@@ -56,6 +65,16 @@ DEFAULT_TIME_TO_FULL_SPEED = 0.2  # s, i.e. qdd_max = 5 * qd_max
 
 #: Velocity and effort limits at or above this value mean "no limit".
 UNLIMITED = 1e300
+
+#: Velocity limits above this (rad/s, or m/s for a prismatic joint) are implausible:
+#: arms' joints turn at a few rad/s (UR5: 3.15, Panda: 2.2-2.6; a joint output at
+#: 100 rad/s spins at 955 rpm) and linear axes move at some m/s. Announced, not refused.
+PLAUSIBLE_SPEED = 100.0
+
+#: Acceleration limits above this (rad/s², or m/s²) are implausible: 100 rad/s reached
+#: in 0.1 s. A Panda's joints are limited to 7.5-20 rad/s² (libfranka), industrial
+#: arms' to some hundreds at most; 1000 m/s² is 100 g, beyond linear axes' tens of g.
+PLAUSIBLE_ACCELERATION = 1000.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -254,11 +273,12 @@ def merge_limits(
                 path=metadata_path,
             )
         metadata = _without_locked(metadata, list(listed), joint_names)
-    sources: list[tuple[Mapping[str, Any], str, type[ExciteError]]] = [
-        (metadata, f"{metadata_path}: ", RobotError),
-        (keywords, "", OptionError),
+    tables: list[tuple[Mapping[str, Any], str, type[ExciteError], str | None]] = [
+        (metadata, f"{metadata_path}: ", RobotError, f"{metadata_path} [limits]"),
+        (keywords, "", OptionError, None),  # None: "qd_max= given to load_robot", ...
     ]
-    for table, prefix, error in sources:
+    source = {key: np.full(n, "the URDF", dtype=object) for key in LIMIT_FIELDS}
+    for table, prefix, error, where in tables:
         for key in LIMIT_FIELDS:
             value = table.get(key)
             if value is None:
@@ -267,6 +287,7 @@ def merge_limits(
             known = ~np.isnan(new)
             limits[key] = np.where(known, new, limits[key])
             given[key] |= known
+            source[key][known] = where or f"{key}= given to load_robot"
     still = [text for k, key, text in placeholders if not given[key][k]]
     if still:
         warnings.warn(
@@ -278,6 +299,7 @@ def merge_limits(
     missing_qdd = np.isnan(limits["qdd_max"])
     if missing_qdd.any():
         limits["qdd_max"][missing_qdd] = limits["qd_max"][missing_qdd] / DEFAULT_TIME_TO_FULL_SPEED
+        source["qdd_max"][missing_qdd] = None  # qd_max's announcement covers it
         joints = [j for j, m in zip(joint_names, missing_qdd, strict=True) if m]
         warnings.warn(
             f"{label}: no acceleration limits for joints {joints}; using the default rule "
@@ -295,7 +317,64 @@ def merge_limits(
                 "upper=>); pass q_min= and q_max= to load_robot",
                 joint=joint,
             )
-    return Limits(tuple(joint_names), **limits)
+    out = Limits(tuple(joint_names), **limits)
+    announce_implausible(out, source, label, stacklevel=4)
+    return out
+
+
+def announce_implausible(
+    limits: Limits,
+    sources: Mapping[str, Sequence[str | None] | np.ndarray],
+    label: str,
+    *,
+    stacklevel: int = 3,
+) -> None:
+    """Announce (:class:`~excite.errors.ExciteWarning`) finite velocity limits above
+    :data:`PLAUSIBLE_SPEED` and acceleration limits above :data:`PLAUSIBLE_ACCELERATION`,
+    one warning per source, naming the joints and the values.
+
+    Parameters
+    ----------
+    limits
+        The limits in use.
+    sources
+        ``{"qd_max": ..., "qdd_max": ...}``: per joint, where its value comes from (e.g.
+        ``"the URDF"``, ``"qd_max= given to load_robot"``), or None not to announce it.
+    label
+        The robot's name or URDF path.
+    stacklevel
+        Of :func:`warnings.warn`, for the warning to point at the caller's line.
+    """
+    checks = (("qd_max", PLAUSIBLE_SPEED, "velocity", "rad/s or m/s"),
+              ("qdd_max", PLAUSIBLE_ACCELERATION, "acceleration", "rad/s² or m/s²"))  # fmt: skip
+    for key, bound, what, unit in checks:
+        values, where = getattr(limits, key), list(sources.get(key, [None] * limits.n))
+        high = [(joint, float(value), origin)
+                for joint, value, origin in zip(limits.joint_names, values, where, strict=True)
+                if origin is not None and bound < value < np.inf]  # fmt: skip
+        for origin in dict.fromkeys(origin for _, _, origin in high):
+            shown = ", ".join(f"{joint!r}: {value:g}" for joint, value, o in high if o == origin)
+            warnings.warn(
+                f"{label}: implausible {what} limits (above {bound:g} {unit}) from {origin}: "
+                f"{{{shown}}}; probably placeholders or a slip of units: the design will move "
+                f"the joints that fast (pass {key}= to load_robot or Robot.with_limits)",
+                ExciteWarning,
+                stacklevel=stacklevel,
+            )
+
+
+def given_limits(
+    keywords: Mapping[str, Any], joint_names: Sequence[str]
+) -> dict[str, dict[str, float]]:
+    """The limit keywords given to ``load_robot``, as ``{field: {joint: value}}`` (the
+    joints a mapping leaves out are not listed)."""
+    out = {}
+    for key in LIMIT_FIELDS:
+        if keywords.get(key) is not None:
+            given = per_joint(keywords[key], len(joint_names), key, joint_names)
+            known = ~np.isnan(given)
+            out[key] = {j: float(v) for j, v, k in zip(joint_names, given, known, strict=True) if k}
+    return out
 
 
 def _without_locked(

@@ -31,10 +31,10 @@ import pinocchio as pin
 from numpy.typing import ArrayLike
 
 from . import _urdf
-from ._checks import as_points, as_states, per_joint
+from ._checks import as_points, as_states
 from ._moved import forward
 from .errors import OptionError, RobotError
-from .limits import LIMIT_FIELDS, Limits, merge_limits
+from .limits import Limits, announce_implausible, given_limits, merge_limits
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -260,12 +260,34 @@ class Robot:
             limits multiplied.
         overrides
             ``q_min``, ``q_max``, ``qd_max``, ``qdd_max``, ``tau_max``: a scalar, one
-            value per DOF, or a ``{joint: value}`` mapping.
+            value per DOF, or a ``{joint: value}`` mapping. A velocity or acceleration
+            limit raised to an implausible value is announced
+            (:func:`~excite.limits.announce_implausible`).
         """
         limits = self.limits.replace(**overrides)
         if scale is not None:
             limits = limits.scaled(scale)
+        raised = {key: [f"{key}= given to Robot.with_limits" if new > old else None for new, old
+                        in zip(getattr(limits, key), getattr(self.limits, key), strict=True)]
+                  for key in ("qd_max", "qdd_max")}  # fmt: skip
+        announce_implausible(limits, raised, self.name)
         return dataclasses.replace(self, limits=limits)
+
+    def summary(self) -> str:
+        """What was loaded, in a few lines: the robot, its joints, the locked ones, and
+        the continuous joints that the rule of :mod:`excite.limits` limits to [-π, π]."""
+        joints = list(zip(self.joint_names, self.joint_types, strict=True))
+        out = [f"{self.name}: {self.n} joints: " + ", ".join(f"{j} ({t})" for j, t in joints)
+               + f"; URDF {self.urdf_path}"]  # fmt: skip
+        if self.locked_joints:
+            out.append(f"locked joints (rad or m): {dict(self.locked_joints)}")
+        lo, hi = self.limits.q_min, self.limits.q_max
+        turn = [j for k, (j, t) in enumerate(joints)
+                if t == "continuous" and (lo[k], hi[k]) == (-np.pi, np.pi)]  # fmt: skip
+        if turn:
+            out.append(f"continuous joints {turn} are limited to [-π, π], one turn about 0 "
+                       "(pass q_min= and q_max= for another range)")  # fmt: skip
+        return "\n".join(out)
 
     def load_arguments(self) -> dict[str, Any]:
         """The arguments :func:`load_robot` was given, resolved (the source to a name or
@@ -318,7 +340,10 @@ def load_robot(
         Limit overrides: a scalar, one value per DOF, or a ``{joint: value}`` mapping.
         They take precedence over the metadata file beside a shipped URDF
         (``NAME.toml``, table ``[limits]``), which takes precedence over the URDF; see
-        :mod:`excite.limits` for the rules where none gives a limit.
+        :mod:`excite.limits` for the rules where none gives a limit. A continuous joint
+        has no position limits in URDF: it is limited to [-π, π] (one turn about 0,
+        as :meth:`Robot.summary` says) unless ``q_min``/``q_max`` say otherwise.
+        Implausible velocity or acceleration limits, from any source, are announced.
 
     Returns
     -------
@@ -361,15 +386,7 @@ def load_robot(
         keywords=keywords,
         label=label,
     )
-    overrides = {}
-    for key in LIMIT_FIELDS:
-        if keywords[key] is not None:
-            given = per_joint(keywords[key], len(joint_names), key, joint_names)  # type: ignore[arg-type]
-            overrides[key] = {
-                joint: float(v)
-                for joint, v in zip(joint_names, given, strict=True)
-                if not np.isnan(v)
-            }
+    overrides = given_limits(keywords, joint_names)
     armature = _urdf.armature_table(metadata.get("armature", {}), joint_names, metadata_path)
     reference = metadata.get("reference_values", {})
     reference_values = {str(k): float(v) for k, v in reference.get("values", {}).items()}
