@@ -23,14 +23,18 @@ def test_base(capsys):
 def test_design_export_identify(tmp_path, capsys, paper_robot, paper_base):
     path = tmp_path / "traj.json"
     assert main(["design", "gautier_khalil_3r", "--rows", "20", "--out", str(path)]) == 0
-    out = capsys.readouterr().out
+    out, err = capsys.readouterr()
     assert re.search(r"r = 20, Cond\(W\) = [\d.]+", out) and f"wrote {path}" in out
+    # long work says what it does: the iterations of section 4, then each stage
+    assert re.search(r"section 4, start 1/1: \d+it", err)
+    assert "gautier_khalil_3r: section 5, time-optimal quintics and the limits" in err
     document = json.loads(path.read_text())
     assert document["robot"]["source"] == "gautier_khalil_3r"
 
     csv_path, html = tmp_path / "traj.csv", tmp_path / "replay.html"
     assert main(["export", str(path), "--csv", str(csv_path), "--rate", "200",
                  "--html", str(html), "--fps", "5"]) == 0  # fmt: skip
+    assert "excite: building the replay page of gautier_khalil_3r" in capsys.readouterr().err
     assert csv_path.read_text().startswith("t,q1,q2,q3,qd1")
     assert html.stat().st_size > 100_000
 

@@ -16,18 +16,21 @@ never checked.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import importlib.metadata
+import io
 import os
 import platform
 import re
 import statistics
+import sys
 import time
 import warnings
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, TextIO
 
 import numpy as np
 import scipy.linalg
@@ -43,7 +46,18 @@ from .simulation import simulate
 from .studies import median_random_points, noise_study, table2_rows
 from .trajectory import Trajectory
 
-__all__ = ["BEGIN", "END", "ROWS", "Row", "block_markers", "environment", "table", "write"]
+__all__ = [
+    "BEGIN",
+    "END",
+    "ROWS",
+    "Row",
+    "block_markers",
+    "environment",
+    "kept_output",
+    "table",
+    "write",
+    "write_output",
+]
 
 BEGIN = "<!-- BEGIN measured (python -m excite.benchmarks readme) -->"
 END = "<!-- END measured -->"
@@ -369,3 +383,41 @@ def write(path: Path, text: str, markers: tuple[str, str] = (BEGIN, END)) -> boo
         return False
     path.write_text(re.sub(pattern, lambda _: f"{begin}\n{text}\n{end}", readme, flags=re.S))
     return True
+
+
+class _Tee(io.StringIO):
+    """Keeps what is printed while passing it on."""
+
+    def __init__(self, stream: TextIO) -> None:
+        super().__init__()
+        self.stream = stream
+
+    def write(self, text: str) -> int:
+        self.stream.write(text)
+        return super().write(text)
+
+
+@contextlib.contextmanager
+def kept_output() -> Iterator[io.StringIO]:
+    """Print as usual, and keep a copy of what was printed."""
+    tee = _Tee(sys.stdout)
+    with contextlib.redirect_stdout(tee):
+        yield tee
+
+
+def write_output(readme: Path, name: str, output: str) -> bool:
+    """Write the printed output of ``benchmarks NAME`` into the README's block for it
+    (the "Measured" table itself for ``readme``; the others in a code block under the
+    environment line). ``False`` when the README has no such markers.
+
+    Raises
+    ------
+    SystemExit
+        No file ``readme`` (the benchmarks' command line).
+    """
+    if not readme.is_file():
+        raise SystemExit(f"--readme: no file {readme}")
+    if name == "readme":
+        return write(readme, output.rstrip("\n"))
+    block = f"```\n{environment_line(environment())}\n{output}```"
+    return write(readme, block, block_markers(name))

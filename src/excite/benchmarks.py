@@ -52,8 +52,6 @@ written there too: ``.ci/refresh`` uses it to rewrite the README's figures.
 from __future__ import annotations
 
 import argparse
-import contextlib
-import io
 import statistics
 import sys
 import time
@@ -61,7 +59,7 @@ import warnings
 from collections.abc import Callable
 from functools import partial
 from pathlib import Path
-from typing import Any, TextIO
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -251,36 +249,14 @@ def bench_readme() -> None:
     print(_measured.table(timed=True))
 
 
-class _Tee(io.StringIO):
-    """Keeps what is printed while passing it on."""
-
-    def __init__(self, stream: TextIO) -> None:
-        super().__init__()
-        self.stream = stream
-
-    def write(self, text: str) -> int:
-        self.stream.write(text)
-        return super().write(text)
-
-
 def _run(name: str, readme: Path | None) -> None:
     """Run one benchmark; with ``readme``, write its output into that file's block for
-    it (the "Measured" table for ``readme``; nothing where the file has no markers)."""
-    tee = _Tee(sys.stdout)
-    with contextlib.redirect_stdout(tee):
+    it (:func:`excite._measured.write_output`)."""
+    with _measured.kept_output() as output:
         measured = BENCHMARKS[name]()
-    if readme is None or measured is False:  # False: skipped, nothing measured
-        return
-    if not readme.is_file():
-        raise SystemExit(f"--readme: no file {readme}")
-    if name == "readme":
-        written = _measured.write(readme, tee.getvalue().rstrip("\n"))
-    else:
-        environment = _measured.environment_line(_measured.environment())
-        block = f"```\n{environment}\n{tee.getvalue()}```"
-        written = _measured.write(readme, block, _measured.block_markers(name))
-    if written:
-        print(f"wrote the output of {name} into {readme}")
+    if readme is not None and measured is not False:  # False: skipped, nothing measured
+        if _measured.write_output(readme, name, output.getvalue()):
+            print(f"wrote the output of {name} into {readme}")
 
 
 def bench_interpolation(repeats: int = 30) -> None:

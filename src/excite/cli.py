@@ -17,19 +17,19 @@ import argparse
 import json
 import math
 import os
-import re
 import sys
 import warnings
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, NoReturn
 
+from ._hints import as_command_line, say, show_warning
 from ._moved import forward
+from ._report import print_base, print_trajectory
 from ._version import __version__
 from .errors import ExciteError, ExciteWarning
 
 if TYPE_CHECKING:
-    from .base import BaseParameters
     from .dynamic import TorqueFilter
     from .measurements import Measurements
     from .robot import Robot
@@ -50,6 +50,7 @@ __all__ = [
     "print_base",
     "print_trajectory",
     "robot_from",
+    "say",
     "show_warning",
 ]
 
@@ -57,59 +58,6 @@ __all__ = [
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> NoReturn:  # one line, status 2
         self.exit(2, f"{self.prog}: error: {message}\n")
-
-
-#: Python keywords named in messages, and the command line's flags for them.
-_FLAGS = (
-    (re.compile(r"\(shift the windows with shift=\)"), "(shift the windows with --shift)"),
-    (re.compile(r"locked_joints=\[('[^']*')\]"), lambda m: f"--lock {m.group(1)[1:-1]}"),
-    (re.compile(r"\bpass qd_max= or tau_max="), "pass --qd-max or --tau-max"),
-    (re.compile(r"\bPass qdd_max= to load_robot"), "Pass --qdd-max"),
-    (
-        re.compile(r"\bpass q_min= and q_max=( to load_robot)?"),
-        "pass q_min= and q_max= to load_robot (Python; the command line has no flag for them)",
-    ),
-    (
-        re.compile(r"\bpass (qd_max|qdd_max|tau_max)= to load_robot or Robot.with_limits"),
-        lambda m: f"pass --{m.group(1).replace('_', '-')}",
-    ),
-    (re.compile(r"\(pass qd_max=, excite --qd-max\)"), "(pass --qd-max)"),
-    (
-        re.compile(r"; pass (qd_max|qdd_max|tau_max)=$"),
-        lambda m: f"; pass --{m.group(1).replace('_', '-')}",
-    ),
-    (re.compile(r"^rate: (.*) Hz cannot resolve"), r"--rate: \1 Hz cannot resolve"),
-    (
-        re.compile(r"\bpass columns= \(0-based indices\)"),
-        "pass --columns (a JSON map of names or 0-based indices)",
-    ),
-    (re.compile(r"\bpass columns= to map"), "pass --columns to map"),
-    (
-        re.compile(
-            r"^windows: the energy model needs the window times, a Trajectory, a window length "
-            r"in seconds or 'auto' \(or model='dynamic'\)"
-        ),
-        "--windows: the energy model needs the trajectory JSON that was run, a window length "
-        "in seconds or auto (or use --model dynamic)",
-    ),
-    (
-        re.compile(r"load_robot\(\.\.\., package_dirs=\[\.\.\.\]\), excite --package-dir DIR"),
-        "--package-dir DIR",
-    ),
-)
-
-
-def as_command_line(message: str) -> str:
-    """A message with its Python keyword hints replaced by the command line's flags."""
-    for pattern, flag in _FLAGS:
-        message = pattern.sub(flag, message)
-    return message
-
-
-def show_warning(message, category, filename, lineno, file=None, line=None) -> None:
-    """Warnings as one line, ``excite: warning: ...`` (both entry points), with the
-    command line's flags in their hints."""
-    print(f"excite: warning: {as_command_line(str(message))}", file=sys.stderr)
 
 
 def add_robot_options(parser: argparse.ArgumentParser) -> None:
@@ -167,47 +115,6 @@ def check_output(path: str | None, flag: str) -> None:
         raise UsageError(f"{flag}: cannot write {path}: permission denied")
 
 
-def print_base(robot: Robot, base: BaseParameters) -> None:
-    """The base parameters with URDF values, reference values and relations."""
-    values = base.values(robot)
-    reference = robot.reference_values
-    print(f"{robot.name}: {robot.n} joints, {base.count} base parameters of {10 * robot.n}")
-    if reference:
-        print(f"reference: {robot.reference_source}")
-    width = max(len(name) for name in base.names)
-    header = f"{'name':<{width}}  {'URDF':>10}" + (f"  {'reference':>10}" if reference else "")
-    print(f"\n{header}  relation")
-    for name, value, relation in zip(base.names, values, base.relations, strict=True):
-        ref = f"  {reference[name]:>10.4f}" if name in reference else " " * 12 * bool(reference)
-        print(f"{name:<{width}}  {value:>10.4f}{ref}  {relation}")
-
-
-def _scaling(value: float) -> str:
-    """S of eq. (19), said plainly when infinite (W has an entry that is exactly 0)."""
-    return f"{value:.3g}" if math.isfinite(value) else "inf (an entry of W is 0)"
-
-
-def print_trajectory(robot: Robot, traj: Trajectory) -> None:
-    """Cond(W), duration, segments and the peak ratios to the limits."""
-    result = traj.excitation
-    if result is not None:
-        whole = "the W of every segment" if result.rest_rows else "W of the points"
-        runs = "optimisation" if result.attempts == 1 else "optimisations"
-        print(
-            f"exciting trajectory (sections 4-5): r = {result.rows}, Cond(W) = {result.cond:.2f}, "
-            f"S = {_scaling(result.scaling)} ({whole}); {result.criterion} criterion "
-            f"{min(result.start_costs):.4g}; {result.n_d} variables; {result.seconds:.2f} s in "
-            f"{result.attempts} {runs}"
-        )
-    print(
-        f"{traj.segments} segments ({traj.segments - 1} points and 2 rest points), duration "
-        f"{traj.duration:.2f} s; peak ratios to the limits (1 = reached):"
-    )
-    print(traj.check_limits(robot.limits).table())
-    torques = traj.peak_torques(robot)
-    print("peak |tau| / tau_max: " + ", ".join(f"{r:.3f}" for r in torques.ratio))
-
-
 def _base(args) -> int:
     from .base import base_parameters
 
@@ -247,7 +154,10 @@ def _export(args) -> int:
     if args.html is not None:
         from .viz import export_html
 
-        export_html(traj.load_robot(), traj, args.html, fps=args.fps)
+        robot = traj.load_robot()
+        say(f"building the replay page of {robot.name} ({traj.duration:.1f} s at {args.fps:g} "
+            "frames per second; meshes simplified when the page would pass 5 MB)")  # fmt: skip
+        export_html(robot, traj, args.html, fps=args.fps)
         print(f"wrote {args.html}")
     return 0
 

@@ -9,6 +9,7 @@ points, it optimises again within shrunk limits.
 from __future__ import annotations
 
 import dataclasses
+import sys
 import time
 import warnings
 from typing import Any
@@ -97,6 +98,11 @@ def exciting_trajectory(
     the smallest factor k that brings every sample within (velocities / k, durations
     × k; the record's q̇, Cond and S are then those of the slower points).
 
+    With ``progress=True`` (passed on to :func:`~excite.excitation.optimize_excitation`,
+    whose bars follow the iterations), each stage is announced on stderr as it starts:
+    the optimisation and its retries, the quintics, the penalty and shortening rounds,
+    the torque check.
+
     ``max_duration`` (seconds, default None: no budget): a design that lasts longer is
     shortened within the limits by warm-started rounds of f + ν D + μ P (D the squared
     relative excess of the time-optimal duration, with its exact gradient by implicit
@@ -142,18 +148,27 @@ def exciting_trajectory(
     rest = with_rest_points(robot, empty, empty, start, end)[0]  # checked before any work
     started = time.perf_counter()
     attempts = 0
-    for _ in range(retries + 1):
+    progress = bool(optimize_options.get("progress", False))
+    for retry in range(retries + 1):
+        if retry:  # the first run's bars say section 4 (after its arguments are checked)
+            shrunk = [name for name, f in zip(robot.joint_names, position_factor, strict=True)
+                      if f < 1]  # fmt: skip
+            _stage(progress, f"{robot.name}: section 5.2, retry {retry}: optimising again "
+                   f"within shrunk limits of {', '.join(shrunk)}")  # fmt: skip
         result = optimize_excitation(design, rows, rest=rest, **optimize_options)
         attempts += 1
+        _stage(progress, f"{robot.name}: section 5, time-optimal quintics and the limits")
         result, trajectory = _best_within(robot, result, start, end)
         if trajectory is None and feasibility == "penalty":  # warm-started rounds
             for weight in PENALTY_WEIGHTS:
+                _stage(progress, f"{robot.name}: penalty round, μ = {weight:g} f")
                 result = _penalised(robot, result, start, end, weight)
                 attempts += 1
                 trajectory = _within(robot, result, start, end)
                 if trajectory is not None:
                     break
         if trajectory is not None and max_duration is not None:
+            _stage(progress, f"{robot.name}: shortening the design to {max_duration:g} s")
             result, trajectory, rounds = _shorter(robot, result, trajectory, start, end,
                                                   float(max_duration))  # fmt: skip
             attempts += rounds
@@ -161,6 +176,8 @@ def exciting_trajectory(
             p, v, durations, coefficients = trajectory
             record = result.record
             factor = 1.0
+            if np.isfinite(robot.limits.tau_max).any():
+                _stage(progress, f"{robot.name}: torques along the path at {TORQUE_RATE:g} Hz")
             for _ in range(TORQUE_ROUNDS):  # the peak may lie between the samples: check again
                 k = _torque_factor(robot, make_trajectory(robot, p, v, durations, coefficients,
                                                           None, None))  # fmt: skip
@@ -196,6 +213,14 @@ def exciting_trajectory(
     # still overshooting: the LimitError of the last attempt's worst overshoot
     check_positions(limits, q_lo, q_hi)
     raise AssertionError("unreachable: the last attempt overshoots")  # pragma: no cover
+
+
+def _stage(progress: bool, text: str) -> None:
+    """Say what the design does now (with ``progress``: on stderr, between tqdm's bars)."""
+    if progress:
+        from tqdm.auto import tqdm
+
+        tqdm.write(text, file=sys.stderr)
 
 
 #: How exciting_trajectory brings the trajectory within the position limits.

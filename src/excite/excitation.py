@@ -158,9 +158,14 @@ class ExcitationResult:
 
 
 def _solve_start(
-    problem: ExcitationProblem, x0: np.ndarray, method: str, maxiter: int | None
+    problem: ExcitationProblem,
+    x0: np.ndarray,
+    method: str,
+    maxiter: int | None,
+    on_iteration: Callable[[float], None] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """One start: the final variables and the history (iteration, cost, cond)."""
+    """One start: the final variables and the history (iteration, cost, cond);
+    ``on_iteration(cond)`` is called at every iteration (a progress bar's update)."""
     try:  # keep BLAS at one thread in worker processes
         from threadpoolctl import threadpool_limits
     except ImportError:  # pragma: no cover - scipy depends on threadpoolctl
@@ -172,6 +177,8 @@ def _solve_start(
         w = last["w"] if "x" in last and np.array_equal(last["x"], x) else problem.matrix(x)
         cost = problem.cost(x, w=w)  # the stall rule sees the penalties too
         history.append((len(history), cost, condition_number(w, "svd")))
+        if on_iteration is not None:
+            on_iteration(history[-1][2])
         if method == "lbfgs" and len(history) > STALL_WINDOW:
             before, now = history[-1 - STALL_WINDOW][1], history[-1][1]
             if before - now < STALL_RTOL * now:
@@ -270,7 +277,8 @@ def optimize_excitation(
     margin
         Keep the stopping distance q̇²/(2 q̈_M) from the position limits.
     progress
-        Show a tqdm bar over the starts with the best condition so far.
+        Show tqdm bars (on stderr): serially, one per start over its iterations with
+        the current Cond; on an executor, one over the starts with the best Cond so far.
     initial
         Points ``(q, qd)`` of shape (r+1, n) for the first start instead of random
         variables (e.g. an optimum found within wider limits, as in the retry of
@@ -416,7 +424,29 @@ def _run_starts(
     executor: concurrent.futures.Executor | None,
     progress: bool,
 ) -> list[tuple[np.ndarray, np.ndarray]]:
-    bar = _progress_bar(len(initial)) if progress else None
+    """Every start, serially (with ``progress``, a bar over each start's iterations
+    with its current Cond) or on the executor (a bar over the starts, the best Cond)."""
+    outcomes: list[tuple[np.ndarray, np.ndarray]]
+    if executor is None:
+        outcomes = []
+        for i, x0 in enumerate(initial):
+            bar = (
+                _progress_bar(None, f"section 4, start {i + 1}/{len(initial)}", "it")
+                if progress
+                else None
+            )
+            on_iteration = None
+            if bar is not None:
+
+                def on_iteration(cond: float, bar: Any = bar) -> None:
+                    bar.set_postfix(cond=f"{cond:.4g}", refresh=False)
+                    bar.update(1)
+
+            outcomes.append(_solve_start(problem, x0, method, maxiter, on_iteration))
+            if bar is not None:
+                bar.close()
+        return outcomes
+    bar = _progress_bar(len(initial), "excitation starts", "start") if progress else None
     best = np.inf
 
     def done(outcome: tuple[np.ndarray, np.ndarray]) -> None:
@@ -426,30 +456,23 @@ def _run_starts(
             bar.set_postfix(cond=f"{best:.4g}")
             bar.update(1)
 
-    outcomes: list[tuple[np.ndarray, np.ndarray]]
-    if executor is None:
-        outcomes = []
-        for x0 in initial:
-            outcomes.append(_solve_start(problem, x0, method, maxiter))
-            done(outcomes[-1])
-    else:
-        # the workers need the model, not the meshes (a UR5's visual model pickles to 177 MB)
-        light = dataclasses.replace(
-            problem, robot=dataclasses.replace(problem.robot, visual_model=None)
-        )
-        futures = [executor.submit(_solve_start, light, x0, method, maxiter) for x0 in initial]
-        for future in concurrent.futures.as_completed(futures):
-            done(future.result())
-        outcomes = [future.result() for future in futures]
+    # the workers need the model, not the meshes (a UR5's visual model pickles to 177 MB)
+    light = dataclasses.replace(
+        problem, robot=dataclasses.replace(problem.robot, visual_model=None)
+    )
+    futures = [executor.submit(_solve_start, light, x0, method, maxiter) for x0 in initial]
+    for future in concurrent.futures.as_completed(futures):
+        done(future.result())
+    outcomes = [future.result() for future in futures]
     if bar is not None:
         bar.close()
     return outcomes
 
 
-def _progress_bar(total: int) -> Any:
+def _progress_bar(total: int | None, desc: str, unit: str) -> Any:
     from tqdm.auto import tqdm
 
-    return tqdm(total=total, desc="excitation starts", unit="start")
+    return tqdm(total=total, desc=desc, unit=unit)
 
 
 #: Names excite 0.1 had here (DeprecationWarning, then the object from its new home).
