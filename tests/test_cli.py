@@ -337,3 +337,13 @@ def test_the_command_lines_models_are_identifys():
     from excite import cli, identification
 
     assert cli.MODELS == identification.MODELS
+
+
+def test_implausible_limits_from_the_command_line_are_announced(capsys):
+    """--qd-max 1e6 --qdd-max 1e9 would give a design of a few milliseconds: both are
+    announced, naming the flags they came from."""
+    assert main(["base", "gautier_khalil_3r", "--qd-max", "1e6", "--qdd-max", "1e9"]) == 0
+    err = capsys.readouterr().err
+    assert "implausible velocity limits (above 100 rad/s or m/s) from --qd-max" in err
+    assert "implausible acceleration limits (above 1000 rad/s² or m/s²) from --qdd-max" in err
+    assert "qd_max=" not in err and "qdd_max=" not in err
