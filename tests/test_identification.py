@@ -88,8 +88,10 @@ def test_friction_recovered(paper_robot, paper_base, paper_trajectory):
     ident = excite.identify(paper_robot, paper_base, log, paper_trajectory, friction=True)
     assert ident.names[15:] == ("FV1", "FV2", "FV3", "FS1", "FS2", "FS3")
     truth = np.concatenate([paper_base.values(paper_robot), FRICTION["FV"], FRICTION["FS"]])
-    # 3.5e-5 relative: the bound states are interpolated across the jerk's jumps
-    np.testing.assert_allclose(ident.estimate, truth, rtol=1e-4, atol=1e-5)
+    # the bound states are interpolated across the jerk's jumps: a bias of some 1e-6 of
+    # ‖truth‖ per parameter, whose share of a small one depends on the design (FS3 off by
+    # 2e-5 of its 0.1 with other BLAS kernels), so each is held to 1e-5 of ‖truth‖
+    np.testing.assert_allclose(ident.estimate, truth, rtol=0, atol=1e-5 * np.linalg.norm(truth))
     plain = excite.identify(paper_robot, paper_base, log, paper_trajectory)
     assert plain.residual > 1e3 * ident.residual  # friction ignored shows in the residual
 

@@ -85,6 +85,25 @@ def _cpu() -> str:
     return platform.processor() or platform.machine()
 
 
+def _blas() -> str:
+    """numpy's and scipy's BLAS: library, version, kernels and threads (other libraries
+    loaded by then, e.g. a solver's own OpenBLAS, do not compute the figures)."""
+    from threadpoolctl import threadpool_info
+
+    parts = []
+    for info in threadpool_info():
+        if info.get("user_api") != "blas":
+            continue
+        path = Path(str(info.get("filepath", ""))).as_posix()
+        owner = next((name for name in ("numpy", "scipy") if f"/{name}" in path), None)
+        if owner is not None:
+            parts.append(
+                f"{owner}: {info.get('internal_api', '?')} {info.get('version', '?')} "
+                f"{info.get('architecture', '?')}, {info.get('num_threads', '?')} threads"
+            )
+    return "; ".join(sorted(parts)) or "not found in numpy and scipy"
+
+
 def environment() -> dict[str, str]:
     """What the figures depend on, as ``{part: description}``: Python, the numerical
     packages, the BLAS libraries with their kernels and threads, the CPU and its cores.
@@ -93,20 +112,11 @@ def environment() -> dict[str, str]:
     OpenBLAS; ``OPENBLAS_CORETYPE`` changes the kernels it reports)."""
     import numpy  # noqa: F401  (loads the BLAS libraries threadpoolctl reports)
     import scipy.linalg  # noqa: F401
-    from threadpoolctl import threadpool_info
 
     env = {"Python": platform.python_version()}
     for name in NUMERICAL_PACKAGES:
         env[name] = importlib.metadata.version(name)
-    blas = sorted(
-        {
-            f"{info.get('internal_api', '?')} {info.get('version', '?')} "
-            f"{info.get('architecture', '?')} x{info.get('num_threads', '?')}"
-            for info in threadpool_info()
-            if info.get("user_api") == "blas"
-        }
-    )
-    env["BLAS"] = ", ".join(blas) or "none found"
+    env["BLAS"] = _blas()
     env["CPU"] = f"{_cpu()}, {os.cpu_count()} cores"
     return env
 
