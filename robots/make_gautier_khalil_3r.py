@@ -30,8 +30,12 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
-import tomllib
 import yourdfpy
+
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python 3.10
+    import tomli as tomllib
 
 from excite.physical import bodies, consistent_fit
 

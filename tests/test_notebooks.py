@@ -48,7 +48,10 @@ def test_the_notebooks_extra_runs_every_notebook():
     """pip install ".[notebooks]" brings what the notebooks use, and a front end."""
     import re
 
-    import tomllib
+    try:
+        import tomllib
+    except ModuleNotFoundError:  # Python 3.10
+        import tomli as tomllib
 
     pyproject = Path(__file__).resolve().parents[1] / "pyproject.toml"
     extra = tomllib.loads(pyproject.read_text())["project"]["optional-dependencies"]["notebooks"]
