@@ -239,8 +239,8 @@ def write_urdf(
     Joint j's 10 parameters (inertia about the joint frame's origin) become the
     ``<inertial>`` of its child link (mass, centre of mass, inertia about the centre of
     mass, in the link frame, which is the joint frame). Links welded to that body (by
-    fixed or locked joints), whose inertia Pinocchio had merged into it, lose their
-    ``<inertial>``: the whole identified body is carried by the child link. With
+    fixed or locked joints), whose inertia Pinocchio had merged into it, get an
+    ``<inertial>`` of mass 0: the whole identified body is carried by the child link. With
     ``absolute_meshes`` (default), mesh references (``package://`` or relative) are
     rewritten as absolute paths, so that the copy loads from any folder.
 
