@@ -287,6 +287,15 @@ def lined_urdf(tmp_path, joint_element: str, links: str = "", root: str = '<robo
          None),
         (joint(), '<link name="orphan"/>', r"line 1: malformed URDF: links \['base', 'orphan'\] "
          "have no parent joint; a URDF is a tree with one root link", None),
+        (joint(), '<link name="link2"/><joint name="j1" type="fixed"><parent link="link1"/>'
+         '<child link="link2"/></joint>', r"line 5: malformed URDF: a second <joint name='j1'> "
+         r"\(the first is on line 4\)", "j1"),
+        (joint(), '<joint name="j2" type="fixed"><parent link="base"/><child link="link1"/>'
+         "</joint>", "line 5: malformed URDF: link 'link1' is the child of joint 'j2' and of "
+         "joint 'j1'; in a URDF's tree each link has one parent joint", "j2"),
+        (joint(), '<joint name="j2" type="fixed"><parent link="link1"/><child link="base"/>'
+         "</joint>", "line 1: malformed URDF: every link has a parent joint, so the joints "
+         "form a loop", None),
     ],
 )  # fmt: skip
 def test_what_a_urdf_lacks_is_named(tmp_path, joint_element, extra, match, joint):
