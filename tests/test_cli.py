@@ -294,10 +294,11 @@ def test_export_refuses_a_rate_that_cannot_resolve_the_motion(tmp_path, short_lo
     csv = tmp_path / "x.csv"
     assert main(["export", str(traj_json), "--csv", str(csv), "--rate", "1e-3"]) == 2
     err = capsys.readouterr().err
-    assert "--rate: 0.001 Hz cannot resolve the motion" in err
-    assert f"give at least {traj.lowest_rate:.3g} Hz" in err and not csv.exists()
-    lowest = float(np.ceil(traj.lowest_rate))
-    assert main(["export", str(traj_json), "--csv", str(csv), "--rate", f"{lowest:g}"]) == 0
+    assert "--rate: 0.001 Hz cannot resolve the motion" in err and not csv.exists()
+    lowest = re.search(r"give at least ([0-9.e+]+) Hz", err).group(1)
+    assert traj.lowest_rate <= float(lowest) < 1.01 * traj.lowest_rate
+    # the rate the message gives is accepted
+    assert main(["export", str(traj_json), "--csv", str(csv), "--rate", lowest]) == 0
     # each segment gets at least MIN_SAMPLES_PER_SEGMENT samples
     from excite.trajectory import MIN_SAMPLES_PER_SEGMENT
 
@@ -347,3 +348,38 @@ def test_implausible_limits_from_the_command_line_are_announced(capsys):
     assert "implausible velocity limits (above 100 rad/s or m/s) from --qd-max" in err
     assert "implausible acceleration limits (above 1000 rad/s² or m/s²) from --qdd-max" in err
     assert "qd_max=" not in err and "qdd_max=" not in err
+
+
+@pytest.mark.parametrize(
+    ("payload", "message"),
+    [
+        ("link3:-2", "--payload: expected a positive mass in kg, got -2"),
+        ("link3:nan", "--payload: expected a positive mass in kg, got nan"),
+        ("link9:1", "--payload: no link 'link9' in gautier_khalil_3r; links:"),
+        ("link3:1:0,0", "--payload: the centre of mass needs X,Y,Z, got '0,0'"),
+        ("link3:1:0,0,inf", "--payload: expected a centre of mass of 3 finite numbers"),
+        ("link3", "--payload: expected LINK:MASS[:X,Y,Z], got 'link3'"),
+    ],
+)
+def test_simulate_refuses_a_bad_payload(tmp_path, short_log, capsys, payload, message):
+    traj_json = short_log[0]
+    out = tmp_path / "loaded.csv"
+    assert main(["simulate", str(traj_json), "--payload", payload, "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"excite: error: {message}") and not out.exists()
+
+
+def test_simulate_a_payload_off_its_links_origin(tmp_path, short_log, paper_robot):
+    """--payload LINK:MASS:X,Y,Z is the point mass simulate(payload=Payload(...)) adds."""
+    from excite.simulation import Payload
+
+    traj_json, _, _, traj = short_log
+    out = tmp_path / "loaded.csv"
+    assert main(["simulate", str(traj_json), "--payload", "link3:1.5:0.1,0,0.05",
+                 "--rate", "100", "--out", str(out)]) == 0  # fmt: skip
+    expected = excite.simulate(paper_robot, traj, rate=100.0,
+                               payload=Payload("link3", 1.5, (0.1, 0.0, 0.05)))  # fmt: skip
+    logged = excite.Measurements.from_csv(out)
+    np.testing.assert_allclose(logged.tau, expected.tau, rtol=1e-12, atol=1e-12)
+    plain = excite.simulate(paper_robot, traj, rate=100.0)
+    assert np.abs(logged.tau - plain.tau).max() > 0.1  # the payload moves the torques

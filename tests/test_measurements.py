@@ -134,6 +134,21 @@ def test_noise():
         clean.with_noise(tau=[1.0, 2.0, 3.0])
 
 
+def test_noise_on_currents():
+    """A current log takes noise on its currents (relative to each joint's peak), and
+    refuses noise on torques it does not hold."""
+    clean = log(2000)
+    currents = excite.Measurements(clean.t, clean.q, clean.qd, current=clean.tau / [2.0, 4.0])
+    noisy = currents.with_noise(current=0.05, relative=True, seed=3)
+    expected = 0.05 * np.abs(currents.current).max(axis=0)
+    np.testing.assert_allclose((noisy.current - currents.current).std(axis=0), expected,
+                               rtol=0.1)  # fmt: skip
+    assert noisy.tau is None
+    np.testing.assert_array_equal(noisy.q, currents.q)
+    with pytest.raises(excite.OptionError, match="tau: this log has no tau to add noise to"):
+        currents.with_noise(tau=0.1)
+
+
 def _write(path, rows):
     path.write_text("\n".join(",".join(str(c) for c in row) for row in rows) + "\n")
     return path

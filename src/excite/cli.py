@@ -261,13 +261,17 @@ def _identify(args) -> int:
     return 0
 
 
-def _payload(text: str) -> Payload:
+def _payload(text: str, robot: Robot) -> Payload:
     """A payload from 'LINK:MASS' or 'LINK:MASS:X,Y,Z' (its centre of mass in the link's
-    frame, m; its inertia about it is taken as zero: a point mass)."""
+    frame, m; its inertia about it is taken as zero: a point mass). The link's name is
+    what comes before the last one or two colons."""
+    from .gains import payload_joint
     from .simulation import Payload
 
-    parts = text.split(":")
-    if len(parts) not in (2, 3) or not parts[0]:
+    parts = text.rsplit(":", 2)
+    if len(parts) == 3 and "," not in parts[2]:  # LINK:MASS with a colon in LINK
+        parts = [f"{parts[0]}:{parts[1]}", parts[2]]
+    if len(parts) < 2 or not parts[0]:
         raise UsageError(f"--payload: expected LINK:MASS[:X,Y,Z], got {text!r}")
     mass = _number(parts[1], "--payload")
     com = (0.0, 0.0, 0.0)
@@ -276,7 +280,13 @@ def _payload(text: str) -> Payload:
         if len(values) != 3:
             raise UsageError(f"--payload: the centre of mass needs X,Y,Z, got {parts[2]!r}")
         com = (values[0], values[1], values[2])
-    return Payload(parts[0], mass, com)
+    try:
+        payload = Payload(parts[0], mass, com)
+        payload_joint(robot, payload.link)
+    except ExciteError as exc:  # the keywords' words, with the flag's name
+        message = str(exc).split(": ", 1)[1]
+        raise UsageError(f"--payload: {message}") from None
+    return payload
 
 
 def _simulate(args) -> int:
@@ -296,7 +306,7 @@ def _simulate(args) -> int:
                 raise UsageError(f"--friction: expected KEY=VALUES, got {item!r}")
             friction[key.strip()] = value
     gains = None if args.gains is None else _gains(args.gains)
-    payload = None if args.payload is None else _payload(args.payload)
+    payload = None if args.payload is None else _payload(args.payload, robot)
     log = simulate(robot, traj, rate=args.rate, friction=friction, gains=gains, payload=payload)
     if args.noise_tau:
         share = args.noise_tau

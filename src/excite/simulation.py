@@ -75,12 +75,35 @@ class Payload:
         Its centre of mass in the link's frame (m).
     inertia
         Its 3x3 inertia about its centre of mass, in the link's frame (kg m²).
+
+    Raises
+    ------
+    OptionError
+        A mass that is not a positive finite number, a centre of mass that is not three
+        finite numbers, an inertia that is not a finite symmetric 3x3 matrix.
     """
 
     link: str
     mass: float
     com: tuple[float, float, float] = (0.0, 0.0, 0.0)
     inertia: tuple[tuple[float, ...], ...] = ((0.0,) * 3,) * 3
+
+    def __post_init__(self) -> None:
+        positive(self.mass, "payload", "a positive mass in kg")
+        com = np.asarray(self.com, dtype=float) if _numeric(self.com) else None
+        if com is None or com.shape != (3,) or not np.isfinite(com).all():
+            raise OptionError(
+                f"payload: expected a centre of mass of 3 finite numbers (m), got {self.com!r}",
+                argument="payload",
+            )
+        inertia = np.asarray(self.inertia, dtype=float) if _numeric(self.inertia) else None
+        if (inertia is None or inertia.shape != (3, 3) or not np.isfinite(inertia).all()
+                or not np.allclose(inertia, inertia.T)):  # fmt: skip
+            raise OptionError(
+                f"payload: expected an inertia of 3x3 finite numbers, symmetric (kg m²), got "
+                f"{self.inertia!r}",
+                argument="payload",
+            )
 
     def parameters(self, robot: Robot) -> tuple[int, np.ndarray]:
         """The joint (0-based) that carries it and its 10 standard parameters in that
@@ -91,6 +114,14 @@ class Payload:
         inertia = pin.Inertia(float(self.mass), np.array(self.com, dtype=float),
                               np.array(self.inertia, dtype=float))  # fmt: skip
         return joint, np.asarray(placement.act(inertia).toDynamicParameters())[PIN_TO_PAPER]
+
+
+def _numeric(value: object) -> bool:
+    try:
+        np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        return False
+    return True
 
 
 def simulate(

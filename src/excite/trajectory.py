@@ -251,9 +251,11 @@ class Trajectory:
         """
         rate = positive(rate, "rate", "a positive number of samples per second")
         if rate < self.lowest_rate:
+            digits = 2 - int(np.floor(np.log10(self.lowest_rate)))  # 3 significant, up
+            enough = np.ceil(self.lowest_rate * 10.0**digits) / 10.0**digits
             raise OptionError(
                 f"rate: {rate:g} Hz cannot resolve the motion (its shortest segment lasts "
-                f"{np.min(self.durations):.3g} s); give at least {self.lowest_rate:.3g} Hz "
+                f"{np.min(self.durations):.3g} s); give at least {enough:g} Hz "
                 f"({MIN_SAMPLES_PER_SEGMENT} samples per segment)",
                 argument="rate",
             )
