@@ -654,6 +654,17 @@ def test_with_limits_announces_the_implausible_limits_it_raises(paper_robot):
         excite.ExciteWarning, match=implausible("acceleration", source, "{'joint3': 1001}")
     ):
         paper_robot.with_limits(qdd_max={"joint3": 1001.0})
+    # a limit given where there was none (inf, a URDF placeholder) is announced too
+    unlimited = paper_robot.with_limits(qd_max=np.inf)
+    with pytest.warns(
+        excite.ExciteWarning,
+        match=implausible(
+            "velocity",
+            "qd_max= given to Robot.with_limits",
+            "{'joint1': 1e+06, 'joint2': 1e+06, 'joint3': 1e+06}",
+        ),
+    ):
+        unlimited.with_limits(qd_max=1e6)
 
 
 def test_moving_links_with_geometry_and_no_inertial_are_announced(tmp_path):

@@ -261,15 +261,15 @@ class Robot:
         overrides
             ``q_min``, ``q_max``, ``qd_max``, ``qdd_max``, ``tau_max``: a scalar, one
             value per DOF, or a ``{joint: value}`` mapping. A velocity or acceleration
-            limit raised to an implausible value is announced
+            limit raised (or given for none, inf) to an implausible value is announced
             (:func:`~excite.limits.announce_implausible`).
         """
         limits = self.limits.replace(**overrides)
         if scale is not None:
             limits = limits.scaled(scale)
-        raised = {key: [f"{key}= given to Robot.with_limits" if new > old else None for new, old
-                        in zip(getattr(limits, key), getattr(self.limits, key), strict=True)]
-                  for key in ("qd_max", "qdd_max")}  # fmt: skip
+        raised = {key: [f"{key}= given to Robot.with_limits" if new > old or new < old == np.inf
+                        else None for new, old in zip(getattr(limits, key), getattr(self.limits,
+                        key), strict=True)] for key in ("qd_max", "qdd_max")}  # fmt: skip
         announce_implausible(limits, raised, self.name)
         return dataclasses.replace(self, limits=limits)
 
