@@ -125,11 +125,13 @@ def __getattr__(name: str) -> Any:
         return value
     if name == "validate":  # the function itself warns, with its replacement
         return importlib.import_module(".identification", __name__).validate
-    if name in _MOVED or name.startswith("_"):
+    if name in _MOVED or name.startswith("__"):
         return _forward(name)
-    if importlib.util.find_spec(f"{__name__}.{name}") is not None:
-        return importlib.import_module(f".{name}", __name__)  # excite.precision, ...
-    return _forward(name)
+    try:  # a submodule: excite.precision, excite._urdf, ... (import excite loads none)
+        found = importlib.util.find_spec(f"{__name__}.{name}") is not None
+    except (ImportError, ValueError):  # a dotted or otherwise impossible name
+        found = False
+    return importlib.import_module(f".{name}", __name__) if found else _forward(name)
 
 
 def __dir__() -> list[str]:

@@ -23,6 +23,7 @@ from .cli import (
     print_base,
     print_trajectory,
     robot_from,
+    say,
     show_warning,
 )
 from .errors import ExciteError, ExciteWarning
@@ -64,6 +65,7 @@ def _run(args: argparse.Namespace) -> int:
         if args.html:
             from .viz import export_html
 
+            say(f"building the replay page of {robot.name} ({traj.duration:.1f} s)")
             path = export_html(robot, traj, args.html)
             print(f"\nreplay: open {path.resolve()} in a browser")
     except (ExciteError, UsageError) as exc:

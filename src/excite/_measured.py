@@ -1,7 +1,7 @@
 """The README's "Measured" table, computed, and where its figures hold (private).
 
-``python -m excite.benchmarks readme`` runs every row, timings included, and writes the
-table into README.md between its markers, under a line that names the environment it
+``python -m excite.benchmarks readme --readme`` runs every row, timings included, and
+writes the table into README.md between its markers, under a line that names the environment it
 was measured in (:func:`environment`: Python, numpy, scipy, pin, the BLAS kernels, the
 CPU). ``tests/test_readme.py`` recomputes the figures of the fast rows
 (``Row.checked``). A figure is what the code computes for a seed: deterministic for one

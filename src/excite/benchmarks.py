@@ -38,15 +38,16 @@ startup
     ``excite --help`` (the lazy face and command line) against a bare Python, ``import
     pinocchio`` and importing every stage (what each call cost before they were lazy).
 readme
-    Every row of the README's "Measured" table (:mod:`excite._measured`), printed and
-    written into README.md between its markers (in a source checkout), under the line
-    that names the environment; tests/test_readme.py checks the fast figures against
+    Every row of the README's "Measured" table (:mod:`excite._measured`), printed (and
+    with ``--readme`` written into README.md between its markers), under the line that
+    names the environment; tests/test_readme.py checks the fast figures against
     the code (exactly in that environment, within each row's spread elsewhere).
 
 Every run starts with the line naming its environment (Python, numpy, scipy, pin, the
 BLAS kernels, the CPU). With ``--readme``, the output of each benchmark whose markers
-README.md holds (``<!-- BEGIN output of python -m excite.benchmarks NAME -->``) is
-written there too: ``.ci/refresh`` uses it to rewrite the README's figures.
+README.md holds (``<!-- BEGIN output of python -m excite.benchmarks NAME -->``; the
+"Measured" table for ``readme``) is written there too, in a source checkout:
+``.ci/refresh`` uses it to rewrite the README's figures.
 """
 
 from __future__ import annotations
@@ -449,22 +450,20 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument(
         "--readme",
-        nargs="?",
-        type=Path,
-        const=README,
-        default=None,
-        metavar="PATH",
-        help="write each benchmark's output into its block of this README (alone: the "
-        "source checkout's README.md; 'readme' writes the Measured table)",
+        action="store_true",
+        help="write each benchmark's output into its block of the source checkout's "
+        "README.md ('readme' writes the Measured table)",
     )
     args = parser.parse_args(argv)
     unknown = [name for name in args.names if name not in BENCHMARKS]
     if unknown:
         parser.error(f"unknown benchmarks {unknown}; choose from {list(BENCHMARKS)}")
+    if args.readme and not README.is_file():
+        parser.error(f"--readme: no README.md at {README} (run from a source checkout)")
     print(_measured.environment_line(_measured.environment()))
     for name in args.names or list(BENCHMARKS):
         print()
-        _run(name, args.readme)
+        _run(name, README if args.readme else None)
     return 0
 
 

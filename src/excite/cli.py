@@ -129,6 +129,7 @@ def _design(args) -> int:
 
     check_output(args.out, "--out")
     robot = robot_from(args)
+    print(as_command_line(robot.summary()))  # the ranges the design keeps (continuous: ±π)
     base = base_parameters(robot)
     rows = args.rows if args.rows is not None else 2 * base.count
     traj = exciting_trajectory(

@@ -442,9 +442,11 @@ def _run_starts(
                     bar.set_postfix(cond=f"{cond:.4g}", refresh=False)
                     bar.update(1)
 
-            outcomes.append(_solve_start(problem, x0, method, maxiter, on_iteration))
-            if bar is not None:
-                bar.close()
+            try:
+                outcomes.append(_solve_start(problem, x0, method, maxiter, on_iteration))
+            finally:
+                if bar is not None:
+                    bar.close()
         return outcomes
     bar = _progress_bar(len(initial), "excitation starts", "start") if progress else None
     best = np.inf
@@ -461,12 +463,13 @@ def _run_starts(
         problem, robot=dataclasses.replace(problem.robot, visual_model=None)
     )
     futures = [executor.submit(_solve_start, light, x0, method, maxiter) for x0 in initial]
-    for future in concurrent.futures.as_completed(futures):
-        done(future.result())
-    outcomes = [future.result() for future in futures]
-    if bar is not None:
-        bar.close()
-    return outcomes
+    try:
+        for future in concurrent.futures.as_completed(futures):
+            done(future.result())
+    finally:
+        if bar is not None:
+            bar.close()
+    return [future.result() for future in futures]
 
 
 def _progress_bar(total: int | None, desc: str, unit: str) -> Any:

@@ -62,8 +62,7 @@ def close_viewer(viewer) -> None:
 def _visualizer(robot: Robot, viewer, visual=None, configurations=None, flat: bool = False):
     """Pinocchio's MeshcatVisualizer of ``visual`` (the robot's by default) under the node
     ``robot.name``, the camera framed on ``configurations``; ``flat`` (for tests): each
-    link in its own unlit colour (:func:`_flat_colours`; a DAE mesh keeps its materials),
-    no axes, a black background."""
+    link in its own unlit colour (:func:`_flat_colours`), no axes, a black background."""
     _, MeshcatVisualizer = _meshcat()
     visual = robot.visual_model if visual is None else visual
     if visual is None:
@@ -177,15 +176,16 @@ def frame_camera(viewer, robot: Robot, configurations: np.ndarray | None = None)
     over the given configurations (the neutral one by default) fill the view, seen from
     ``CAMERA_DIRECTION``, in a window at least ``CAMERA_ASPECT`` wide.
 
-    meshcat's camera always looks at the scene's origin, so the viewer's node (the robot
-    and what is drawn with it) is moved to put the motion's centre there, and meshcat's
-    axes with it. The floor grid goes under the base, at the lowest point of the robot's
-    geometry at rest (the neutral configuration), over the motion's footprint.
+    meshcat's camera always looks at the scene's origin, so the robot's node (named
+    after the robot) is moved to put the motion's centre there, and meshcat's axes with
+    it; the rest of the viewer's scene stays where it is. The floor grid goes under the
+    base, at the lowest point of the robot's geometry at rest (the neutral
+    configuration), over the motion's footprint.
     """
     view = _view(robot, configurations)
     shift = np.eye(4)
     shift[:3, 3] = view.offset
-    viewer.set_transform(shift)
+    viewer[robot.name].set_transform(shift)  # the robot's node only, not the user's scene
     viewer["/Axes"].set_transform(shift)
     viewer["/Grid"].set_transform(view.floor)
     viewer["/Cameras/default"].set_transform(np.eye(4))
