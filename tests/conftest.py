@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import excite
-from excite import _sampling
+from excite.model import _sampling
 
 PANDA_FINGERS = ["panda_finger_joint1", "panda_finger_joint2"]
 
@@ -54,5 +54,5 @@ def ur5_trajectory(ur5) -> excite.Trajectory:
 
 def random_states(robot: excite.Robot, count: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
     """Positions within the limits and velocities within ±qd_max (the package's own
-    sampler, excite._sampling)."""
+    sampler, excite.model._sampling)."""
     return _sampling.random_states(robot.limits, count, np.random.default_rng(seed))

@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 
 import excite
-from excite import paper
-from excite.base import _KIND_GROUP, DEFAULT_TOLERANCE
-from excite.regressor import torque_regressor
-from excite.robot import robots_dir
+from excite.model import paper
+from excite.model.base import _KIND_GROUP, DEFAULT_TOLERANCE
+from excite.model.regressor import torque_regressor
+from excite.model.robot import robots_dir
 
 from conftest import random_states
 

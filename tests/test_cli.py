@@ -95,7 +95,7 @@ def test_console_script_is_installed():
 def test_identify_options_and_gains(tmp_path, capsys, paper_robot, paper_base, paper_trajectory):
     """The model options on the command line: a current log in its own layout, the gains
     from two logs, then the dynamic model with offsets, armature and WLS."""
-    from excite.simulation import Payload
+    from excite.identification.simulation import Payload
 
     gains = [40.0, 25.0, 12.0]
     terms = {"FV": [0.5, 0.8, 0.3], "FS": [0.2, 0.4, 0.1]}
@@ -300,7 +300,7 @@ def test_export_refuses_a_rate_that_cannot_resolve_the_motion(tmp_path, short_lo
     # the rate the message gives is accepted
     assert main(["export", str(traj_json), "--csv", str(csv), "--rate", lowest]) == 0
     # each segment gets at least MIN_SAMPLES_PER_SEGMENT samples
-    from excite.trajectory import MIN_SAMPLES_PER_SEGMENT
+    from excite.motion.trajectory import MIN_SAMPLES_PER_SEGMENT
 
     t = np.loadtxt(csv, delimiter=",", skiprows=1)[:, 0]
     counts = np.histogram(t, bins=traj.times)[0]
@@ -371,7 +371,7 @@ def test_simulate_refuses_a_bad_payload(tmp_path, short_log, capsys, payload, me
 
 def test_simulate_a_payload_off_its_links_origin(tmp_path, short_log, paper_robot):
     """--payload LINK:MASS:X,Y,Z is the point mass simulate(payload=Payload(...)) adds."""
-    from excite.simulation import Payload
+    from excite.identification.simulation import Payload
 
     traj_json, _, _, traj = short_log
     out = tmp_path / "loaded.csv"

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import excite
-from excite.studies import random_points
+from excite.benchmarks.studies import random_points
 
 
 def test_appendix_example_1():

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 import excite
-from excite.excitation import optimize_excitation
-from excite.problem import build_problem, inert_joints
-from excite.studies import random_points
+from excite.benchmarks.studies import random_points
+from excite.experiment.excitation import optimize_excitation
+from excite.experiment.problem import build_problem, inert_joints
 
 
 @pytest.fixture(scope="module")
@@ -287,7 +287,7 @@ def test_workers_get_the_problem_without_meshes(paper_robot, paper_base):
 
 
 def test_solve_checks_its_starts_and_method(paper_robot, paper_base):
-    from excite.excitation import solve
+    from excite.experiment.excitation import solve
 
     problem = build_problem(paper_robot, 15, base=paper_base)
     with pytest.raises(excite.OptionError, match="x0: expected one or more starts of 80"):

@@ -10,11 +10,11 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import excite
-from excite.design import exciting_trajectory
-from excite.feasibility import overshoot_penalty
-from excite.interpolation import orient_velocities
-from excite.problem import build_problem
-from excite.quintic import duration_gradient, segment_durations
+from excite.experiment.design import exciting_trajectory
+from excite.experiment.feasibility import overshoot_penalty
+from excite.experiment.interpolation import orient_velocities
+from excite.experiment.problem import build_problem
+from excite.motion.quintic import duration_gradient, segment_durations
 
 
 def assert_within(traj, limits, per_segment):
@@ -117,7 +117,7 @@ def test_penalised_problem_gradient_matches_finite_differences(paper_robot, pape
 def test_penalty_feasibility_brings_an_optimum_within_limits(paper_robot, paper_base, monkeypatch):
     """Seed 0, r = 15: the optimum overshoots; one penalty round, warm-started from it,
     brings it inside the robot's own limits without shrinking them."""
-    from excite import design
+    from excite.experiment import design
 
     monkeypatch.setattr(design, "PENALTY_ITERATIONS", 120)
     plain = excite.optimize_excitation(paper_robot, 15, base=paper_base, seed=0, maxiter=150,
@@ -183,7 +183,7 @@ def test_designs_stay_within_random_limits(paper_robot, paper_base, seed, span, 
 def test_a_poorly_conditioned_design_says_which_parameters_it_misses(paper_robot, paper_base):
     with pytest.warns(excite.ConditionWarning, match=r"Cond\(W\) = [\d.e+]+ is above 50") as seen:
         traj = exciting_trajectory(paper_robot, 15, base=paper_base, seed=0, maxiter=1)
-    from excite.criteria import weak_parameters
+    from excite.model.criteria import weak_parameters
 
     w = excite.observation_matrix(paper_robot, paper_base, traj.q, traj.qd)
     weak = weak_parameters(w, paper_base.names)
@@ -197,8 +197,8 @@ def test_the_best_start_within_the_limits_is_kept(paper_robot, paper_base):
     """Within 70 % ranges, seed 3: the lowest-criterion start overshoots the robot's
     limits, start 0 does not; the design keeps start 0 (more starts are never worse
     among feasible designs)."""
-    from excite import design
-    from excite.interpolation import rest_points
+    from excite.experiment import design
+    from excite.experiment.interpolation import rest_points
 
     limits = paper_robot.limits
     shrunk = paper_robot.with_limits(q_min=limits.middle - 0.35 * limits.q_range,
@@ -223,7 +223,7 @@ def test_the_best_start_within_the_limits_is_kept(paper_robot, paper_base):
 def test_finite_torque_limits_are_enforced_along_the_path(paper_robot, paper_base):
     """Torque limits below the design's peaks: the same path, run slower, stays within
     them at every sample (1 kHz) and point; positions and points are unchanged."""
-    from excite.design import TORQUE_RATE
+    from excite.experiment.design import TORQUE_RATE
 
     free = exciting_trajectory(paper_robot, 20, base=paper_base, seed=1)
     peaks = free.peak_torques(paper_robot).peak
@@ -245,7 +245,7 @@ def test_finite_torque_limits_are_enforced_along_the_path(paper_robot, paper_bas
 
 
 def test_duration_penalty_and_its_gradient(paper_robot):
-    from excite.feasibility import duration_penalty
+    from excite.experiment.feasibility import duration_penalty
 
     limits = paper_robot.limits
     rng = np.random.default_rng(1)

@@ -1,4 +1,5 @@
-"""Drive gains from current logs with and without a payload of known mass (excite.gains)."""
+"""Drive gains from current logs with and without a payload of known mass
+(excite.identification.gains)."""
 
 from __future__ import annotations
 
@@ -8,10 +9,10 @@ import numpy as np
 import pytest
 
 import excite
-from excite.dynamic import TorqueFilter
-from excite.gains import drive_gains, payload_joint
-from excite.regressor import torque_regressor
-from excite.simulation import Payload
+from excite.identification.dynamic import TorqueFilter
+from excite.identification.gains import drive_gains, payload_joint
+from excite.identification.simulation import Payload
+from excite.model.regressor import torque_regressor
 
 GAINS = np.array([40.0, 25.0, 12.0])
 FRICTION = {"FV": [0.5, 0.8, 0.3], "FS": [0.2, 0.4, 0.1]}

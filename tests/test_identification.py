@@ -7,9 +7,9 @@ import pinocchio as pin
 import pytest
 
 import excite
+from excite.benchmarks.studies import random_points
 from excite.identification import energy_observations
-from excite.physical import pseudo_inertias
-from excite.studies import random_points
+from excite.model.physical import pseudo_inertias
 
 FRICTION = {"FV": [0.5, 0.8, 0.3], "FS": [0.2, 0.4, 0.1]}
 

@@ -10,8 +10,8 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 import excite
-from excite.interpolation import orient_velocities, rest_position
-from excite.quintic import coefficients, segment_durations
+from excite.experiment.interpolation import orient_velocities, rest_position
+from excite.motion.quintic import coefficients, segment_durations
 
 DENSE = 4001  # samples per segment for the dense checks
 

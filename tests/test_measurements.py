@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import excite
-from excite.measurements import estimate_velocity
+from excite.identification.measurements import estimate_velocity
 
 
 def log(samples=50, n=2):

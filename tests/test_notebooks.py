@@ -8,7 +8,7 @@ import nbformat
 import pytest
 from nbclient import NotebookClient
 
-from excite._realdata import PANDA_LOG, data_folder
+from excite.benchmarks._realdata import PANDA_LOG, data_folder
 
 NOTEBOOKS = sorted((Path(__file__).resolve().parents[1] / "notebooks").glob("*.ipynb"))
 

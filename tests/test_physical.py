@@ -7,7 +7,7 @@ import pinocchio as pin
 import pytest
 
 import excite
-from excite.physical import (
+from excite.model.physical import (
     PSEUDO_TO_STANDARD,
     bodies,
     consistent_fit,

@@ -1,4 +1,4 @@
-"""The criterion "noise" (excite.precision): ε, its gradient, and what it predicts."""
+"""The criterion "noise" (excite.experiment.precision): ε, its gradient, and what it predicts."""
 
 from __future__ import annotations
 
@@ -8,13 +8,13 @@ import numpy as np
 import pytest
 
 import excite
-from excite.excitation import optimize_excitation
-from excite.limits import rest_position
-from excite.measurements import Measurements, estimate_velocity
-from excite.observation import observation_matrix
-from excite.precision import NoiseModel, expected_error, momentum, noise_model
-from excite.problem import build_problem
-from excite.regressor import energy_regressor_jacobians
+from excite.experiment.excitation import optimize_excitation
+from excite.experiment.precision import NoiseModel, expected_error, momentum, noise_model
+from excite.experiment.problem import build_problem
+from excite.identification.measurements import Measurements, estimate_velocity
+from excite.model.limits import rest_position
+from excite.model.observation import observation_matrix
+from excite.model.regressor import energy_regressor_jacobians
 
 from conftest import random_states
 

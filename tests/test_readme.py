@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from excite import _measured
+from excite.benchmarks import _measured
 
 README = Path(__file__).resolve().parents[1] / "README.md"
 CHECKED = [row for row in _measured.ROWS if row.checked]

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 import excite
-from excite._realdata import PANDA_LOG, data_folder, split, time_slice
-from excite.base import base_parameters
-from excite.dynamic import DYNAMIC_EDGE
+from excite.benchmarks._realdata import PANDA_LOG, data_folder, split, time_slice
+from excite.identification.dynamic import DYNAMIC_EDGE
+from excite.model.base import base_parameters
 
 
 @pytest.mark.parametrize("model", ["energy", "dynamic"])

@@ -7,7 +7,7 @@ import pinocchio as pin
 import pytest
 
 import excite
-from excite.regressor import energy_regressor_jacobians, torque_regressor
+from excite.model.regressor import energy_regressor_jacobians, torque_regressor
 
 from conftest import random_states
 

@@ -11,9 +11,9 @@ import pinocchio as pin
 import pytest
 
 import excite
-from excite import paper
-from excite.physical import pseudo_inertias
-from excite.robot import robots_dir, shipped_robots
+from excite.model import paper
+from excite.model.physical import pseudo_inertias
+from excite.model.robot import robots_dir, shipped_robots
 
 from conftest import PANDA_FINGERS
 

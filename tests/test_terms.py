@@ -1,4 +1,4 @@
-"""Joint terms (excite.terms): friction, offsets and armature in both models."""
+"""Joint terms (excite.identification.terms): friction, offsets and armature in both models."""
 
 from __future__ import annotations
 
@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 import excite
-from excite.dynamic import TorqueFilter
-from excite.terms import as_terms, regrouping
+from excite.identification.dynamic import TorqueFilter
+from excite.identification.terms import as_terms, regrouping
 
 TERMS = {"FV": [0.5, 0.8, 0.3], "FS": [0.2, 0.4, 0.1], "FO": [0.3, -0.7, 0.25],
          "IA": [0.05, 0.08, 0.02]}  # fmt: skip
@@ -107,7 +107,7 @@ def test_weighted_least_squares_under_unequal_noise(paper_robot, paper_base, pap
 
 
 def test_torque_noise_estimate(paper_robot, paper_trajectory):
-    from excite.dynamic import torque_noise
+    from excite.identification.dynamic import torque_noise
 
     clean = excite.simulate(paper_robot, paper_trajectory, rate=1000.0)
     sigma = np.array([0.05, 2.0, 0.2])
@@ -173,8 +173,8 @@ def test_an_ill_conditioned_fit_is_announced(paper_robot, paper_base):
     """A motion of 0.1 rad on each joint from the rest pose and back excites little: the
     fit says so (column-scaled Cond 1.7e6 here, far above the threshold of 1e3, whatever
     the versions underneath)."""
-    from excite.criteria import POOR_SCALED_CONDITION
-    from excite.interpolation import rest_position
+    from excite.experiment.interpolation import rest_position
+    from excite.model.criteria import POOR_SCALED_CONDITION
 
     small = np.asarray(rest_position(paper_robot.limits)) + 0.1
     traj = excite.interpolate(paper_robot, [small], [np.zeros(3)])

@@ -10,7 +10,7 @@ import pytest
 
 import excite
 from excite.cli import main as cli
-from excite.trajectory import FORMAT, ExcitationRecord
+from excite.motion.trajectory import FORMAT, ExcitationRecord
 
 from conftest import PANDA_FINGERS
 

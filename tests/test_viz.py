@@ -44,7 +44,7 @@ def chromium_screenshot(page, png, tmp_path, budget_ms=5000):
 
 def _blank_page(robot, traj, fps, tmp_path):
     """The page's view without the robot: the same camera, fitted to the same motion."""
-    from excite.viz import _frames, _new_viewer, close_viewer, frame_camera
+    from excite.view.viz import _frames, _new_viewer, close_viewer, frame_camera
 
     viewer = _new_viewer()
     try:
@@ -85,7 +85,7 @@ def page_commands(html):
 
     import umsgpack
 
-    from excite.viz import _BLOB
+    from excite.view.viz import _BLOB
 
     return [umsgpack.unpackb(base64.b64decode(blob)) for blob in _BLOB.findall(html)]
 
@@ -120,7 +120,7 @@ def pinned_screenshot(page, seconds, tmp_path, budget_ms=3000):
 def project(points, view, shape):
     """Pixel (column, row) of scene points through meshcat's camera as frame_camera set it:
     a perspective camera at view.eye looking at the origin, z up, CAMERA_FOV high."""
-    from excite.viz import CAMERA_FOV, _camera_axes
+    from excite.view.viz import CAMERA_FOV, _camera_axes
 
     height, width = shape
     right, up, back = _camera_axes()
@@ -223,7 +223,7 @@ def ur5_pictures(ur5, ur5_motion, ur5_silhouettes, tmp_path_factory):
     the frames where the motion's picture reaches farthest left, right, up and down
     (Pinocchio's placement of the meshes projected at every frame: ``extents``, (k, 4),
     the least and greatest column, the least and greatest row)."""
-    from excite.viz import _export, _frames, _view
+    from excite.view.viz import _export, _frames, _view
 
     tmp_path = tmp_path_factory.mktemp("ur5_flat")
     page = _export(ur5, ur5_motion, tmp_path / "flat.html", fps=FPS, max_mb=3.0, flat=True)
@@ -251,7 +251,7 @@ def check_links_in_place(robot, picture, config, view, silhouettes, where):
     it or by a link in front). Returns the pixels each link shows."""
     from scipy import ndimage
 
-    from excite.viz import _flat_colours
+    from excite.view.viz import _flat_colours
 
     colours = _flat_colours(robot)
     links = list(dict.fromkeys(colours.values()))
@@ -295,7 +295,7 @@ def test_an_unsimplified_ur5_page_draws_every_link_where_pinocchio_puts_it(
 ):
     """The same with the meshes whole (max_mb above the page), sent as STL: meshcat 0.3
     draws only some parts of the URDF's DAE meshes (their materials differ)."""
-    from excite.viz import _export
+    from excite.view.viz import _export
 
     _, view, configurations, silhouettes, pictures, _ = ur5_pictures
     page = _export(ur5, ur5_motion, tmp_path / "whole.html", fps=FPS, max_mb=50.0, flat=True)
@@ -367,7 +367,7 @@ def test_a_ur5_page_fits_in_5_mb_and_draws_the_robot_where_pinocchio_puts_it(
     without the robot are the projection of Pinocchio's placement of the meshes."""
     from scipy import ndimage
 
-    from excite.viz import _frames, _view
+    from excite.view.viz import _frames, _view
 
     page = excite.export_html(ur5, ur5_trajectory, tmp_path / "ur5.html")
     assert page.stat().st_size < 5e6
@@ -394,7 +394,7 @@ def test_a_ur5_page_fits_in_5_mb_and_draws_the_robot_where_pinocchio_puts_it(
 
 
 def test_replay_plays_and_closes(paper_robot, paper_base, capsys):
-    from excite.viz import close_viewer
+    from excite.view.viz import close_viewer
 
     traj = excite.interpolate(paper_robot, [[0.3, 0.2, -0.4]], [[0.0, 0.5, 0.0]])
     viz = excite.replay(paper_robot, traj, speed=50.0, fps=20.0)

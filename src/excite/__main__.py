@@ -50,8 +50,8 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from .base import base_parameters  # here, so that --help answers at once
-    from .design import exciting_trajectory
+    from .experiment.design import exciting_trajectory
+    from .model.base import base_parameters  # here, so that --help answers at once
 
     try:
         check_output(args.html, "--html")  # before any work
@@ -63,7 +63,7 @@ def _run(args: argparse.Namespace) -> int:
         print()
         print_trajectory(robot, traj)
         if args.html:
-            from .viz import export_html
+            from .view.viz import export_html
 
             say(f"building the replay page of {robot.name} ({traj.duration:.1f} s)")
             path = export_html(robot, traj, args.html)

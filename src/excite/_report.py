@@ -9,9 +9,9 @@ from typing import TYPE_CHECKING
 from ._hints import as_command_line
 
 if TYPE_CHECKING:
-    from .base import BaseParameters
-    from .robot import Robot
-    from .trajectory import Trajectory
+    from .model.base import BaseParameters
+    from .model.robot import Robot
+    from .motion.trajectory import Trajectory
 
 __all__ = ["print_base", "print_trajectory"]
 

@@ -52,7 +52,7 @@ Condition numbers
   |W_ij| floored at this share of max|W|, so that an exact zero gives a large but
   finite value (S itself is then inf).
 
-Segment durations (excite.quintic)
+Segment durations (excite.motion.quintic)
 ----------------------------------
 * ``BRACKET_RTOL`` (relative, 1e-7): the first bracket tried around a candidate
   duration; the candidates come from roots polished far better than that, so the

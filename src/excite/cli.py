@@ -30,11 +30,11 @@ from ._version import __version__
 from .errors import ExciteError, ExciteWarning
 
 if TYPE_CHECKING:
-    from .dynamic import TorqueFilter
-    from .measurements import Measurements
-    from .robot import Robot
-    from .simulation import Payload
-    from .trajectory import Trajectory
+    from .identification.dynamic import TorqueFilter
+    from .identification.measurements import Measurements
+    from .identification.simulation import Payload
+    from .model.robot import Robot
+    from .motion.trajectory import Trajectory
 
 # Each command imports the stages it needs when it runs: `excite --help` and argument
 # errors answer without loading numpy, scipy or Pinocchio.
@@ -81,7 +81,7 @@ def _limit(text: str | None, flag: str) -> float | list[float] | None:
 
 def robot_from(args: argparse.Namespace) -> Robot:
     """load_robot(args.robot) with the robot options of :func:`add_robot_options`."""
-    from .robot import load_robot
+    from .model.robot import load_robot
 
     locks = [item.split("=", 1) for item in args.lock]
     locked: list[str] | dict[str, float]
@@ -116,7 +116,7 @@ def check_output(path: str | None, flag: str) -> None:
 
 
 def _base(args) -> int:
-    from .base import base_parameters
+    from .model.base import base_parameters
 
     robot = robot_from(args)
     print_base(robot, base_parameters(robot))
@@ -124,8 +124,8 @@ def _base(args) -> int:
 
 
 def _design(args) -> int:
-    from .base import base_parameters
-    from .design import exciting_trajectory
+    from .experiment.design import exciting_trajectory
+    from .model.base import base_parameters
 
     check_output(args.out, "--out")
     robot = robot_from(args)
@@ -142,7 +142,7 @@ def _design(args) -> int:
 
 
 def _export(args) -> int:
-    from .trajectory import Trajectory
+    from .motion.trajectory import Trajectory
 
     if args.csv is None and args.html is None:
         raise UsageError("export: give --csv and/or --html")
@@ -153,7 +153,7 @@ def _export(args) -> int:
         traj.to_csv(args.csv, rate=args.rate)
         print(f"wrote {args.csv} ({args.rate:g} Hz, {traj.duration:.2f} s)")
     if args.html is not None:
-        from .viz import export_html
+        from .view.viz import export_html
 
         robot = traj.load_robot()
         say(f"building the replay page of {robot.name} ({traj.duration:.1f} s at {args.fps:g} "
@@ -165,7 +165,7 @@ def _export(args) -> int:
 
 def _read_log(path: str, args) -> Measurements:
     """A log with the column map, header and resampling the arguments give."""
-    from .measurements import Measurements
+    from .identification.measurements import Measurements
 
     columns = None
     if args.columns is not None:
@@ -202,7 +202,7 @@ def _gains(text: str) -> list[float]:
 
 
 def _torque_filter(args) -> TorqueFilter:
-    from .dynamic import TorqueFilter
+    from .identification.dynamic import TorqueFilter
 
     cutoff: float | str | None
     if args.cutoff == "auto":
@@ -215,10 +215,10 @@ def _torque_filter(args) -> TorqueFilter:
 
 
 def _identify(args) -> int:
-    from .base import base_parameters
-    from .identification import identify
-    from .physical import write_urdf
-    from .trajectory import Trajectory
+    from .identification.identification import identify
+    from .model.base import base_parameters
+    from .model.physical import write_urdf
+    from .motion.trajectory import Trajectory
 
     check_output(args.out, "--out")
     check_output(args.urdf, "--urdf")
@@ -266,8 +266,8 @@ def _payload(text: str, robot: Robot) -> Payload:
     """A payload from 'LINK:MASS' or 'LINK:MASS:X,Y,Z' (its centre of mass in the link's
     frame, m; its inertia about it is taken as zero: a point mass). The link's name is
     what comes before the last one or two colons."""
-    from .gains import payload_joint
-    from .simulation import Payload
+    from .identification.gains import payload_joint
+    from .identification.simulation import Payload
 
     parts = text.rsplit(":", 2)
     if len(parts) == 3 and "," not in parts[2]:  # LINK:MASS with a colon in LINK
@@ -291,8 +291,8 @@ def _payload(text: str, robot: Robot) -> Payload:
 
 
 def _simulate(args) -> int:
-    from .simulation import simulate
-    from .trajectory import Trajectory
+    from .identification.simulation import simulate
+    from .motion.trajectory import Trajectory
 
     check_output(args.out, "--out")
     traj = Trajectory.from_json(args.trajectory)
@@ -322,8 +322,8 @@ def _simulate(args) -> int:
 
 
 def _drive_gains(args) -> int:
-    from .base import base_parameters
-    from .gains import drive_gains
+    from .identification.gains import drive_gains
+    from .model.base import base_parameters
 
     check_output(args.out, "--out")
     robot = robot_from(args)
@@ -484,6 +484,6 @@ if __name__ == "__main__":  # pragma: no cover
 __getattr__ = forward(
     __name__,
     {
-        "robot_of": "excite.trajectory:Trajectory.load_robot",
+        "robot_of": "excite.motion.trajectory:Trajectory.load_robot",
     },
 )

@@ -1,0 +1,150 @@
+"""Real robots' logs for tests and benchmarks: where they are, and the fit / held-out split.
+
+The logs are not part of excite (their licences differ, e.g. GPL-3.0 for the Panda
+log of Gaz et al. 2019): they are read from a data folder, found in this order: the
+path given, the environment variable ``EXCITE_DATA``, ``../shared/data`` relative to
+the working directory (a clone's root, where CI has ``../shared`` beside it), then
+relative to the source tree. Missing data is not an error: callers skip.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+import warnings
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..errors import ConditionWarning
+from ..identification.dynamic import TorqueFilter, filtered_states, torque_noise
+from ..identification.identification import identify
+from ..identification.measurements import Measurements
+from ..model.base import BaseParameters, base_parameters
+from ..model.robot import Robot, load_robot
+
+__all__ = ["PANDA_LOG", "bench_real", "data_folder", "split", "time_slice"]
+
+#: The Panda log of Gaz et al. (2019), inside the data folder.
+PANDA_LOG = Path("panda_gaz2019") / "log.csv"
+
+#: The share of the log fitted; the rest is held out.
+FIT_SHARE = 0.6
+
+
+def data_folder(path: str | os.PathLike[str] | None = None) -> Path | None:
+    """The folder of real logs, or None when none is found."""
+    candidates = []
+    if path is not None:
+        candidates.append(Path(path))
+    if os.environ.get("EXCITE_DATA"):
+        candidates.append(Path(os.environ["EXCITE_DATA"]))
+    candidates.append(Path.cwd().parent / "shared" / "data")
+    candidates.append(Path(__file__).resolve().parents[4] / "shared" / "data")
+    for folder in candidates:
+        if folder.is_dir():
+            return folder
+    return None
+
+
+def time_slice(log: Measurements, start: float, stop: float) -> Measurements:
+    """The samples with start <= t < stop (the log's own clock)."""
+    return log.select((log.t >= start) & (log.t < stop))
+
+
+def split(log: Measurements, *, first: bool = True) -> tuple[Measurements, Measurements]:
+    """(fit, held out): the first 60 % and the last 40 % (``first``), or the last 60 %
+    and the first 40 %."""
+    t0, t1 = float(log.t[0]), float(log.t[-1])
+    if first:
+        cut = t0 + FIT_SHARE * (t1 - t0)
+        return time_slice(log, t0, cut), time_slice(log, cut, np.inf)
+    cut = t1 - FIT_SHARE * (t1 - t0)
+    return time_slice(log, cut, np.inf), time_slice(log, t0, cut)
+
+
+#: The published model's held-out errors on the Panda log (its README): last 40 %,
+#: first 40 % of the log, against the raw torques.
+PANDA_PUBLISHED = (0.0534, 0.0478)
+
+
+def bench_real() -> bool:
+    """``python -m excite.benchmarks real``: identification from the real Panda log
+    (Gaz et al. 2019), held out; ``False`` when the log is absent (skipped)."""
+    folder = data_folder()
+    if folder is None or not (folder / PANDA_LOG).is_file():
+        print(f"real: skipped, no {PANDA_LOG} under EXCITE_DATA or ../shared/data")
+        return False
+    log = Measurements.from_csv(folder / PANDA_LOG)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # no acceleration limits in the URDF
+        robot = load_robot("panda", locked_joints=["panda_finger_joint1", "panda_finger_joint2"])
+    base = base_parameters(robot)
+    print(
+        f"real Panda log ({log.samples} samples, {log.t[-1] - log.t[0]:.1f} s): fit on 60 %, "
+        "‖τ - τ̂‖/‖τ‖ on the other 40 % against the raw torques (per joint, then overall); "
+        "the motion repeats every 13.3 s, so a time split measures repeatability more "
+        "than generalisation"
+    )
+    print(
+        f"{'model, options':<34} {'held out':<10} {'s':>5} {'per joint':>42} {'overall':>8} "
+        f"{'published':>9}"
+    )
+    fv_fs_fo = ("viscous", "coulomb", "offset")
+    cases: list[tuple[str, dict[str, Any]]] = [
+        ("dynamic, FV FS, 20 Hz (0.1)", {"model": "dynamic", "friction": True,
+                                         "filter": TorqueFilter(cutoff=20.0)}),
+        ("dynamic, FV FS", {"model": "dynamic", "friction": True}),
+        ("dynamic, FV FS FO", {"model": "dynamic", "friction": fv_fs_fo}),
+        ("dynamic, FV FS FO IA", {"model": "dynamic", "friction": fv_fs_fo, "armature": True}),
+        ("dynamic, FV FS FO, WLS", {"model": "dynamic", "friction": fv_fs_fo, "weighted": True}),
+        ("dynamic, FV FS FO, physical", {"model": "dynamic", "friction": fv_fs_fo,
+                                         "physical": True}),
+        ("energy, auto windows, FV FS", {"windows": "auto", "friction": True}),
+        ("energy, 0.1 s windows, FV FS", {"windows": 0.1, "friction": True}),
+        ("energy, auto windows, FV FS FO", {"windows": "auto", "friction": fv_fs_fo}),
+        ("energy, auto windows, FV FS, WLS", {"windows": "auto", "friction": True,
+                                              "weighted": True}),
+    ]  # fmt: skip
+    for label, keywords in cases:
+        _held_out(robot, base, log, label, keywords)
+    # the same motion, torques from the dynamic fit plus white noise at the levels
+    # estimated from the log: the model is exact, what is left is information
+    dyn = identify(robot, base, log, model="dynamic", friction=True)
+    q, qd, _, _, inner = filtered_states(log)
+    tau = dyn.torques(log)[inner]
+    noise = np.random.default_rng(0).normal(size=tau.shape) * torque_noise(log)
+    synthetic = Measurements(log.t[inner], q[inner], qd[inner], tau + noise)
+    print("synthetic log on the same motion (the dynamic fit's torques + white noise):")
+    for label, keywords in (cases[1], cases[6]):
+        _held_out(robot, base, synthetic, label, keywords, published=False)
+    return True
+
+
+def _held_out(
+    robot: Robot,
+    base: BaseParameters,
+    log: Measurements,
+    label: str,
+    keywords: dict[str, Any],
+    *,
+    published: bool = True,
+) -> None:
+    """One row per held-out part: fit on 60 % of ``log``, errors on the rest of it."""
+    for first, theirs in zip((True, False), PANDA_PUBLISHED, strict=True):
+        fit, held = split(log, first=first)
+        started = time.perf_counter()
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ConditionWarning)
+            ident = identify(robot, base, fit, **keywords)
+        seconds = time.perf_counter() - started
+        residuals = ident.residuals(held)
+        joints = " ".join(f"{e:.3f}" for e in residuals.per_joint)
+        part = "last 40%" if first else "first 40%"
+        reference = f"{theirs:>9.2%}" if published else f"{'':>9}"
+        print(
+            f"{label:<34} {part:<10} {seconds:>5.1f} {joints:>42} "
+            f"{residuals.overall:>8.2%} {reference}",
+            flush=True,
+        )

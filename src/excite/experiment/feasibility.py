@@ -1,0 +1,110 @@
+"""How far a chain of time-optimal quintics leaves the position limits, and its gradient.
+
+Section 5 joins the points of section 4 with quintic segments in the shortest time
+the velocity and acceleration limits allow; between the points, positions may leave
+their limits. :func:`overshoot_penalty` measures it as the sum over segments and
+joints of the squared overshoot, relative to the joint's range,
+
+    P = Σ max(0, (q_hi - q_max) / range)² + max(0, (q_min - q_lo) / range)²,
+
+with q_lo, q_hi each segment's exact extrema (:func:`excite.motion.quintic.position_extrema`),
+and returns its exact gradient with respect to the points and their velocities:
+
+* at an extremum s* in [0, 1], q(s) = q_a + A P₅(s) + u_f (q̇_a a(s) + q̇_b b(s)) with
+  P₅ = 10s³ - 15s⁴ + 6s⁵, a = s - 6s³ + 8s⁴ - 3s⁵, b = -4s³ + 7s⁴ - 3s⁵ (eq. 28 in
+  s = u/u_f); ∂q/∂s = 0 there, so s* drops out (envelope theorem);
+* u_f depends on the boundary conditions through the limit it meets
+  (:func:`excite.motion.quintic.duration_gradient`, implicit differentiation).
+
+P is zero exactly when every segment stays within the limits, so an optimisation that
+drives it to zero yields a trajectory within the limits by construction. Its gradient
+is that of one smooth piece and jumps where the extremum, or the limit that sets the
+duration, switches joint or kind; P itself jumps where the shortest feasible duration
+lies on a small feasible interval that vanishes (the feasible set of durations is a
+union of intervals, see :mod:`excite.motion.quintic`), and the durations have a cusp where a
+point's velocity reaches q̇_M.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..model.limits import Limits
+from ..motion.quintic import coefficients, duration_gradient, position_extrema, segment_durations
+
+__all__ = ["duration_penalty", "overshoot_penalty"]
+
+
+def overshoot_penalty(
+    q: np.ndarray, qd: np.ndarray, limits: Limits, *, band: float = 0.0
+) -> tuple[float, np.ndarray, np.ndarray]:
+    """P for the chain of k points (k-1 segments) and ∂P/∂q, ∂P/∂q̇, (k, n) each.
+
+    Parameters
+    ----------
+    q, qd
+        (k, n) points and velocities (oriented as they will be interpolated).
+    limits
+        Finite velocity and acceleration limits set the durations; the position limits
+        are those checked.
+    band
+        Check against the position limits moved inwards by this share of each range: a
+        quadratic penalty's minimiser overshoots its bound a little (by about f'/(2μ)),
+        so a band makes it land inside the limits themselves.
+    """
+    qa, qb, va, vb = q[:-1], q[1:], qd[:-1], qd[1:]
+    durations = segment_durations(qa, qb, va, vb, limits.qd_max, limits.qdd_max)
+    low, s_low, high, s_high = position_extrema(coefficients(qa, qb, va, vb, durations), durations)
+    scale = limits.q_range
+    above = np.maximum((high - limits.q_max) / scale + band, 0.0)
+    below = np.maximum((limits.q_min - low) / scale + band, 0.0)
+    value = float(np.sum(above**2) + np.sum(below**2))
+    g_q = np.zeros_like(q)
+    g_qd = np.zeros_like(qd)
+    if value == 0.0:
+        return value, g_q, g_qd
+    t = durations[:, None]
+    g_t = np.zeros(durations.shape)
+    for weight, s in ((2 * above / scale, s_high), (-2 * below / scale, s_low)):
+        s2 = s * s
+        p5 = s2 * s * (10 + s * (-15 + 6 * s))
+        a_s = s + s2 * s * (-6 + s * (8 - 3 * s))
+        b_s = s2 * s * (-4 + s * (7 - 3 * s))
+        g_q[:-1] += weight * (1 - p5)
+        g_q[1:] += weight * p5
+        g_qd[:-1] += weight * t * a_s
+        g_qd[1:] += weight * t * b_s
+        g_t += np.sum(weight * (va * a_s + vb * b_s), axis=1)
+    d_qa, d_qb, d_va, d_vb = duration_gradient(
+        qa, qb, va, vb, durations, limits.qd_max, limits.qdd_max
+    )
+    g_q[:-1] += g_t[:, None] * d_qa
+    g_q[1:] += g_t[:, None] * d_qb
+    g_qd[:-1] += g_t[:, None] * d_va
+    g_qd[1:] += g_t[:, None] * d_vb
+    return value, g_q, g_qd
+
+
+def duration_penalty(
+    q: np.ndarray, qd: np.ndarray, limits: Limits, max_duration: float
+) -> tuple[float, float, np.ndarray, np.ndarray]:
+    """The squared excess of the chain's time-optimal duration over ``max_duration``,
+    relative to it: D = max(0, (Σ u_f - T_max) / T_max)², with the total duration and
+    ∂D/∂q, ∂D/∂q̇ (k, n) each, from :func:`excite.motion.quintic.duration_gradient`."""
+    qa, qb, va, vb = q[:-1], q[1:], qd[:-1], qd[1:]
+    durations = segment_durations(qa, qb, va, vb, limits.qd_max, limits.qdd_max)
+    total = float(durations.sum())
+    excess = max(0.0, (total - max_duration) / max_duration)
+    g_q = np.zeros_like(q)
+    g_qd = np.zeros_like(qd)
+    if excess == 0.0:
+        return 0.0, total, g_q, g_qd
+    d_qa, d_qb, d_va, d_vb = duration_gradient(
+        qa, qb, va, vb, durations, limits.qd_max, limits.qdd_max
+    )
+    weight = 2 * excess / max_duration
+    g_q[:-1] += weight * d_qa
+    g_q[1:] += weight * d_qb
+    g_qd[:-1] += weight * d_va
+    g_qd[1:] += weight * d_vb
+    return excess**2, total, g_q, g_qd

@@ -1,0 +1,287 @@
+"""The torque (dynamic) model from a log: filtered states and regressor rows.
+
+τ = Φ(q, q̇, q̈) β (+ friction), Φ Pinocchio's joint-torque regressor in the base
+columns. A log gives q, q̇ and τ with noise; q̈ must be estimated. q, q̇ and τ go
+through the same zero-phase Butterworth low-pass (order ``DYNAMIC_ORDER``, cutoff
+min(``DYNAMIC_CUTOFF_HZ``, 0.4 Nyquist), ``scipy.signal.filtfilt``), q̈ is the
+derivative of the filtered q̇ (:func:`~excite.identification.measurements.estimate_velocity`), and
+``DYNAMIC_EDGE`` seconds at each end, where the filter has no data on one side, are not
+used. :func:`dynamic_observations` decimates the rows to about five samples per cutoff
+period (neighbouring filtered samples carry the same information);
+:func:`predicted_torques` predicts every sample.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.signal
+
+from ..errors import DataError, OptionError
+from ..model.base import BaseParameters
+from ..model.regressor import torque_regressor
+from ..model.robot import Robot
+from .measurements import SAVGOL_WINDOW, Measurements, estimate_velocity
+from .terms import Column, as_columns, torque_columns
+
+__all__ = [
+    "TorqueFilter",
+    "dynamic_observations",
+    "filtered_states",
+    "predicted_torques",
+    "torque_noise",
+    "torque_rows",
+]
+
+#: Dynamic model: Butterworth low-pass (order, cutoff as a fraction of Nyquist, at most
+#: DYNAMIC_CUTOFF_HZ) applied forward and backward to q, q̇ and τ, then decimation to
+#: about 5 times the cutoff, and DYNAMIC_EDGE seconds dropped at both ends.
+DYNAMIC_ORDER = 4
+DYNAMIC_CUTOFF_HZ = 20.0
+DYNAMIC_EDGE = 0.1
+#: cutoff="auto": this many times the motion's bandwidth, and at least this (Hz).
+BANDWIDTH_FACTOR = 10.0
+MIN_CUTOFF_HZ = 1.0
+
+
+def armature_torques(robot: Robot, qdd: np.ndarray) -> np.ndarray:
+    """Ia q̈ of the rotor inertias the robot's metadata records (``Robot.armature``;
+    zero without): known, so identification takes them out of the measured torques
+    (as :meth:`~excite.model.robot.Robot.inverse_dynamics` puts them in)."""
+    return robot.rotor_inertias * qdd
+
+
+def check_width(robot: Robot, meas: Measurements) -> None:
+    """A DataError unless the log has one column per degree of freedom of the robot."""
+    if meas.n != robot.n:
+        raise DataError(f"the log has {meas.n} joints, the robot {robot.n}", column="q")
+
+
+@dataclass(frozen=True)
+class TorqueFilter:
+    """How the torque model preprocesses a log (defaults: this module's constants).
+
+    Attributes
+    ----------
+    cutoff
+        Low-pass cutoff (Hz); ``"auto"`` (default): ``BANDWIDTH_FACTOR`` (10) times the
+        motion's bandwidth, the frequency below which 99.9 % of the power of q̇ lies
+        (``scipy.signal.welch``), within [``MIN_CUTOFF_HZ``, 0.4 Nyquist] (the rule of
+        thumb that the filter pass the dynamics up to ten times their bandwidth); None:
+        excite 0.1's min(``DYNAMIC_CUTOFF_HZ``, 0.4 Nyquist); ``math.inf``: no low-pass
+        (a noise-free simulation). On the real Panda log (motion within 0.5 Hz) "auto"
+        gives 5 Hz and held-out torque errors of 3.7 % / 3.4 % where 20 Hz gives 4.4 % /
+        4.0 %.
+    order
+        Butterworth order (applied forward and backward, so twice this in effect).
+    step
+        Keep every step-th row; None: about five rows per cutoff period (every row
+        without a low-pass).
+    edge
+        Seconds not used at each end of the log (where the filter lacks data on one side).
+    derivative
+        Window (s) of the Savitzky-Golay differentiator that gives q̈ from the filtered
+        q̇ (:func:`~excite.identification.measurements.estimate_velocity`); a shorter one follows the
+        jerk's jumps of a noise-free simulation more closely.
+    """
+
+    cutoff: float | str | None = "auto"
+    order: int = DYNAMIC_ORDER
+    step: int | None = None
+    edge: float = DYNAMIC_EDGE
+    derivative: float = SAVGOL_WINDOW
+
+    def __post_init__(self) -> None:
+        c = self.cutoff
+        if (
+            c != "auto"
+            and c is not None
+            and (isinstance(c, bool) or not isinstance(c, (int, float)) or not c > 0)
+        ):
+            raise OptionError(
+                f"filter.cutoff: expected 'auto', a positive frequency (Hz), None or math.inf, "
+                f"got {c!r}",
+                argument="filter",
+            )
+        if isinstance(self.order, bool) or not isinstance(self.order, int) or self.order < 1:
+            raise OptionError(
+                f"filter.order: expected an integer >= 1, got {self.order!r}", argument="filter"
+            )
+        step = self.step
+        if step is not None and (isinstance(step, bool) or not isinstance(step, int) or step < 1):
+            raise OptionError(
+                f"filter.step: expected an integer >= 1 or None, got {step!r}", argument="filter"
+            )
+        edge = self.edge
+        if isinstance(edge, bool) or not isinstance(edge, (int, float)) or not edge >= 0:
+            raise OptionError(
+                f"filter.edge: expected seconds >= 0, got {edge!r}", argument="filter"
+            )
+        d = self.derivative
+        if isinstance(d, bool) or not isinstance(d, (int, float)) or not (np.isfinite(d) and d > 0):
+            raise OptionError(
+                f"filter.derivative: expected seconds > 0, got {d!r}", argument="filter"
+            )
+
+    def at(self, rate: float, qd: np.ndarray | None = None) -> tuple[float, int]:
+        """The cutoff (Hz, inf for none) and the decimation step at this sample rate
+        (``qd``, the log's velocities, for ``"auto"``)."""
+        nyquist = rate / 2
+        if self.cutoff == "auto":
+            if qd is None:
+                raise OptionError("filter.cutoff 'auto' needs the log's velocities",
+                                  argument="filter")  # fmt: skip
+            cutoff = float(np.clip(BANDWIDTH_FACTOR * bandwidth(qd, rate), MIN_CUTOFF_HZ,
+                                   0.4 * nyquist))  # fmt: skip
+        elif self.cutoff is None:
+            cutoff = min(DYNAMIC_CUTOFF_HZ, 0.4 * nyquist)
+        else:
+            cutoff = float(self.cutoff)
+        if np.isfinite(cutoff) and cutoff >= nyquist:
+            raise OptionError(
+                f"filter.cutoff: {cutoff:g} Hz is not below the log's Nyquist frequency "
+                f"{nyquist:g} Hz",
+                argument="filter",
+            )
+        if self.step is not None:
+            return cutoff, self.step
+        return cutoff, 1 if not np.isfinite(cutoff) else max(1, round(rate / (5 * cutoff)))
+
+
+def bandwidth(qd: np.ndarray, rate: float, share: float = 0.999) -> float:
+    """The frequency (Hz) below which ``share`` of the power of the velocities lies
+    (Welch periodogram of the mean-free q̇, all joints summed, 8 s segments)."""
+    segment = int(min(qd.shape[0], 8 * rate))
+    f, p = scipy.signal.welch(qd - qd.mean(axis=0), fs=rate, nperseg=segment, axis=0)
+    power = p.sum(axis=1)
+    if not power.sum() > 0:
+        return 0.0
+    cumulative = np.cumsum(power) / power.sum()
+    return float(f[min(int(np.searchsorted(cumulative, share)), f.size - 1)])
+
+
+def as_filter(value: TorqueFilter | None) -> TorqueFilter:
+    """The filter given, or the default one."""
+    if value is None:
+        return TorqueFilter()
+    if not isinstance(value, TorqueFilter):
+        raise OptionError(
+            "filter: expected an excite.identification.dynamic.TorqueFilter, got "
+            f"{type(value).__name__}",
+            argument="filter",
+        )
+    return value
+
+
+def filtered_states(
+    meas: Measurements, signal: np.ndarray | None = None, filter: TorqueFilter | None = None
+) -> tuple[np.ndarray, ...]:
+    """Filtered q, q̇, τ (or ``signal``, e.g. the motor currents), the estimated q̈, and
+    the mask of the samples away from the edges (all (N, n) but the (N,) mask)."""
+    settings = as_filter(filter)
+    rate = meas.rate
+    cutoff, _ = settings.at(rate, meas.qd)
+    signal = meas.torques if signal is None else signal
+    if np.isfinite(cutoff):
+        b, a = scipy.signal.butter(settings.order, cutoff / (rate / 2))
+        try:
+            q, qd, tau = (scipy.signal.filtfilt(b, a, x, axis=0) for x in (meas.q, meas.qd, signal))
+        except ValueError:
+            raise DataError(
+                f"the log is too short for the dynamic model's filter ({meas.samples} samples)"
+            ) from None
+    else:
+        q, qd, tau = meas.q, meas.qd, signal
+    qdd = estimate_velocity(meas.t, qd, settings.derivative)
+    inner = (meas.t >= meas.t[0] + settings.edge) & (meas.t <= meas.t[-1] - settings.edge)
+    return q, qd, qdd, tau, inner
+
+
+def correlation_factor(meas: Measurements, filter: TorqueFilter | None = None) -> float:
+    """How much to widen σ computed as if the rows were independent: the low-passed
+    noise is correlated over about 1/(2 f_c), and the rows are ``step`` samples apart, so
+    sqrt(max(1, (f_s / step) / (2 f_c))) rows carry one independent error (sqrt(2.5) by
+    default; 1 without a low-pass). Measured on the paper robot's drive gains under 2 %
+    current noise: the spread over 20 draws was 1.6-1.7x the uncorrected σ."""
+    cutoff, step = as_filter(filter).at(meas.rate, meas.qd)
+    if not np.isfinite(cutoff):
+        return 1.0
+    return float(np.sqrt(max(1.0, meas.rate / step / (2.0 * cutoff))))
+
+
+def usable_rows(meas: Measurements, inner: np.ndarray, filter: TorqueFilter | None) -> np.ndarray:
+    """Indices of the samples the fit uses: away from the edges, decimated."""
+    _, step = as_filter(filter).at(meas.rate, meas.qd)
+    return np.flatnonzero(inner)[::step]
+
+
+def torque_rows(
+    robot: Robot,
+    base: BaseParameters,
+    q: np.ndarray,
+    qd: np.ndarray,
+    qdd: np.ndarray,
+    *,
+    friction: bool | Sequence[Column] = False,
+) -> np.ndarray:
+    """Rows of the torque model at (N, n) states, sample-major ((N n, b + k): row
+    k n + j is joint j at sample k), then the term columns (:mod:`excite.identification.terms`;
+    ``friction=True``: q̇_j (FVj) and sign(q̇_j) (FSj) on every joint)."""
+    rows = torque_regressor(robot, q, qd, qdd)[:, list(base.indices)]
+    columns = as_columns(friction, robot.n)
+    if columns:
+        rows = np.hstack([rows, torque_columns(columns, qd, qdd)])
+    return rows
+
+
+def dynamic_observations(
+    robot: Robot,
+    base: BaseParameters,
+    meas: Measurements,
+    *,
+    friction: bool | Sequence[Column] = False,
+    filter: TorqueFilter | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """W and Y of the torque model τ = Φ(q, q̇, q̈) β from a log (module docstring).
+    With ``friction``, the columns q̇_j (FVj) and sign(q̇_j) (FSj) are appended."""
+    check_width(robot, meas)
+    q, qd, qdd, tau, inner = filtered_states(meas, filter=filter)
+    keep = usable_rows(meas, inner, filter)
+    if keep.size * robot.n < base.count:
+        raise DataError(f"the log holds {keep.size} usable samples: too few for the dynamic model")
+    rows = torque_rows(robot, base, q[keep], qd[keep], qdd[keep], friction=friction)
+    # a rotor inertia the robot's metadata records is known: its torque is not fitted
+    return rows, (tau[keep] - armature_torques(robot, qdd[keep])).ravel()
+
+
+def predicted_torques(
+    robot: Robot,
+    base: BaseParameters,
+    meas: Measurements,
+    estimate: np.ndarray,
+    friction: bool | Sequence[Column],
+    filter: TorqueFilter | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The (N, n) torques ``estimate`` predicts at every sample of the log (filtered
+    states as above; NaN rows within the edges) and the filtered measured torques."""
+    check_width(robot, meas)
+    q, qd, qdd, tau, inner = filtered_states(meas, filter=filter)
+    out = np.full((meas.samples, robot.n), np.nan)
+    rows = torque_rows(robot, base, q[inner], qd[inner], qdd[inner], friction=friction)
+    out[inner] = (rows @ estimate).reshape(-1, robot.n) + armature_torques(robot, qdd[inner])
+    return out, tau
+
+
+def torque_noise(meas: Measurements, filter: TorqueFilter | None = None) -> np.ndarray:
+    """σ_j of the white torque noise of each joint, estimated from the log: the part of
+    τ_j above the torque filter's cutoff, scaled by sqrt(f_N / (f_N - f_c))."""
+    _, _, _, smooth, inner = filtered_states(meas, filter=filter)
+    cutoff, _ = as_filter(filter).at(meas.rate, meas.qd)
+    nyquist = meas.rate / 2
+    if not np.isfinite(cutoff):
+        raise OptionError("weighted: the energy model's weights need a finite filter cutoff",
+                          argument="filter")  # fmt: skip
+    high = (meas.torques - smooth)[inner]
+    return np.std(high, axis=0) * np.sqrt(nyquist / (nyquist - cutoff))

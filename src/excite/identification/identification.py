@@ -1,0 +1,490 @@
+"""Identification: least squares on the energy model (section 2, 6.3), and more.
+
+The energy model (eq. 1-10): for each window [t_a, t_b] of the log,
+
+    y = ∫ τᵀ q̇ dt = Δh(q, q̇) β   (+ Σ_j FV_j ∫ q̇_j² dt + FS_j ∫ |q̇_j| dt with friction)
+
+with β the base parameters and FV, FS the viscous and Coulomb friction coefficients
+(Gautier & Khalil 1988b). :func:`identify` stacks these rows into Y = W β and solves
+by SVD (never the normal equations); σ_X comes from σ̂² (WᵀW)⁻¹ with σ̂ estimated from
+the residual (section 6.3). The windows, their integrals and the states at their
+bounds are :mod:`excite.identification.energy`'s.
+
+Beyond the paper: ``model="dynamic"`` identifies from the rows of the torque model
+τ = Φ(q, q̇, q̈) β instead (after a zero-phase low-pass filter and decimation), and
+``physical=True`` solves the least squares over standard parameters with every link's
+pseudo-inertia positive semidefinite (Wensing, Kim & Slotine 2017), a semidefinite
+program solved with cvxpy (:mod:`excite.model.physical`, whose
+:func:`~excite.model.physical.write_urdf` writes such parameters back into a copy of the
+URDF).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import warnings
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .._moved import forward
+from .._tolerances import CONSISTENT_GAP
+from ..errors import ExciteWarning, OptionError
+from ..model.base import BaseParameters
+from ..model.criteria import POOR_SCALED_CONDITION, poorly_conditioned
+from ..model.physical import consistent_fit
+from ..model.robot import Robot
+from . import estimates
+from ._lstsq import solve
+from .dynamic import (
+    TorqueFilter,
+    correlation_factor,
+    dynamic_observations,
+    predicted_torques,
+    torque_noise,
+)
+from .energy import WindowsLike, energy_observations
+from .measurements import Measurements
+from .terms import NONNEGATIVE, PREFIX, as_terms, regrouping, term_names
+
+__all__ = [
+    "MODELS",
+    "Identification",
+    "Prediction",
+    "TorqueResiduals",
+    "dynamic_observations",
+    "energy_observations",
+    "identify",
+]
+
+#: Weight of the ridge towards the URDF's parameters in the physical fit (relative
+#: to the normalised residual): breaks the ties of the parameters W does not see.
+_RIDGE = 1e-8
+
+#: windows="auto": rows per unknown, and fewest samples per window.
+AUTO_ROWS_PER_UNKNOWN = 4
+AUTO_SAMPLES = 20
+
+#: Identification models accepted by :func:`identify`.
+MODELS = ("energy", "dynamic")
+
+
+@dataclass(frozen=True, eq=False)
+class Prediction:
+    """Predicted and measured observations (energies per window, or torques)."""
+
+    predicted: np.ndarray
+    measured: np.ndarray
+
+    @property
+    def residual(self) -> float:
+        """||measured - predicted|| / ||measured||."""
+        return float(np.linalg.norm(self.measured - self.predicted) / np.linalg.norm(self.measured))
+
+
+@dataclass(frozen=True, eq=False)
+class TorqueResiduals:
+    """Relative torque errors of an estimate on a log (:meth:`Identification.residuals`).
+
+    Attributes
+    ----------
+    per_joint
+        (n,) ‖τ_j - τ̂_j‖ / ‖τ_j‖.
+    overall
+        ‖τ - τ̂‖ / ‖τ‖ over all joints and samples together.
+    samples
+        Samples compared (those away from the filter's edges).
+    filtered
+        Whether τ is the filtered torque rather than the raw one.
+    """
+
+    per_joint: np.ndarray
+    overall: float
+    samples: int
+    filtered: bool
+
+
+@dataclass(frozen=True, eq=False)
+class Identification:
+    """Identified base parameters (and friction), with their checks.
+
+    Attributes
+    ----------
+    estimate
+        β̂ (b values), then FV1.. FVn, FS1.. FSn with friction.
+    std
+        σ_X of each estimate (section 6.3), from the unconstrained least squares, with
+        σ̂ = ||ρ|| / sqrt(r - b) estimated from the residual; NaN when there are exactly
+        as many observations as parameters.
+    names
+        Names of the estimates.
+    cond
+        2-norm condition of W.
+    residual
+        ||Y - W estimate|| / ||Y||.
+    W, Y
+        The observation matrix and vector.
+    model
+        ``"energy"`` or ``"dynamic"``.
+    standard
+        With ``physical=True``: the physically consistent standard parameters (10n),
+        with ``estimate = K standard`` (and friction), plus the regrouped armatures'
+        share when some regroup (``regrouped``: those rotor inertias are in the
+        estimate, not in the rigid bodies of ``standard``); else None.
+    consistent
+        With ``physical=True``: whether the unconstrained estimate was already
+        physically consistent (some rigid bodies have these base parameters).
+    unconstrained
+        With ``physical=True``: the unconstrained estimate; else None.
+    filter
+        The torque model's preprocessing given to :func:`identify` (None: the default).
+    terms
+        The (term, joint) columns after the base parameters (:mod:`excite.identification.terms`).
+    regrouped
+        Terms regrouped with the base parameters, ``{"IA1": {"ZZR1": 1.0}}``: the
+        identified ZZR1 is then ZZR1 + IA1.
+    """
+
+    estimate: np.ndarray
+    std: np.ndarray
+    names: tuple[str, ...]
+    cond: float
+    residual: float
+    W: np.ndarray
+    Y: np.ndarray
+    model: str
+    friction: bool
+    robot: Robot = field(repr=False)
+    base: BaseParameters = field(repr=False)
+    standard: np.ndarray | None = None
+    consistent: bool | None = None
+    unconstrained: np.ndarray | None = None
+    filter: TorqueFilter | None = None
+    terms: tuple[tuple[str, int], ...] = ()
+    regrouped: dict[str, dict[str, float]] = field(default_factory=dict)
+
+    def predict(
+        self, meas: Measurements, windows: WindowsLike | None = None, *, shift: float = 0.0
+    ) -> Prediction:
+        """Predict the observations of another log (validation on unused data)."""
+        if self.model == "energy":
+            if windows is None:
+                raise OptionError(
+                    "windows: the energy model needs the windows of the log", argument="windows"
+                )
+            w, y = energy_observations(
+                self.robot, self.base, meas, windows, friction=list(self.terms), shift=shift
+            )
+        else:
+            w, y = dynamic_observations(
+                self.robot, self.base, meas, friction=list(self.terms), filter=self.filter
+            )
+        return Prediction(predicted=w @ self.estimate, measured=y)
+
+    def torques(self, meas: Measurements) -> np.ndarray:
+        """The (N, n) torques the estimate predicts at every sample of a log (any
+        log, not only the one it was fitted on), whichever model identified it.
+
+        States as the dynamic model filters them (:mod:`excite.identification.dynamic`:
+        q, q̇ low-passed, q̈ their derivative); the rows within the filter's edges are NaN.
+        """
+        return predicted_torques(
+            self.robot, self.base, meas, self.estimate, list(self.terms), self.filter
+        )[0]
+
+    def residuals(self, meas: Measurements, *, filtered: bool = False) -> TorqueResiduals:
+        """‖τ - τ̂‖ / ‖τ‖ per joint and overall on a log, over the samples
+        :meth:`torques` predicts, against its raw torques (default) or its torques
+        filtered as the dynamic model filters them."""
+        predicted, smooth = predicted_torques(
+            self.robot, self.base, meas, self.estimate, list(self.terms), self.filter
+        )
+        rows = ~np.isnan(predicted).any(axis=1)
+        measured = (smooth if filtered else meas.torques)[rows]
+        error = measured - predicted[rows]
+        return TorqueResiduals(
+            per_joint=np.linalg.norm(error, axis=0) / np.linalg.norm(measured, axis=0),
+            overall=float(np.linalg.norm(error) / np.linalg.norm(measured)),
+            samples=int(rows.sum()),
+            filtered=filtered,
+        )
+
+    def to_json(self, path: str | os.PathLike[str]) -> Path:
+        """Write the estimates with their σ, terms and regroupings
+        (:func:`excite.identification.estimates.to_json`)."""
+        return estimates.to_json(self, path)
+
+    def write_metadata(self, path: str | os.PathLike[str]) -> Path:
+        """Record the identified rotor inertias as the ``[armature]`` table of a robot
+        metadata TOML that :func:`~excite.model.robot.load_robot` reads
+        (:func:`excite.identification.estimates.write_metadata`)."""
+        return estimates.write_metadata(self, path)
+
+    def table(self, reference: Sequence[float] | None = None) -> str:
+        """Estimates with σ (and a reference column when given)."""
+        lines = [f"{self.model} model: Cond(W) = {self.cond:.4g}, residual {self.residual:.3g}"]
+        for i, name in enumerate(self.names):
+            ref = "" if reference is None or i >= len(reference) else f"  ref {reference[i]:>10.4f}"
+            lines.append(f"{name:<6} {self.estimate[i]:>10.4f} ± {self.std[i]:.4f}{ref}")
+        return "\n".join(lines)
+
+
+def identify(
+    robot: Robot,
+    base: BaseParameters,
+    meas: Measurements,
+    windows: WindowsLike | str | None = None,
+    *,
+    friction: bool | str | Sequence[str] = False,
+    model: str = "energy",
+    physical: bool = False,
+    shift: float = 0.0,
+    filter: TorqueFilter | None = None,
+    armature: bool = False,
+    weighted: bool = False,
+) -> Identification:
+    """Identify the base parameters (and friction) from a log.
+
+    Parameters
+    ----------
+    robot, base
+        The robot and its base parameters (which names and regroups the estimates).
+    meas
+        The log: :func:`~excite.identification.simulation.simulate`'s output or
+        :meth:`Measurements.from_csv` of a real robot's.
+    windows
+        Energy model: window bounds in the log's clock (an array, or the Trajectory
+        that was run, whose point times are used), or a window length in seconds
+        (consecutive windows from the log's first sample; a remainder shorter than
+        one window at the end is not used), or ``"auto"``: windows of one length,
+        ``AUTO_ROWS_PER_UNKNOWN`` (4) rows per unknown over the log but at least
+        ``AUTO_SAMPLES`` (20) samples each (on the real Panda log, lengths from 0.02 to
+        0.1 s give held-out errors within 1.5x of each other). Unused by the dynamic
+        model.
+    friction
+        Joint terms identified with the base parameters (:mod:`excite.identification.terms`):
+        ``True`` is viscous and Coulomb friction per joint (FVj, FSj), or name them:
+        ``("viscous", "coulomb", "offset")`` (FOj, a constant torque per joint).
+    armature
+        Also identify the rotor inertia of each joint (IAj, torque Ia_j q̈_j). A term
+        that moves the energy exactly as base parameters do (the armature of a first
+        vertical axis, as ZZR1) is regrouped with them (``Identification.regrouped``)
+        rather than identified.
+    weighted
+        Weighted least squares (rows divided by their noise's σ; the estimates' σ then
+        follow from the weighted fit). Dynamic model: each joint's σ_j from the
+        residual of a first, ordinary fit, σ_j² = ‖ρ_j‖² / (N_j - p N_j / N) (Gautier's
+        WLS). Energy model: window i's y_i = ∫ τᵀ q̇ dt is a weighted sum of the samples,
+        Σ_k w_k τ_kᵀ q̇_k with quadrature weights w_k ≈ Δt, so white torque noise of σ_j
+        on joint j gives var(y_i) = Σ_k w_k² Σ_j σ_j² q̇_kj² ≈ Δt Σ_j σ_j² ∫ q̇_j² dt;
+        σ_j is estimated from the log, as the part of τ_j above the torque filter's
+        cutoff (``τ_j`` minus its low-pass), scaled by sqrt(f_N / (f_N - f_c)) for the
+        share of white noise below the cutoff.
+    model
+        ``"energy"`` (the paper's) or ``"dynamic"``.
+    physical
+        Constrain the estimate to physically consistent rigid bodies (needs cvxpy,
+        ``pip install "excite[physical]"``): min ||Y - W K X|| over standard
+        parameters X with every pseudo-inertia positive semidefinite (and viscous,
+        Coulomb and armature terms >= 0; offsets free), ties broken by a 1e-8 ridge
+        towards the URDF's parameters.
+    shift
+        Added to the window times (aligns a real log's clock).
+    filter
+        The dynamic model's preprocessing (:class:`~excite.identification.dynamic.TorqueFilter`:
+        cutoff, order, decimation, edges; default: a 4th-order Butterworth, forward
+        and backward, cut at ten times the motion's bandwidth, five rows per cutoff
+        period, 0.1 s edges); also what :meth:`Identification.torques` uses on any
+        model.
+    """
+    if model not in MODELS:
+        raise OptionError(f"model: unknown {model!r}; accepted: {MODELS}", argument="model")
+    if model == "energy" and windows is None:
+        raise OptionError(
+            "windows: the energy model needs the window times, a Trajectory, a window "
+            "length in seconds or 'auto' (or model='dynamic')",
+            argument="windows",
+        )
+    terms = as_terms(friction, armature)
+    columns, regrouped = regrouping(robot, base, terms) if terms else ([], {})
+    if isinstance(windows, str):
+        if windows != "auto":
+            raise OptionError(
+                f"windows: expected times, a Trajectory, seconds or 'auto', got {windows!r}",
+                argument="windows",
+            )
+        unknowns = base.count + len(columns)
+        span = float(meas.t[-1] - meas.t[0])
+        windows = max(AUTO_SAMPLES / meas.rate, span / (AUTO_ROWS_PER_UNKNOWN * unknowns))
+    if windows is not None and model == "energy":
+        w, y = energy_observations(robot, base, meas, windows, friction=columns, shift=shift)
+    else:
+        w, y = dynamic_observations(robot, base, meas, friction=columns, filter=filter)
+    names = [*base.names, *term_names(columns)]
+    fit = solve(w, y)
+    scale = np.ones_like(y)
+    if weighted:
+        if model == "dynamic":
+            scale = _joint_weights(y - w @ fit.x, robot.n, w.shape[1])
+        else:
+            assert windows is not None
+            scale = _window_weights(robot, base, meas, windows, shift, filter)
+        fit = solve(w * scale[:, None], y * scale)
+    if model == "dynamic":  # neighbouring filtered rows share their noise
+        fit = dataclasses.replace(fit, std=fit.std * correlation_factor(meas, filter))
+    residual = float(np.linalg.norm(y - w @ fit.x) / np.linalg.norm(y))  # unweighted
+    poorly_conditioned(w * scale[:, None], names, f"{robot.name}: the {model} model's fit",
+                       scaled=True, threshold=POOR_SCALED_CONDITION, stacklevel=3,
+                       hint="a richer trajectory, or fewer joint terms")  # fmt: skip
+    if not physical:
+        _implausible(names, fit.x, fit.std, robot.name)
+    plain = Identification(
+        estimate=fit.x, std=fit.std, names=tuple(names), cond=fit.cond, residual=residual,
+        W=w, Y=y, model=model, friction=bool(columns), robot=robot, base=base, filter=filter,
+        terms=tuple(columns), regrouped=regrouped,
+    )  # fmt: skip
+    if not physical:
+        return plain
+    standard, estimate, consistent = _physical(
+        robot, base, w * scale[:, None], y * scale, fit.x, columns, regrouped
+    )
+    residual = float(np.linalg.norm(y - w @ estimate) / np.linalg.norm(y))
+    return dataclasses.replace(
+        plain,
+        estimate=estimate,
+        residual=residual,
+        standard=standard,
+        consistent=consistent,
+        unconstrained=fit.x,
+    )
+
+
+#: A friction or armature estimate this many σ below zero is announced.
+IMPLAUSIBLE_SIGMAS = 3.0
+
+
+def _implausible(names: Sequence[str], x: np.ndarray, std: np.ndarray, robot: str) -> None:
+    """Warn about friction and rotor-inertia estimates that are negative beyond
+    ``IMPLAUSIBLE_SIGMAS`` σ (noise alone rarely puts them there)."""
+    bad = [
+        f"{name} = {value:.4g} (σ {sigma:.2g})"
+        for name, value, sigma in zip(names, x, std, strict=True)
+        if name[:2] in ("FV", "FS", "IA") and value < -IMPLAUSIBLE_SIGMAS * np.nan_to_num(sigma)
+    ]
+    if bad:
+        warnings.warn(
+            f"{robot}: {', '.join(bad)}: negative beyond {IMPLAUSIBLE_SIGMAS:g} σ, where "
+            "friction and rotor inertia are >= 0; check the signs of the velocities and "
+            "torques, the velocity estimate and filter, the friction model (offsets?), or "
+            "constrain the fit with physical=True",
+            ExciteWarning,
+            stacklevel=3,
+        )
+
+
+def _joint_weights(residual: np.ndarray, n: int, parameters: int) -> np.ndarray:
+    """1/σ_j for each sample-major row, σ_j from joint j's residual (Gautier's WLS)."""
+    rows = residual.size
+    per_joint = residual.reshape(-1, n)
+    dof = per_joint.shape[0] - parameters / n
+    sigma = np.sqrt(np.sum(per_joint**2, axis=0) / max(dof, 1.0))
+    sigma = np.where(sigma > 0, sigma, sigma[sigma > 0].min() if np.any(sigma > 0) else 1.0)
+    return np.tile(1.0 / sigma, rows // n)
+
+
+def _window_weights(
+    robot: Robot,
+    base: BaseParameters,
+    meas: Measurements,
+    windows: WindowsLike,
+    shift: float,
+    filter: TorqueFilter | None,
+) -> np.ndarray:
+    """1/sqrt(var y_i) per window, var y_i = Δt Σ_j σ_j² ∫ q̇_j² dt (see identify)."""
+    sigma = torque_noise(meas, filter)
+    squares, _ = energy_observations(robot, base, meas, windows, shift=shift,
+                                     friction=[("viscous", j) for j in range(robot.n)])  # fmt: skip
+    variance = (squares[:, base.count :] @ sigma**2) / meas.rate
+    floor = variance[variance > 0].min() if np.any(variance > 0) else 1.0
+    return 1.0 / np.sqrt(np.maximum(variance, floor))
+
+
+def _physical(
+    robot: Robot,
+    base: BaseParameters,
+    w: np.ndarray,
+    y: np.ndarray,
+    plain: np.ndarray,
+    columns: Sequence[tuple[str, int]],
+    regrouped: dict[str, dict[str, float]],
+) -> tuple[np.ndarray, np.ndarray, bool]:
+    """The consistent fit (standard parameters, estimate) and whether ``plain`` was
+    already consistent (its closest consistent base parameters lie within
+    ``CONSISTENT_GAP`` of it).
+
+    A regrouped term (an armature that moves h as ZZR1 does) is a variable of its own
+    here, on the base columns it moves with (>= 0 for an armature): a rotor inertia
+    added to ZZ1 may break the rigid body's triangle inequalities, which the rotor
+    does not have to satisfy. The estimate regroups it again."""
+    n, b = robot.n, base.count
+    hidden = [np.array([c.get(name, 0.0) for name in base.names]) for c in regrouped.values()]
+    hidden_bounded = [name.startswith(PREFIX["armature"]) for name in regrouped]
+    bounded = np.array([term in NONNEGATIVE for term, _ in columns] + hidden_bounded, dtype=bool)
+    extra = w[:, b:]
+    if hidden:
+        extra = np.hstack([extra, w[:, :b] @ np.array(hidden).T])
+    prior = robot.standard_parameters
+    k = base.matrix
+    scale_y = max(float(np.linalg.norm(y)), 1e-300)
+    scale_x = max(float(np.linalg.norm(prior)), 1e-300)
+    # min ||(y - W K x - W_f f)/|y| ||² + 1e-8 ||(x - prior)/|prior| ||², f >= 0
+    fit = consistent_fit(
+        w[:, :b] @ k / scale_y,
+        y / scale_y,
+        n,
+        extra=extra / scale_y if extra.shape[1] else None,
+        nonnegative=bounded,
+        prior=prior,
+        ridge=_RIDGE / scale_x**2,
+    )
+    estimate = k @ fit.standard
+    own = fit.extra[: len(columns)]
+    for c, value in zip(hidden, fit.extra[len(columns) :], strict=True):
+        estimate = estimate + c * value  # regrouped again, as the base parameters are
+    if columns:
+        estimate = np.concatenate([estimate, own])
+    scale_b = max(float(np.linalg.norm(plain[:b])), 1e-300)
+    closest = consistent_fit(k / scale_b, plain[:b] / scale_b, n)
+    consistent = bool(np.sqrt(max(closest.objective, 0.0)) < CONSISTENT_GAP) and bool(
+        np.all(plain[b:][bounded[: len(columns)]] >= 0)
+    )
+    return fit.standard, estimate, consistent
+
+
+def validate(
+    ident: Identification,
+    meas: Measurements,
+    windows: WindowsLike | None = None,
+    *,
+    shift: float = 0.0,
+) -> float:
+    """Deprecated: ``ident.predict(meas, windows, shift=shift).residual`` says the same."""
+    warnings.warn(
+        "excite.validate is deprecated; use ident.predict(meas, windows).residual",
+        DeprecationWarning,
+        stacklevel=2,
+    )
+    return ident.predict(meas, windows, shift=shift).residual
+
+
+#: Names excite 0.1 had here (DeprecationWarning, then the object from its new home).
+__getattr__ = forward(
+    __name__,
+    {
+        "pseudo_inertias": "excite.model.physical:pseudo_inertias",
+        "write_urdf": "excite.model.physical:write_urdf",
+    },
+)

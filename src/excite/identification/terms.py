@@ -1,0 +1,189 @@
+"""Joint terms beyond the rigid bodies: friction, torque offsets and rotor inertias.
+
+Each term adds one unknown per joint j, linear in both identification models:
+
+============  ======  ===========================  ==================================
+term          name    torque model, joint j's row  energy model, one window
+============  ======  ===========================  ==================================
+viscous       FVj     q̇_j                          ∫ q̇_j² dt
+coulomb       FSj     sign(q̇_j)                    ∫ |q̇_j| dt
+offset        FOj     1                            Δq_j  (∫ q̇_j dt)
+armature      IAj     q̈_j                          Δ(q̇_j² / 2)
+============  ======  ===========================  ==================================
+
+(Gautier & Khalil 1988b for friction; the offset is a constant torque, e.g. a torque
+sensor's bias or an unmodelled constant load; the armature Ia_j is the rotor inertia
+reflected through the gear, kinetic energy ½ Ia_j q̇_j²). Offsets and armatures are
+functions of the state in the energy model, and may be combinations of the base
+parameters: the armature of a first vertical axis moves h exactly as ZZR1 does, and
+an offset on a vertical prismatic joint as its mass does. :func:`regrouping` finds
+them numerically (as the base parameters are found, on random states) and they are
+regrouped like the base parameters: not identified on their own, their coefficient
+added to the base parameters they move with (``Identification.regrouped``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from ..errors import OptionError
+from ..model._sampling import random_states
+from ..model.base import BaseParameters
+from ..model.observation import base_rows
+from ..model.robot import Robot
+
+__all__ = ["PREFIX", "TERMS", "as_terms", "regrouping", "term_names"]
+
+#: The terms, in the order their columns follow the base parameters'.
+TERMS = ("viscous", "coulomb", "offset", "armature")
+#: Name prefix of each term's unknowns (FV1, FS1, FO1, IA1, ...).
+PREFIX = {"viscous": "FV", "coulomb": "FS", "offset": "FO", "armature": "IA"}
+#: Terms that a physical fit keeps >= 0 (an offset has either sign).
+NONNEGATIVE = ("viscous", "coulomb", "armature")
+#: Terms that are functions of the state (may regroup with the base parameters).
+STATE_TERMS = ("offset", "armature")
+
+#: Random state pairs the regrouping is decided on, and the relative residual below
+#: which a term's column is a combination of the base parameters' columns.
+_PAIRS = 200
+_DEPENDENT_RTOL = 1e-8
+
+#: A term column: (term, joint index).
+Column = tuple[str, int]
+
+
+def as_terms(
+    friction: bool | str | Sequence[str] | None, armature: bool = False
+) -> tuple[str, ...]:
+    """The terms of ``identify(friction=..., armature=...)``, in ``TERMS`` order.
+
+    ``friction=True`` is ``("viscous", "coulomb")`` (excite 0.1's meaning); False or
+    None is none; a name or names of ``TERMS`` pick them; ``armature=True`` adds
+    ``"armature"``.
+    """
+    if friction is None or friction is False:
+        chosen: set[str] = set()
+    elif friction is True:
+        chosen = {"viscous", "coulomb"}
+    else:
+        names = [friction] if isinstance(friction, str) else friction
+        try:
+            chosen = set(names)
+        except TypeError:
+            raise OptionError(
+                f"friction: expected True, False or term names from {TERMS}, got {friction!r}",
+                argument="friction",
+            ) from None
+        unknown = sorted(str(name) for name in chosen - set(TERMS))
+        if unknown:
+            raise OptionError(
+                f"friction: unknown terms {unknown}; accepted: {TERMS[:3]} (and armature=True)",
+                argument="friction",
+            )
+    if not isinstance(armature, bool):
+        raise OptionError(f"armature: expected True or False, got {armature!r}",
+                          argument="armature")  # fmt: skip
+    if armature:
+        chosen.add("armature")
+    return tuple(term for term in TERMS if term in chosen)
+
+
+def term_names(columns: Sequence[Column]) -> list[str]:
+    """``FV1``, ``IA3``, ... for (term, joint) columns."""
+    return [f"{PREFIX[term]}{joint + 1}" for term, joint in columns]
+
+
+def regrouping(
+    robot: Robot, base: BaseParameters, terms: Sequence[str], *, seed: int = 0
+) -> tuple[list[Column], dict[str, dict[str, float]]]:
+    """The term columns identified on their own, and those regrouped with the base
+    parameters: ``{"IA1": {"ZZR1": 1.0}}`` means that IA1 moves h exactly as ZZR1 does,
+    so the identified ZZR1 is ZZR1 + 1.0 IA1.
+
+    Decided on differences of h between random state pairs within the limits, by least
+    squares of each state term's column (q_j, q̇_j²/2) on the base columns: a relative
+    residual below 1e-8 is a combination.
+    """
+    rng = np.random.default_rng([seed, 11])
+    q, qd = random_states(robot.limits, 2 * _PAIRS, rng)
+    h = base_rows(robot, base, q, qd)
+    dh = h[_PAIRS:] - h[:_PAIRS]
+    columns: list[Column] = []
+    regrouped: dict[str, dict[str, float]] = {}
+    for term in terms:
+        for joint in range(robot.n):
+            if term not in STATE_TERMS:
+                columns.append((term, joint))
+                continue
+            value = q[:, joint] if term == "offset" else 0.5 * qd[:, joint] ** 2
+            dv = value[_PAIRS:] - value[:_PAIRS]
+            c, *_ = np.linalg.lstsq(dh, dv, rcond=None)
+            if np.linalg.norm(dh @ c - dv) <= _DEPENDENT_RTOL * np.linalg.norm(dv):
+                name = term_names([(term, joint)])[0]
+                regrouped[name] = {
+                    base.names[i]: float(round(c[i], 12)) for i in np.flatnonzero(np.abs(c) > 1e-9)
+                }
+            else:
+                columns.append((term, joint))
+    return columns, regrouped
+
+
+def as_columns(friction: bool | Sequence[Column], n: int) -> list[Column]:
+    """Term columns: ``True`` is viscous then Coulomb friction on every joint (0.1's
+    columns), ``False`` none, else the (term, joint) pairs given."""
+    if friction is True:
+        return [(term, j) for term in ("viscous", "coulomb") for j in range(n)]
+    if friction is False:
+        return []
+    return [(str(term), int(joint)) for term, joint in friction]
+
+
+def torque_columns(columns: Sequence[Column], qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
+    """The torque model's term columns at (N, n) states, sample-major rows (N n, k)."""
+    count, n = qd.shape
+    out = np.zeros((count * n, len(columns)))
+    for i, (term, j) in enumerate(columns):
+        out[j::n, i] = {
+            "viscous": qd[:, j],
+            "coulomb": np.sign(qd[:, j]),
+            "offset": np.ones(count),
+            "armature": qdd[:, j],
+        }[term]
+    return out
+
+
+def energy_integrands(columns: Sequence[Column], qd: np.ndarray) -> np.ndarray:
+    """The integrands of the energy model's path terms (viscous q̇_j², Coulomb |q̇_j|),
+    (N, k); the state terms' columns are zero here (see :func:`energy_states`)."""
+    out = np.zeros((qd.shape[0], len(columns)))
+    for i, (term, j) in enumerate(columns):
+        if term == "viscous":
+            out[:, i] = qd[:, j] ** 2
+        elif term == "coulomb":
+            out[:, i] = np.abs(qd[:, j])
+    return out
+
+
+def energy_states(columns: Sequence[Column], q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+    """The state terms' values at (m, n) states, (m, k): q_j (offset), q̇_j²/2
+    (armature); the energy model's row is their difference over the window."""
+    out = np.zeros((q.shape[0], len(columns)))
+    for i, (term, j) in enumerate(columns):
+        if term == "offset":
+            out[:, i] = q[:, j]
+        elif term == "armature":
+            out[:, i] = 0.5 * qd[:, j] ** 2
+    return out
+
+
+def term_torques(terms: dict[str, np.ndarray], qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
+    """The torques of known terms ``{"FV": (n,), "FS": ..., "FO": ..., "IA": ...}``."""
+    zero = np.zeros(qd.shape[1])
+    return (
+        terms.get("FV", zero) * qd
+        + terms.get("FS", zero) * np.sign(qd)
+        + terms.get("FO", zero)
+        + terms.get("IA", zero) * qdd
+    )
