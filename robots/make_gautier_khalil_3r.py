@@ -15,7 +15,7 @@ ZZ3 / 2 = 0.4823). The URDF gets the standard parameters whose base parameters a
 closest to Table 6 in least squares, subject to every link's pseudo-inertia
 J = [[0.5 tr(I) 1 - I, m c], [m c^T, m]] being at least MARGIN * identity (SI units):
 physically consistent bodies with some room (Wensing, Kim & Slotine 2017; the map and
-the semidefinite fit are excite.physical's, as identify(physical=True) uses). A small
+the semidefinite fit are excite.model.physical's, as identify(physical=True) uses). A small
 ridge on the standard parameters makes the solution unique (the parameters that the
 base parameters do not see would otherwise be free). The deviation table is written
 into robots/README.md between its markers.
@@ -37,7 +37,7 @@ try:
 except ModuleNotFoundError:  # Python 3.10
     import tomli as tomllib
 
-from excite.physical import bodies, consistent_fit
+from excite.model.physical import bodies, consistent_fit
 
 HERE = Path(__file__).resolve().parent
 NAME = "gautier_khalil_3r"
