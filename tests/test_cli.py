@@ -383,3 +383,138 @@ def test_simulate_a_payload_off_its_links_origin(tmp_path, short_log, paper_robo
     np.testing.assert_allclose(logged.tau, expected.tau, rtol=1e-12, atol=1e-12)
     plain = excite.simulate(paper_robot, traj, rate=100.0)
     assert np.abs(logged.tau - plain.tau).max() > 0.1  # the payload moves the torques
+
+
+#: The UR5 standing upright: its default rest pose, q = 0, lies along the floor.
+UR5_UP = [0.0, -1.5708, 0.0, -1.5708, 0.0, 0.0]
+
+
+@pytest.mark.parametrize(
+    ("extra", "expected"),
+    [
+        ([], {"floor": 0.0, "clearance": 0.02, "obstacles": [], "collisions": True,
+              "start": None, "end": None}),
+        (["--floor", "none"], {"floor": None}),
+        (["--floor", "-0.1", "--clearance", "0.05"], {"floor": -0.1, "clearance": 0.05}),
+        (["--no-collisions"], {"collisions": False}),
+        (["--start", "0,0.5,-0.5", "--end", "0.1,0,0"],
+         {"start": [0.0, 0.5, -0.5], "end": [0.1, 0.0, 0.0]}),
+    ],
+)  # fmt: skip
+def test_design_collision_flags_reach_exciting_trajectory(tmp_path, monkeypatch, capsys, extra,
+                                                          expected):  # fmt: skip
+    import excite.experiment.design as design
+
+    seen = {}
+
+    def fake(robot, rows, **keywords):
+        seen.update(keywords, robot=robot)
+        return excite.interpolate(robot, [[0.3, 0.2, -0.4]], [[0.0, 0.5, 0.0]])
+
+    monkeypatch.setattr(design, "exciting_trajectory", fake)
+    out = tmp_path / "t.json"
+    assert main(["design", "gautier_khalil_3r", "--out", str(out), *extra]) == 0
+    assert {key: seen[key] for key in expected} == expected
+    assert f"wrote {out}" in capsys.readouterr().out
+
+
+def test_design_takes_repeated_obstacles_and_an_srdf(tmp_path, monkeypatch):
+    import excite.experiment.design as design
+    from excite.collision.obstacles import Box, Sphere
+
+    seen = {}
+
+    def fake(robot, rows, **keywords):
+        seen.update(keywords, robot=robot)
+        return excite.interpolate(robot, [[0.3, 0.2, -0.4]], [[0.0, 0.5, 0.0]])
+
+    monkeypatch.setattr(design, "exciting_trajectory", fake)
+    srdf = tmp_path / "arm.srdf"
+    srdf.write_text("<robot name='arm'/>\n")
+    assert main(["design", "gautier_khalil_3r", "--out", str(tmp_path / "t.json"),
+                 "--obstacle", "box:0.5,0,0.2,0.1,0.2,0.4", "--obstacle", "sphere:0,0.5,0.5,0.1",
+                 "--obstacle", "box:-0.5,0,0.2,0.1,0.1,0.1", "--srdf", str(srdf)]) == 0  # fmt: skip
+    box, sphere, other = seen["obstacles"]
+    assert box == Box((0.5, 0.0, 0.2), (0.1, 0.2, 0.4), name="box 1")
+    assert sphere == Sphere((0.0, 0.5, 0.5), 0.1, name="sphere 1")
+    assert other.name == "box 2"
+    assert seen["robot"].srdf == srdf.resolve()
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["--floor", "abc"], "--floor: expected a height in metres or none, got 'abc'"),
+        (["--floor", "nan"], "--floor: expected a height in metres or none, got 'nan'"),
+        (["--clearance", "-1"], "--clearance: expected a distance in metres > 0, got '-1'"),
+        (["--obstacle", "cube:1,2,3"], "--obstacle 'cube:1,2,3': expected box:cx,cy,cz,sx,sy,sz, "
+                                       "sphere:cx,cy,cz,r or cylinder:cx,cy,cz,r,length"),
+        (["--obstacle", "sphere:0,0,1"], "--obstacle 'sphere:0,0,1': expected box:"),
+        (["--obstacle", "box:0,0,0,1,-1,1"],
+         "--obstacle 'box:0,0,0,1,-1,1': size: expected positive edge lengths (m)"),
+        (["--start", "0,zero,0"], "--start: expected a number, got 'zero'"),
+        (["--start", "0,0"], "--start: expected shape (3,)"),
+        (["--no-collisions", "--obstacle", "sphere:0,0,1,0.1"], "--no-collisions: keeps clear"),
+    ],
+)  # fmt: skip
+def test_bad_collision_flags_are_one_line(tmp_path, capsys, extra, message):
+    out = tmp_path / "t.json"
+    assert main(["design", "gautier_khalil_3r", "--out", str(out), *extra]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"excite: error: {message}"), err
+    assert len(err.strip().splitlines()) == 1 and not out.exists()
+
+
+def test_collision_hints_name_the_flags():
+    from excite.cli import as_command_line
+
+    said = ("ur5: the start pose is -0.039 m from contact between wrist_2_link and floor, "
+            "closer than the required 0.02 m; move it (start=, end=), the floor (floor=) or "
+            "the obstacle")  # fmt: skip
+    assert as_command_line(said).endswith("move it (--start, --end), the floor (--floor) or the "
+                                          "obstacle")  # fmt: skip
+    assert as_command_line("not checked (collisions=False)") == "not checked (--no-collisions)"
+    assert as_command_line("srdf: /x.srdf: no such file") == "--srdf: /x.srdf: no such file"
+
+
+def test_check_a_robot_without_collision_geometry(short_log, capsys):
+    """The paper robot: limits and torques checked, the clearance said not checked (exit 0);
+    limits tightened in the file: exit status 1, saying which."""
+    traj_json = short_log[0]
+    assert main(["check", str(traj_json)]) == 0
+    out = capsys.readouterr().out
+    assert re.search(r"joint\s+q\s+qd\s+qdd\njoint1 ", out)
+    assert re.search(r"peak \|tau\| \(N·m or N; its ratio to tau_max\): [\d.]+ \(0\.\d+\), ", out)
+    assert "clearance: not checked, the robot has no collision geometry" in out
+    assert out.strip().endswith("ok: within the limits and clear")
+    document = json.loads(traj_json.read_text())
+    document["robot"]["limits"].update(qd_max=[0.1] * 3, tau_max=[0.5] * 3)
+    traj_json.write_text(json.dumps(document))
+    assert main(["check", str(traj_json)]) == 1
+    assert capsys.readouterr().out.strip().endswith("not ok: outside the limits, above tau_max")
+
+
+def test_check_a_ur5_motion_through_an_obstacle(tmp_path, capsys, ur5):
+    """The UR5 leaning forward through a sphere: exit status 1, the pair named; against the
+    trajectory's own surroundings unless flags replace them, field by field."""
+    import dataclasses
+
+    from excite.collision.obstacles import Sphere, environment
+
+    traj = excite.interpolate(ur5, [[0.0, -0.8, 0.0, -1.5708, 0.0, 0.0]], np.zeros((1, 6)),
+                              start=UR5_UP, end=UR5_UP)  # fmt: skip
+    path = tmp_path / "ur5.json"
+    traj.to_json(path)
+    sphere = "sphere:0.43,0.05,0.53,0.05"  # on the forearm's way
+    assert main(["check", str(path), "--obstacle", sphere]) == 1
+    out = capsys.readouterr().out
+    assert "surroundings: floor at z = 0 m, sphere 1, clearance 0.02 m" in out
+    assert re.search(r"least clearance -?[\d.e-]+ m at t = [\d.]+ s, forearm_link - sphere 1: "
+                     r"COLLISION", out)  # fmt: skip
+    assert out.strip().endswith("not clear")
+    kept = environment([Sphere((0.43, 0.05, 0.53), 0.05, name="post")], floor=0.0)
+    dataclasses.replace(traj, environment=kept).to_json(path)
+    assert main(["check", str(path), "--floor", "none", "--clearance", "0.01"]) == 1
+    out = capsys.readouterr().out
+    assert "surroundings: no floor, post, clearance 0.01 m" in out
+    assert "forearm_link - post: COLLISION" in out

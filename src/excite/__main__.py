@@ -4,7 +4,8 @@ For ROBOT (default: the paper's robot of Table 1), prints the b base parameters 
 energy model with their URDF values, the literature's values where the robot ships
 them (the paper robot: Table 6) and the regrouping relations; designs the exciting
 trajectory of sections 4 and 5 (r = R rows, default 2b: 30 for the paper robot, as
-in its section 6.2; the best of 3 seeded starts) and prints its condition number,
+in its section 6.2; the best of 3 seeded starts; clear of the floor, the obstacles and the
+robot itself, as ``excite design`` takes them) and prints its condition number,
 duration, segments and each joint's peak ratio to its limits; and writes a standalone
 replay page (default ``replay.html``; ``--html ''`` skips it) to open in any browser.
 """
@@ -15,17 +16,18 @@ import argparse
 import sys
 import warnings
 
-from .cli import (
+from ._hints import (
     UsageError,
+    add_design_options,
     add_robot_options,
     as_command_line,
     check_output,
-    print_base,
-    print_trajectory,
+    design_keywords,
     robot_from,
     say,
     show_warning,
 )
+from ._report import print_base, print_trajectory
 from .errors import ExciteError, ExciteWarning
 
 
@@ -42,6 +44,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--starts", type=int, default=3, help="seeded starts, best kept")
     parser.add_argument("--html", default="replay.html", help="replay page to write")
     add_robot_options(parser)
+    add_design_options(parser)
     args = parser.parse_args(argv)
     with warnings.catch_warnings():
         warnings.simplefilter("default", ExciteWarning)  # each shown once, as one line
@@ -55,13 +58,18 @@ def _run(args: argparse.Namespace) -> int:
 
     try:
         check_output(args.html, "--html")  # before any work
+        keywords = design_keywords(args)
         robot = robot_from(args)
         base = base_parameters(robot)
         print_base(robot, base)
         rows = args.rows if args.rows is not None else 2 * base.count
-        traj = exciting_trajectory(robot, rows, base=base, seed=args.seed, starts=args.starts)
+        traj = exciting_trajectory(
+            robot, rows, base=base, seed=args.seed, starts=args.starts, **keywords
+        )
         print()
         print_trajectory(robot, traj)
+        if traj.excitation is not None and traj.excitation.collisions:
+            print(as_command_line(f"collisions: {traj.excitation.collisions}"))
         if args.html:
             from .view.viz import export_html
 

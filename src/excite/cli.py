@@ -2,6 +2,7 @@
 
     excite base ROBOT                                  base parameters and relations
     excite design ROBOT --rows N --out traj.json       optimise + interpolate (sections 4-5)
+    excite check traj.json [--obstacle SPEC ...]       limits, torques and clearance (exit 1)
     excite export traj.json --csv out.csv --rate 1000  samples for a robot controller
     excite export traj.json --html replay.html         standalone replay page
     excite identify ROBOT log.csv --windows traj.json  estimates with σ (section 6.3)
@@ -14,16 +15,30 @@ one line on stderr and exit status 2, never a traceback.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
-import os
 import sys
 import warnings
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, NoReturn
 
-from ._hints import as_command_line, say, show_warning
+from ._hints import (
+    UsageError,
+    add_design_options,
+    add_robot_options,
+    add_surroundings_options,
+    as_command_line,
+    check_output,
+    design_keywords,
+    limit_values,
+    number,
+    robot_from,
+    say,
+    show_warning,
+    surroundings_from,
+)
 from ._moved import forward
 from ._report import print_base, print_trajectory
 from ._version import __version__
@@ -60,61 +75,6 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
-def add_robot_options(parser: argparse.ArgumentParser) -> None:
-    """--lock, --qd-max, --qdd-max, --tau-max, --package-dir: what load_robot takes."""
-    parser.add_argument("--lock", action="append", default=[], metavar="JOINT[=VALUE]",
-                        help="lock a joint (at VALUE, rad or m); repeatable")  # fmt: skip
-    for flag in ("qd-max", "qdd-max", "tau-max"):
-        parser.add_argument(f"--{flag}", default=None, metavar="X[,X...]",
-                            help=f"{flag.replace('-', '_')}: one value for all joints or a "
-                                 "comma list")  # fmt: skip
-    parser.add_argument("--package-dir", action="append", default=[], metavar="DIR",
-                        help="a folder searched for package:// meshes; repeatable")  # fmt: skip
-
-
-def _limit(text: str | None, flag: str) -> float | list[float] | None:
-    if text is None:
-        return None
-    values = [_number(v, flag) for v in text.split(",")]
-    return values[0] if len(values) == 1 else values
-
-
-def robot_from(args: argparse.Namespace) -> Robot:
-    """load_robot(args.robot) with the robot options of :func:`add_robot_options`."""
-    from .model.robot import load_robot
-
-    locks = [item.split("=", 1) for item in args.lock]
-    locked: list[str] | dict[str, float]
-    if all(len(item) == 1 for item in locks):
-        locked = [item[0] for item in locks]
-    elif all(len(item) == 2 for item in locks):
-        locked = {name: _number(value, "--lock") for name, value in locks}
-    else:
-        raise UsageError("--lock: give every locked joint a value (JOINT=VALUE) or none")
-    return load_robot(
-        args.robot,
-        locked_joints=locked,
-        package_dirs=args.package_dir,
-        qd_max=_limit(args.qd_max, "--qd-max"),
-        qdd_max=_limit(args.qdd_max, "--qdd-max"),
-        tau_max=_limit(args.tau_max, "--tau-max"),
-    )
-
-
-def check_output(path: str | None, flag: str) -> None:
-    """Before any work: an output path must be a file in an existing, writable folder."""
-    if path is None or path == "":
-        return
-    target = Path(path)
-    folder = target.parent if str(target.parent) else Path(".")
-    if target.is_dir():
-        raise UsageError(f"{flag}: {path} is a folder, not a file")
-    if not folder.is_dir():
-        raise UsageError(f"{flag}: cannot write {path}: no folder {folder}")
-    if not os.access(folder, os.W_OK) or (target.exists() and not os.access(target, os.W_OK)):
-        raise UsageError(f"{flag}: cannot write {path}: permission denied")
-
-
 def _base(args) -> int:
     from .model.base import base_parameters
 
@@ -128,17 +88,54 @@ def _design(args) -> int:
     from .model.base import base_parameters
 
     check_output(args.out, "--out")
+    keywords = design_keywords(args)  # before any work
     robot = robot_from(args)
     print(as_command_line(robot.summary()))  # the ranges the design keeps (continuous: ±π)
     base = base_parameters(robot)
     rows = args.rows if args.rows is not None else 2 * base.count
-    traj = exciting_trajectory(
-        robot, rows, base=base, seed=args.seed, starts=args.starts, progress=True
-    )
+    traj = exciting_trajectory(robot, rows, base=base, seed=args.seed, starts=args.starts,
+                               progress=True, **keywords)  # fmt: skip
     print_trajectory(robot, traj)
+    if traj.excitation is not None and traj.excitation.collisions:
+        print(as_command_line(f"collisions: {traj.excitation.collisions}"))
     traj.to_json(args.out)
     print(f"wrote {args.out}")
     return 0
+
+
+def _check(args) -> int:
+    from ._tolerances import LIMIT_RTOL
+    from .motion.trajectory import Trajectory
+
+    traj = Trajectory.from_json(args.trajectory)
+    surroundings = surroundings_from(args, traj.environment)  # before any work
+    if args.srdf is not None:
+        arguments = {**traj.robot_arguments, "srdf": args.srdf}
+        traj = dataclasses.replace(traj, robot_arguments=arguments)
+    robot = traj.load_robot()
+    limits, torques = traj.check_limits(), traj.peak_torques(robot)
+    print(f"{robot.name}: {traj.segments} segments, {traj.duration:.2f} s; peak ratios to the "
+          "limits (1 = reached):")  # fmt: skip
+    print(limits.table())
+    peaks = [f"{peak:.4g}" + (f" ({ratio:.3f})" if math.isfinite(top) else "")
+             for peak, ratio, top in zip(torques.peak, torques.ratio, robot.limits.tau_max,
+                                         strict=True)]  # fmt: skip
+    print("peak |tau| (N·m or N; its ratio to tau_max): " + ", ".join(peaks))
+    clear = True
+    if robot.collision_model is None:
+        print("clearance: not checked, the robot has no collision geometry")
+    else:
+        print(f"surroundings: {surroundings.describe()}")
+        found = traj.clearance(robot, obstacles=list(surroundings.obstacles),
+                               floor=surroundings.floor,
+                               clearance=surroundings.clearance)  # fmt: skip
+        print(found.summary())
+        clear = found.ok
+    within_tau = bool((torques.ratio <= 1 + LIMIT_RTOL).all())
+    verdicts = {"outside the limits": limits.ok, "above tau_max": within_tau, "not clear": clear}
+    failed = [what for what, ok in verdicts.items() if not ok]
+    print(f"not ok: {', '.join(failed)}" if failed else "ok: within the limits and clear")
+    return 1 if failed else 0
 
 
 def _export(args) -> int:
@@ -179,16 +176,9 @@ def _read_log(path: str, args) -> Measurements:
     header = {"auto": None, "yes": True, "no": False}[args.header]
     log = Measurements.from_csv(path, columns=columns, header=header)
     if args.resample is not None:
-        rate = None if args.resample == "median" else _number(args.resample, "--resample")
+        rate = None if args.resample == "median" else number(args.resample, "--resample")
         log = log.resample(rate)
     return log
-
-
-def _number(text: str, flag: str) -> float:
-    try:
-        return float(text)
-    except ValueError:
-        raise UsageError(f"{flag}: expected a number, got {text!r}") from None
 
 
 def _gains(text: str) -> list[float]:
@@ -198,7 +188,7 @@ def _gains(text: str) -> list[float]:
             return [float(g) for g in json.loads(Path(text).read_text())["gains"]]
         except (OSError, json.JSONDecodeError, KeyError, TypeError, ValueError) as exc:
             raise UsageError(f"--gains: cannot read gains from {text} ({exc})") from None
-    return [_number(g, "--gains") for g in text.split(",")]
+    return [number(g, "--gains") for g in text.split(",")]
 
 
 def _torque_filter(args) -> TorqueFilter:
@@ -210,7 +200,7 @@ def _torque_filter(args) -> TorqueFilter:
     elif args.cutoff == "none":
         cutoff = math.inf
     else:
-        cutoff = _number(args.cutoff, "--cutoff")
+        cutoff = number(args.cutoff, "--cutoff")
     return TorqueFilter(cutoff=cutoff, order=args.order, step=args.step, edge=args.edge)
 
 
@@ -236,7 +226,7 @@ def _identify(args) -> int:
         elif args.windows.endswith(".json"):
             windows = Trajectory.from_json(args.windows)
         else:
-            windows = _number(args.windows, "--windows")
+            windows = number(args.windows, "--windows")
     friction = False if args.friction is None else tuple(args.friction.split(","))
     ident = identify(
         robot, base, log, windows, friction=friction, model=args.model, shift=args.shift,
@@ -274,10 +264,10 @@ def _payload(text: str, robot: Robot) -> Payload:
         parts = [f"{parts[0]}:{parts[1]}", parts[2]]
     if len(parts) < 2 or not parts[0]:
         raise UsageError(f"--payload: expected LINK:MASS[:X,Y,Z], got {text!r}")
-    mass = _number(parts[1], "--payload")
+    mass = number(parts[1], "--payload")
     com = (0.0, 0.0, 0.0)
     if len(parts) == 3:
-        values = [_number(v, "--payload") for v in parts[2].split(",")]
+        values = [number(v, "--payload") for v in parts[2].split(",")]
         if len(values) != 3:
             raise UsageError(f"--payload: the centre of mass needs X,Y,Z, got {parts[2]!r}")
         com = (values[0], values[1], values[2])
@@ -302,7 +292,7 @@ def _simulate(args) -> int:
         friction = {}
         for item in args.friction.split(";"):
             key, _, values = item.partition("=")
-            value = _limit(values, "--friction")
+            value = limit_values(values, "--friction")
             if value is None:
                 raise UsageError(f"--friction: expected KEY=VALUES, got {item!r}")
             friction[key.strip()] = value
@@ -376,10 +366,6 @@ def _log_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--edge", type=float, default=0.1, help="seconds left out at each end")
 
 
-class UsageError(Exception):
-    """A bad command-line argument (one line on stderr, exit status 2)."""
-
-
 def _parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="excite", description="Exciting trajectories and identification.")
     parser.add_argument("--version", action="version", version=f"excite {__version__}")
@@ -395,7 +381,18 @@ def _parser() -> argparse.ArgumentParser:
     design.add_argument("--seed", type=int, default=0)
     design.add_argument("--starts", type=int, default=1)
     design.add_argument("--out", default="traj.json", help="trajectory JSON to write")
+    add_design_options(design)
     design.set_defaults(run=_design)
+    check = commands.add_parser(
+        "check", help="a trajectory's limits, torques and clearance (exit status 1: not ok)",
+        description="The peak ratios of a trajectory to its position, velocity, acceleration "
+        "and torque limits, and its least clearance to the robot itself, the floor and the "
+        "obstacles (the design's own; flags given replace theirs). Exit status 0 when within "
+        "every limit and clear (a robot without collision geometry: within the limits), 1 "
+        "otherwise, 2 on bad input.")  # fmt: skip
+    check.add_argument("trajectory", help="a JSON written by 'excite design'")
+    add_surroundings_options(check, "the design's own", "the design's own")
+    check.set_defaults(run=_check)
     export = commands.add_parser("export", help="CSV samples or an HTML replay of a trajectory")
     export.add_argument("trajectory", help="a JSON written by 'excite design'")
     export.add_argument("--csv", default=None)
