@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import dataclasses
 import os
+import re
 import shutil
 import subprocess
 import sys
+from html import escape as html_escape
 
 import numpy as np
 import pytest
@@ -410,6 +413,143 @@ def test_replay_checks_its_arguments(paper_robot, paper_trajectory, ur5):
         excite.replay(paper_robot, paper_trajectory, speed=0.0)
     with pytest.raises(excite.OptionError, match="traj: made for joints"):
         excite.export_html(ur5, paper_trajectory, "never.html")
+
+
+def placed_commands(html):
+    """A page's set_transform matrices (4, 4) and set_object objects, by node path, and
+    its set_property values, by (path, property)."""
+    commands = page_commands(html)
+    transforms = {c["path"]: np.array(c["matrix"]).reshape(4, 4).T  # column-major
+                  for c in commands if c["type"] == "set_transform"}  # fmt: skip
+    objects = {c["path"]: c["object"] for c in commands if c["type"] == "set_object"}
+    properties = {(c["path"], c["property"]): c["value"] for c in commands
+                  if c["type"] == "set_property"}  # fmt: skip
+    return transforms, objects, properties
+
+
+def test_a_page_draws_the_floor_and_the_obstacles_of_the_trajectorys_environment(
+    tmp_path, paper_robot
+):
+    """A trajectory given an environment (no design): the grid lies at its floor, in the
+    base frame (not at the robot's lowest point at rest, -0.74 m), each obstacle is a
+    semi-transparent meshcat primitive under environment/<name> at its placement, the
+    node placed like the robot's; no floor, no grid; no environment, as before. The paper
+    robot has no collision geometry: no clearance in the title."""
+    from excite.collision import Box, Cylinder, Environment, Sphere
+    from excite.view._environment import OBSTACLE_COLOUR, OBSTACLE_OPACITY
+    from excite.view.viz import _geometry_points
+
+    traj = excite.interpolate(paper_robot, [[0.3, 0.2, -0.4]], [[0.0, 0.5, 0.0]])
+    obstacles = (Box(center=(0.5, 0.0, 0.2), size=(0.1, 0.2, 0.3)),
+                 Sphere(center=(-0.3, 0.2, 0.4), radius=0.05, name="ball"),
+                 Cylinder(center=(0.0, 0.4, 0.1), radius=0.05, length=0.3, rpy=(0.3, 0.2, 0.1),
+                          name="post"))  # fmt: skip
+    environment = Environment(floor=-0.1, obstacles=obstacles, clearance=0.02)
+    kept = dataclasses.replace(traj, environment=environment)
+    html = excite.export_html(paper_robot, kept, tmp_path / "env.html", fps=5).read_text()
+    transforms, objects, properties = placed_commands(html)
+    base = transforms[f"/meshcat/{paper_robot.name}"]  # the base frame in the scene
+    np.testing.assert_allclose(transforms["/meshcat/environment"], base, atol=1e-12)
+    floor = transforms["/Grid"]
+    assert _geometry_points(paper_robot, None)[:, 2].min() < -0.5  # today's floor is lower
+    np.testing.assert_allclose(floor[:3, 3] - base[:3, 3], [0.0, 0.0, -0.1], atol=1e-12)
+    assert properties[("/Grid", "visible")] is True
+    drawn = {path: obj["geometries"][0] for path, obj in objects.items()
+             if path.startswith("/meshcat/environment/")}  # fmt: skip
+    assert sorted(drawn) == ["/meshcat/environment/ball", "/meshcat/environment/box",
+                             "/meshcat/environment/post"]  # fmt: skip
+    box, ball, post = (drawn[f"/meshcat/environment/{n}"] for n in ("box", "ball", "post"))
+    assert box["type"] == "BoxGeometry"
+    assert [box["width"], box["height"], box["depth"]] == pytest.approx([0.1, 0.2, 0.3])
+    assert (ball["type"], ball["radius"]) == ("SphereGeometry", pytest.approx(0.05))
+    assert post["type"] == "CylinderGeometry"
+    assert (post["radiusTop"], post["height"]) == (pytest.approx(0.05), pytest.approx(0.3))
+    for obstacle in obstacles:
+        path = f"/meshcat/environment/{obstacle.name}"
+        (material,) = objects[path]["materials"]
+        assert material["color"] == OBSTACLE_COLOUR and material["transparent"]
+        assert material["opacity"] == pytest.approx(OBSTACLE_OPACITY)
+        placement = obstacle.placement()
+        np.testing.assert_allclose(transforms[path][:3, 3], placement.translation, atol=1e-12)
+        if isinstance(obstacle, Cylinder):  # meshcat's runs along its y axis: the post's z
+            axis = transforms[path][:3, 1]
+            np.testing.assert_allclose(axis, placement.rotation[:, 2], atol=1e-12)
+        else:
+            np.testing.assert_allclose(transforms[path][:3, :3], placement.rotation, atol=1e-12)
+    title = f"<title>gautier_khalil_3r: exciting trajectory, {traj.segments} segments, "
+    assert f"{title}{traj.duration:.1f} s (excite)</title>" in html
+    assert "excite-clearance" not in html
+
+    no_floor = dataclasses.replace(traj, environment=dataclasses.replace(environment, floor=None))
+    html = excite.export_html(paper_robot, no_floor, tmp_path / "sky.html", fps=5).read_text()
+    _, objects, properties = placed_commands(html)
+    assert properties[("/Grid", "visible")] is False
+    assert "/meshcat/environment/post" in objects
+    html = excite.export_html(paper_robot, traj, tmp_path / "none.html", fps=5).read_text()
+    transforms, objects, properties = placed_commands(html)
+    assert not [p for p in [*transforms, *objects] if p.startswith("/meshcat/environment")]
+    assert ("/Grid", "visible") not in properties
+    lowest = _geometry_points(paper_robot, None)[:, 2].min()
+    base = transforms[f"/meshcat/{paper_robot.name}"]
+    assert transforms["/Grid"][2, 3] - base[2, 3] == pytest.approx(lowest, abs=1e-12)
+
+
+def test_a_ur5_page_marks_the_instant_of_least_clearance(tmp_path, ur5):
+    """A short UR5 motion (from the upright pose: at q = 0 the UR5 lies on the floor)
+    given a floor and a box: the page's title and caption give the trajectory's least
+    clearance, computed as Trajectory.clearance does, and the caption's button seeks the
+    animation to that instant; a given clearance is shown as it is."""
+    from excite.collision import Box, Environment
+    from excite.view._environment import clearance_line
+
+    upright = [0.0, -1.57, 0.0, -1.57, 0.0, 0.0]
+    traj = excite.interpolate(ur5, [[0.4, -1.2, 0.8, -1.2, 0.3, 0.5]], np.zeros((1, 6)),
+                              start=upright, end=upright)  # fmt: skip
+    crate = Box(center=(0.5, 0.0, 0.2), size=(0.1, 0.1, 0.1), name="crate")
+    traj = dataclasses.replace(traj, environment=Environment(0.0, (crate,), 0.02))
+    clearance = traj.clearance(ur5)
+    assert 0.0 <= clearance.time <= traj.duration
+    line = clearance_line(clearance)
+    assert line is not None
+    assert line.startswith(f"least clearance {clearance.distance:.3g} m at t = "
+                           f"{clearance.time:.2f} s ({' - '.join(clearance.pair)})")  # fmt: skip
+    html = excite.export_html(ur5, traj, tmp_path / "ur5.html", fps=5, max_mb=50).read_text()
+    head = f"ur5: exciting trajectory, {traj.segments} segments, {traj.duration:.1f} s"
+    title = re.search("<title>(.*)</title>", html)
+    assert title is not None and title.group(1) == html_escape(f"{head}; {line} (excite)")
+    caption = re.search('<div id="excite-clearance"[^>]*>(.*?) <button', html)
+    assert caption is not None and caption.group(1) == html_escape(line)
+    assert f"viewer.animator.seek({clearance.time:.6f})" in html
+    assert html.count("</body>") == 1
+
+    given = dataclasses.replace(clearance, distance=0.5, time=0.25, pair=("forearm_link", "crate"),
+                                required=0.02, ok=True, exact=True)  # fmt: skip
+    html = excite.export_html(ur5, traj, tmp_path / "given.html", fps=5, max_mb=50,
+                              clearance=given).read_text()  # fmt: skip
+    assert "; least clearance 0.5 m at t = 0.25 s (forearm_link - crate) (excite)</title>" in html
+    assert "viewer.animator.seek(0.250000)" in html
+
+
+def test_replay_draws_the_environment_and_prints_the_least_clearance(paper_robot, capsys):
+    from excite.collision import Environment, Sphere
+    from excite.collision.clearance import Clearance
+    from excite.view.viz import close_viewer
+
+    traj = excite.interpolate(paper_robot, [[0.3, 0.2, -0.4]], [[0.0, 0.5, 0.0]])
+    ball = Sphere(center=(0.3, 0.3, 0.3), radius=0.1, name="ball")
+    traj = dataclasses.replace(traj, environment=Environment(None, (ball,), 0.02))
+    given = Clearance(distance=0.0213, time=1.234, pair=("link2", "ball"), required=0.02,
+                      ok=False, checks=10, step=0.0)  # fmt: skip
+    viz = excite.replay(paper_robot, traj, speed=50.0, fps=20.0, clearance=given)
+    try:
+        out = capsys.readouterr().out
+        assert ("least clearance 0.0213 m at t = 1.23 s (link2 - ball): COLLISION "
+                "(required 0.02 m)\n") in out  # fmt: skip
+        _, objects, properties = placed_commands(viz.viewer.static_html())
+        assert objects["/meshcat/environment/ball"]["geometries"][0]["type"] == "SphereGeometry"
+        assert properties[("/Grid", "visible")] is False
+    finally:
+        close_viewer(viz.viewer)
 
 
 def test_plots(paper_robot, paper_base, paper_trajectory):

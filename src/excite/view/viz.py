@@ -15,16 +15,18 @@ import re
 import tempfile
 import time
 import warnings
-from html import escape as html_escape
 from pathlib import Path
 from typing import Any, NamedTuple
 
 import numpy as np
 
 from .._checks import positive
+from ..collision.clearance import Clearance
+from ..collision.obstacles import Environment
 from ..errors import ExciteWarning, OptionError, RobotError
 from ..model.robot import Robot
 from ..motion.trajectory import Trajectory
+from . import _environment as env
 
 __all__ = ["close_viewer", "export_html", "frame_camera", "replay"]
 
@@ -59,10 +61,12 @@ def close_viewer(viewer) -> None:
         socket.close(linger=0)
 
 
-def _visualizer(robot: Robot, viewer, visual=None, configurations=None, flat: bool = False):
+def _visualizer(robot: Robot, viewer, visual=None, configurations=None, flat: bool = False,
+                environment: Environment | None = None):  # fmt: skip
     """Pinocchio's MeshcatVisualizer of ``visual`` (the robot's by default) under the node
-    ``robot.name``, the camera framed on ``configurations``; ``flat`` (for tests): each
-    link in its own unlit colour (:func:`_flat_colours`), no axes, a black background."""
+    ``robot.name``, the camera framed on ``configurations`` with ``environment``
+    (:func:`frame_camera`); ``flat`` (for tests): each link in its own unlit colour
+    (:func:`_flat_colours`), no axes, a black background."""
     _, MeshcatVisualizer = _meshcat()
     visual = robot.visual_model if visual is None else visual
     if visual is None:
@@ -86,7 +90,7 @@ def _visualizer(robot: Robot, viewer, visual=None, configurations=None, flat: bo
         viz.viewer["/Lights/AmbientLight/<object>"].set_property("intensity", 1.0)
         viz.viewer["/Axes"].set_property("visible", False)
         viz.setBackgroundColor(col_top=[0.0, 0.0, 0.0], col_bot=[0.0, 0.0, 0.0])
-    frame_camera(viz.viewer, robot, configurations)
+    frame_camera(viz.viewer, robot, configurations, environment)
     return viz
 
 
@@ -124,8 +128,6 @@ CAMERA_ASPECT = 4.0 / 3.0
 CAMERA_DIRECTION = (0.75, -0.5, 0.45)
 #: How much wider than the swept geometry's picture the view is (1: it touches the border).
 CAMERA_MARGIN = 1.1
-#: The floor grid's half side over the motion's reach around the base.
-FLOOR_MARGIN = 1.25
 
 
 def _camera_axes() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -138,15 +140,17 @@ def _camera_axes() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return right, np.cross(back, right), back
 
 
-def _view(robot: Robot, configurations: np.ndarray | None) -> _View:
+def _view(robot: Robot, configurations: np.ndarray | None,
+          environment: Environment | None = None) -> _View:  # fmt: skip
     """The framing of :func:`frame_camera`: the nearest eye (on ``CAMERA_DIRECTION``)
     whose picture holds every geometry's bounding box over the configurations, the
     target centring that picture. With ``t_x, t_y`` the half fields of view's tangents
     over ``CAMERA_MARGIN``, a point at ``(x, y)`` across the view and ``s`` along it
     stays in when ``|x - c_x| <= t_x (d - s)`` (same for y): the least ``d`` is
     ``(max(s + x / t_x) + max(s - x / t_x)) / 2``, at ``c_x = t_x (max(s + x / t_x) -
-    max(s - x / t_x)) / 2``."""
+    max(s - x / t_x)) / 2``. The obstacles and the floor: :mod:`._environment`."""
     points = _geometry_points(robot, configurations)
+    points = np.concatenate([points, env.obstacle_points(environment, points)])
     right, up, back = _camera_axes()
     reference = 0.5 * (points.min(axis=0) + points.max(axis=0))
     relative = points - reference
@@ -158,36 +162,31 @@ def _view(robot: Robot, configurations: np.ndarray | None) -> _View:
         plus, minus = float((depth + across / tan).max()), float((depth - across / tan).max())
         target += axis * tan * (plus - minus) / 2
         distance = max(distance, (plus + minus) / 2)
-    offset = -target
-    # the floor: under the base, at the geometry's lowest point at rest, over the motion's
-    # reach, in front of the eye (headless Chromium drew the lines of meshcat's 20 m grid
-    # that pass behind the camera in the wrong place, above and behind the robot)
-    foot = np.array([0.0, 0.0, min(0.0, float(_geometry_points(robot, None)[:, 2].min()))])
-    reach = max(0.5, float(np.abs(points[:, :2]).max()))
-    room = (0.9 * distance - (offset + foot) @ back) / np.abs(back[:2]).sum()
-    half = min(FLOOR_MARGIN * reach, room)
-    floor = np.diag([half / 10, half / 10, half / 10, 1.0])
-    floor[:3, 3] = offset + foot
-    return _View(offset=offset, eye=distance * back, floor=floor)
+    offset, eye = -target, distance * back
+    floor = env.floor_grid(environment, _geometry_points(robot, None), points, offset, eye)
+    return _View(offset=offset, eye=eye, floor=floor)
 
 
-def frame_camera(viewer, robot: Robot, configurations: np.ndarray | None = None) -> None:
+def frame_camera(viewer, robot: Robot, configurations: np.ndarray | None = None,
+                 environment: Environment | None = None) -> None:  # fmt: skip
     """Frame the robot's motion in meshcat: the bounding boxes of every visual geometry
     over the given configurations (the neutral one by default) fill the view, seen from
-    ``CAMERA_DIRECTION``, in a window at least ``CAMERA_ASPECT`` wide.
+    ``CAMERA_DIRECTION``, in a window at least ``CAMERA_ASPECT`` wide, with the parts of
+    ``environment``'s obstacles within their overall box.
 
     meshcat's camera always looks at the scene's origin, so the robot's node (named
     after the robot) is moved to put the motion's centre there, and meshcat's axes with
-    it; the rest of the viewer's scene stays where it is. The floor grid goes under the
-    base, at the lowest point of the robot's geometry at rest (the neutral
-    configuration), over the motion's footprint.
+    it and ``environment``'s obstacles; the rest of the viewer's scene stays where it is.
+    The floor grid goes under the base, at ``environment``'s floor (none without one) or
+    the lowest point of the robot's geometry at rest, over the motion's footprint.
     """
-    view = _view(robot, configurations)
+    view = _view(robot, configurations, environment)
     shift = np.eye(4)
     shift[:3, 3] = view.offset
     viewer[robot.name].set_transform(shift)  # the robot's node only, not the user's scene
     viewer["/Axes"].set_transform(shift)
     viewer["/Grid"].set_transform(view.floor)
+    env.draw_environment(_meshcat()[0], viewer, environment, shift)
     viewer["/Cameras/default"].set_transform(np.eye(4))
     x, y, z = view.eye  # meshcat's camera sits in a y-up frame under /Cameras/default
     viewer["/Cameras/default/rotated/<object>"].set_property("position", [x, z, -y])
@@ -258,6 +257,7 @@ def replay(
     open: bool = False,
     fps: float = 30.0,
     viewer=None,
+    clearance: Clearance | None = None,
 ):
     """Play the trajectory live in meshcat, in real time divided by ``speed``.
 
@@ -265,16 +265,17 @@ def replay(
     URL, opens a browser when ``open``, and returns the pinocchio ``MeshcatVisualizer``
     (``excite.view.viz.close_viewer(viz.viewer)`` stops a server it started). Its visual
     model is the robot's with the DAE meshes sent as STL files (see :func:`export_html`),
-    in a folder removed once they are loaded.
+    in a folder removed once they are loaded; surroundings and clearance as in the page.
     """
     _check(robot, traj)
+    line = env.clearance_line(env.least_clearance(robot, traj, clearance))
     times = _frames(traj, fps, speed)
     q, _, _ = traj.sample(times)
     configurations = robot.configuration(q)
     with tempfile.TemporaryDirectory() as folder:  # the meshes are sent as they load
         visual = _with_meshes(robot, _meshes(robot, only_dae=True), Path(folder))
-        viz = _visualizer(robot, viewer, visual, configurations)
-    print(f"meshcat: {viz.viewer.url()}")
+        viz = _visualizer(robot, viewer, visual, configurations, environment=traj.environment)
+    print(f"meshcat: {viz.viewer.url()}" + ("" if line is None else f"\n{line}"))
     if open:
         viz.viewer.open()
     start = time.perf_counter()
@@ -293,13 +294,17 @@ def export_html(
     *,
     fps: float = 30.0,
     max_mb: float = 5.0,
+    clearance: Clearance | None = None,
 ) -> Path:
     """Write a standalone HTML page that plays the trajectory offline in any browser.
 
     The page is meshcat's ``static_html`` with the robot's meshes and an Animation of
     the trajectory at ``fps`` frames per second (looping), titled with the robot and the
     trajectory, the camera framed on the whole motion (:func:`frame_camera`). A
-    temporary meshcat server is started to build it and closed afterwards.
+    temporary meshcat server is started to build it and closed afterwards. With the
+    trajectory's ``environment``, the grid is its floor, its obstacles are drawn, and the
+    least clearance (``clearance``, else :meth:`~excite.Trajectory.clearance` if the
+    robot has collision geometry: seconds) is in the title and a caption.
 
     DAE meshes go in as binary STL files (read by ``trimesh``, drawn in the URDF's plain
     colour): meshcat 0.3 draws only some parts of a DAE mesh whose parts have different
@@ -312,7 +317,7 @@ def export_html(
     Measured: a UR5 design of 114 s is 10.3 MB with its meshes whole, 4.7 MB with both
     levers (30 fps asked, 20 given).
     """
-    return _export(robot, traj, path, fps=fps, max_mb=max_mb)
+    return _export(robot, traj, path, fps=fps, max_mb=max_mb, clearance=clearance)
 
 
 def _export(
@@ -323,12 +328,14 @@ def _export(
     fps: float,
     max_mb: float,
     flat: bool = False,
+    clearance: Clearance | None = None,
 ) -> Path:
     """:func:`export_html`; ``flat``: each link in its own flat colour (for tests)."""
     meshcat, _ = _meshcat()
     _check(robot, traj)
     fps = positive(fps, "fps", "a positive number of frames per second")
     max_mb = positive(max_mb, "max_mb", "a positive size in megabytes")
+    clearance = env.least_clearance(robot, traj, clearance)
     path = Path(path)
     configurations = robot.configuration(traj.sample(_frames(traj, fps, 1.0))[0])
     with tempfile.TemporaryDirectory() as folder:
@@ -355,6 +362,7 @@ def _export(
             configurations = robot.configuration(traj.sample(_frames(traj, fps, 1.0))[0])
             html = _page(meshcat, robot, visual, traj, configurations, fps, flat)
             size = len(html)
+    html = env.titled(html, robot, traj, clearance)
     if len(html) > max_mb * 1e6:
         warnings.warn(
             f"{path}: the replay page is {len(html) / 1e6:.1f} MB, above max_mb = "
@@ -372,10 +380,10 @@ def _export(
 def _page(
     meshcat, robot: Robot, visual, traj: Trajectory, configurations, fps: float, flat: bool
 ) -> str:
-    """The static page: meshes, camera, animation and title."""
+    """The static page: meshes, surroundings, camera and animation (no title)."""
     viewer = _new_viewer()
     try:
-        viz = _visualizer(robot, viewer, visual, configurations, flat)
+        viz = _visualizer(robot, viewer, visual, configurations, flat, traj.environment)
         viz.display(configurations[0])
         animation = meshcat.animation.Animation(default_framerate=fps)
         for frame_index, config in enumerate(configurations):
@@ -386,12 +394,9 @@ def _page(
                 finally:
                     viz.viewer = viewer
         viewer.set_animation(animation, play=True, repetitions=1_000_000)
-        html = viewer.static_html()
+        return viewer.static_html()
     finally:
         close_viewer(viewer)
-    title = html_escape(f"{robot.name}: exciting trajectory, {traj.segments} segments, "
-                        f"{traj.duration:.1f} s (excite)")  # fmt: skip
-    return html.replace("<title>MeshCat</title>", f"<title>{title}</title>", 1)
 
 
 #: The embedded commands of a meshcat page (base64 msgpack), the share of the room left
