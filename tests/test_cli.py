@@ -392,10 +392,12 @@ UR5_UP = [0.0, -1.5708, 0.0, -1.5708, 0.0, 0.0]
 @pytest.mark.parametrize(
     ("extra", "expected"),
     [
-        ([], {"floor": 0.0, "clearance": 0.02, "obstacles": [], "collisions": True,
+        ([], {"floor": 0.0, "clearance": 0.02, "obstacles": [], "collisions": False,
               "start": None, "end": None}),
-        (["--floor", "none"], {"floor": None}),
-        (["--floor", "-0.1", "--clearance", "0.05"], {"floor": -0.1, "clearance": 0.05}),
+        (["--floor", "none"], {"floor": None, "collisions": True}),
+        (["--floor", "-0.1", "--clearance", "0.05"],
+         {"floor": -0.1, "clearance": 0.05, "collisions": True}),
+        (["--collisions"], {"collisions": True}),
         (["--no-collisions"], {"collisions": False}),
         (["--start", "0,0.5,-0.5", "--end", "0.1,0,0"],
          {"start": [0.0, 0.5, -0.5], "end": [0.1, 0.0, 0.0]}),
@@ -509,8 +511,8 @@ def test_check_a_ur5_motion_through_an_obstacle(tmp_path, capsys, ur5):
     assert main(["check", str(path), "--obstacle", sphere]) == 1
     out = capsys.readouterr().out
     assert "surroundings: floor at z = 0 m, sphere 1, clearance 0.02 m" in out
-    assert re.search(r"least clearance -?[\d.e-]+ m at t = [\d.]+ s, forearm_link - sphere 1: "
-                     r"COLLISION", out)  # fmt: skip
+    assert re.search(r"least clearance (about )?-?[\d.e-]+ m at t = [\d.]+ s, "
+                     r"forearm_link - sphere 1: COLLISION", out)  # fmt: skip
     assert out.strip().endswith("not clear")
     kept = environment([Sphere((0.43, 0.05, 0.53), 0.05, name="post")], floor=0.0)
     dataclasses.replace(traj, environment=kept).to_json(path)

@@ -26,7 +26,7 @@ MODULES = sorted(
 PACKAGES = sorted(p.parent.name for p in SRC.glob("*/__init__.py"))
 TOP = sorted(p.stem for p in SRC.glob("*.py") if p.stem != "__init__")
 MAX_LINES = 500
-MAX_PUBLIC = 35
+MAX_PUBLIC = 41  # 35, and the words of the surroundings (issue 18: Box, Sphere, Cylinder, ...)
 MAX_TOP = 10
 MAX_IN_PACKAGE = 12
 
@@ -88,7 +88,8 @@ def test_no_circle_between_subpackages():
 
 def test_the_robot_model_imports_no_other_stage():
     assert PACKAGE_GRAPH["model"] == set()
-    assert PACKAGE_GRAPH["motion"] == {"model"}
+    assert PACKAGE_GRAPH["collision"] == {"model"}
+    assert PACKAGE_GRAPH["motion"] == {"model", "collision"}
 
 
 def test_folders_stay_small():

@@ -21,6 +21,7 @@ from typing import TYPE_CHECKING, Any
 from ._moved import forward, install
 from ._version import __version__
 from .errors import (
+    CollisionError,
     ConditionWarning,
     DataError,
     ExciteError,
@@ -32,6 +33,8 @@ from .errors import (
 
 if TYPE_CHECKING:  # what the names below resolve to, for type checkers and readers
     from .benchmarks.studies import noise_study
+    from .collision.clearance import Clearance, clearance
+    from .collision.obstacles import Box, Cylinder, Sphere
     from .experiment.design import exciting_trajectory
     from .experiment.excitation import ExcitationResult, optimize_excitation
     from .experiment.interpolation import interpolate
@@ -55,6 +58,11 @@ if TYPE_CHECKING:  # what the names below resolve to, for type checkers and read
 #: first use, so that ``excite --help`` answers at once. Name -> the module that holds it.
 _HOMES = {
     "BaseParameters": "model.base",
+    "Box": "collision.obstacles",
+    "Clearance": "collision.clearance",
+    "Cylinder": "collision.obstacles",
+    "Sphere": "collision.obstacles",
+    "clearance": "collision.clearance",
     "base_parameters": "model.base",
     "condition_number": "model.criteria",
     "scaling": "model.criteria",
@@ -141,7 +149,11 @@ def __dir__() -> list[str]:
 
 __all__ = [
     "BaseParameters",
+    "Box",
+    "Clearance",
+    "CollisionError",
     "ConditionWarning",
+    "Cylinder",
     "DataError",
     "DriveGains",
     "ExcitationResult",
@@ -154,9 +166,11 @@ __all__ = [
     "OptionError",
     "Robot",
     "RobotError",
+    "Sphere",
     "Trajectory",
     "__version__",
     "base_parameters",
+    "clearance",
     "condition_number",
     "drive_gains",
     "energy_regressor",

@@ -84,14 +84,16 @@ def robot_from(args: argparse.Namespace) -> Robot:
 
 
 def add_design_options(parser: argparse.ArgumentParser) -> None:
-    """--start, --end, --no-collisions and the surroundings: exciting_trajectory's keywords."""
+    """--start, --end, --[no-]collisions and the surroundings: exciting_trajectory's
+    keywords."""
     for flag in ("start", "end"):
         parser.add_argument(f"--{flag}", default=None, metavar="Q1,Q2,...",
                             help=f"the {flag} rest pose (rad or m; default q = 0, or the middle "
                                  "of a range without 0)")  # fmt: skip
-    parser.add_argument("--no-collisions", action="store_true",
-                        help="design as excite 0.2 did, clear of nothing (not even the "
-                             "robot itself)")  # fmt: skip
+    parser.add_argument("--collisions", action=argparse.BooleanOptionalAction, default=None,
+                        help="keep clear of the robot itself, the floor and the obstacles "
+                             "(default: when --obstacle, --floor, --clearance or --srdf is "
+                             "given); --no-collisions designs as excite 0.2 did")  # fmt: skip
     add_surroundings_options(parser, "0, the plane the base stands on", "0.02")
 
 
@@ -141,14 +143,16 @@ def surroundings_from(args: argparse.Namespace, kept: Environment | None = None)
 
 def design_keywords(args: argparse.Namespace) -> dict[str, Any]:
     """exciting_trajectory's keywords from :func:`add_design_options`' flags, checked."""
-    if args.no_collisions and (args.obstacle or args.floor or args.clearance or args.srdf):
+    asked = bool(args.obstacle or args.floor or args.clearance or args.srdf)
+    if args.collisions is False and asked:
         raise UsageError("--no-collisions: keeps clear of nothing; drop it or --floor, "
                          "--obstacle, --clearance and --srdf")  # fmt: skip
+    collisions = asked if args.collisions is None else args.collisions
     rest = {flag: None if text is None else [number(v, f"--{flag}") for v in text.split(",")]
             for flag, text in (("start", args.start), ("end", args.end))}  # fmt: skip
     surroundings = surroundings_from(args)
     return {**rest, "obstacles": list(surroundings.obstacles), "floor": surroundings.floor,
-            "clearance": surroundings.clearance, "collisions": not args.no_collisions}  # fmt: skip
+            "clearance": surroundings.clearance, "collisions": collisions}  # fmt: skip
 
 
 def check_output(path: str | None, flag: str) -> None:

@@ -18,11 +18,15 @@ same facts for a caller that needs them (``None`` where they do not apply):
   the column's name.
 * :class:`OptionError`: an argument has a wrong value, type or shape. Field
   ``argument``.
+* :class:`CollisionError`: a pose or a motion comes closer than the clearance to the
+  robot itself, the floor or an obstacle, or an obstacle or an SRDF is malformed.
+  Fields ``pair`` (the two bodies, or a body and an obstacle) and ``time`` (seconds).
 """
 
 from __future__ import annotations
 
 __all__ = [
+    "CollisionError",
     "ConditionWarning",
     "DataError",
     "ExciteError",
@@ -80,6 +84,22 @@ class OptionError(ExciteError):
     def __init__(self, message: str, *, argument: str | None = None):
         super().__init__(message)
         self.argument = argument
+
+
+class CollisionError(ExciteError):
+    """A pose or a motion comes closer than the clearance to the robot itself, the floor
+    or an obstacle, or an obstacle or an SRDF is malformed (the pair is named)."""
+
+    def __init__(
+        self,
+        message: str,
+        *,
+        pair: tuple[str, str] | None = None,
+        time: float | None = None,
+    ):
+        super().__init__(message)
+        self.pair = pair
+        self.time = time
 
 
 class ExciteWarning(UserWarning):

@@ -12,6 +12,7 @@ import dataclasses
 import sys
 import time
 import warnings
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -19,13 +20,17 @@ from numpy.typing import ArrayLike
 
 from .._checks import positive
 from .._tolerances import LIMIT_RTOL
-from ..errors import ExciteWarning, LimitError, OptionError
+from ..collision.clearance import Clearance
+from ..collision.obstacles import CLEARANCE, FLOOR, Obstacle, environment
+from ..collision.scene import Scene
+from ..errors import CollisionError, ExciteWarning, OptionError
 from ..model.criteria import condition_number, poorly_conditioned, scaling
 from ..model.observation import observation_matrix
 from ..model.robot import Robot
 from ..motion.quintic import coefficients as quintic_coefficients
 from ..motion.trajectory import Trajectory
 from .excitation import ExcitationResult, optimize_excitation, solve
+from .feasibility import TORQUE_RATE, TORQUE_ROUNDS, torque_factor
 from .interpolation import (
     check_positions,
     make_trajectory,
@@ -34,6 +39,7 @@ from .interpolation import (
     segments,
     with_rest_points,
 )
+from .safety import check_trajectory, first_avoidance, instants_of, near_rest, prepare
 
 __all__ = ["FEASIBILITY", "exciting_trajectory"]
 
@@ -48,6 +54,10 @@ def exciting_trajectory(
     end: ArrayLike | None = None,
     feasibility: str = "shrink",
     max_duration: float | None = None,
+    obstacles: Sequence[Obstacle] | None = None,
+    floor: float | None = FLOOR,
+    clearance: float = CLEARANCE,
+    collisions: bool | None = None,
     **optimize_options: Any,
 ) -> Trajectory:
     """Sections 4 and 5 together, with the retry loop of section 5.2.
@@ -111,13 +121,43 @@ def exciting_trajectory(
     still lasts longer (fewer rows are the other lever). The trade-off is
     excitation: a shorter design has a larger Cond (the ConditionWarning says when).
 
+    **Collisions.** The trajectory keeps at least ``clearance`` (m, default 0.02) from the
+    robot itself, from the floor (the plane z = ``floor`` of the base frame, default 0:
+    the plane the base stands on; None: no floor) and from each of ``obstacles``
+    (:class:`~excite.collision.obstacles.Box`, ``Sphere``, ``Cylinder``, in the base
+    frame), at every instant, on the robot's own collision meshes; pairs of bodies are
+    those of :attr:`Robot.collision_model <excite.model.robot.Robot>` (the base and the
+    first moving bodies may touch the floor). How (:mod:`excite.experiment.safety`): the
+    first optimisation penalises the points' capsule distances; the path is checked
+    densely with a bound that holds between the checks — between checks each body moves
+    at most δ = Σ_j reach_j (|Δq_j| + q̈_M,j h²/8), so two bodies may close by 2δ and a
+    body and an obstacle by δ, and a check must find at least clearance + 2δ
+    (clearance + δ) (:mod:`excite.collision.clearance`); while it is not proven clear,
+    warm-started rounds penalise the path's capsule distances and the overshoot together.
+    The record's ``collisions`` line says what was kept and the least clearance found;
+    ``trajectory.environment`` keeps the environment. A robot without collision geometry
+    (the paper robot) is designed without these constraints, as the record says (with an
+    ExciteWarning when ``obstacles`` or a floor other than the default were asked for).
+    ``collisions``: True keeps clear, False designs as excite 0.2 did, None (default) keeps
+    clear when ``obstacles`` are given. Not yet on by default, for its cost: measured on
+    this 2-core machine (seed 0, q̈ ≤ 10), Panda r = 60: 92.0 s and Cond 8.96 against
+    15.9 s and Cond 11.09 without (the floor kept at 2 cm); UR5 r = 36: the first
+    optimisation runs at about 2 iterations a second against 20 (24 chord poses a
+    segment); and the UR5's default rest pose (q = 0) holds its wrist below the plane its
+    base stands on, so a UR5 design needs ``start=``/``end=`` (e.g. upright,
+    (0, -π/2, 0, -π/2, 0, 0)).
+
     Raises
     ------
     OptionError
-        ``max_duration`` not a positive finite number.
+        ``max_duration`` not a positive finite number; an obstacle, floor or clearance
+        that is not valid (excite.collision.obstacles.environment).
     LimitError
         Still overshooting after ``retries`` retries (the overshoot is named), or
         gravity alone exceeding a torque limit on the path.
+    CollisionError
+        A rest point closer than the clearance to the floor or an obstacle (the pair
+        named), or a design still not clear after the repair rounds.
     """
     if shrink is not None and not (isinstance(shrink, (int, float)) and 0 < shrink < 1):
         raise OptionError(
@@ -139,6 +179,12 @@ def exciting_trajectory(
                 "starts; start= and end= set the rest points)",
                 argument=keyword,
             )
+    surroundings = environment(obstacles, floor, clearance)
+    if collisions is None:
+        collisions = bool(surroundings.obstacles)
+    if not isinstance(collisions, bool):
+        raise OptionError(f"collisions: expected True, False or None, got {collisions!r}",
+                          argument="collisions")  # fmt: skip
     limits = robot.limits
     middle = limits.middle
     position_factor = np.ones(robot.n)
@@ -147,6 +193,14 @@ def exciting_trajectory(
     empty = np.empty((0, robot.n))
     rest = with_rest_points(robot, empty, empty, start, end)[0]  # checked before any work
     started = time.perf_counter()
+    scene = prepare(robot, surroundings, rest) if collisions else None
+    if collisions and scene is None and (surroundings.obstacles or floor != FLOOR):
+        warnings.warn(f"{robot.name}: no collision geometry, so the floor and obstacles "
+                      "asked for are not kept clear of", ExciteWarning, stacklevel=2)  # fmt: skip
+    if scene is not None:
+        optimize_options = {**optimize_options, "avoidance": first_avoidance(scene),
+                            "initial": near_rest(robot, rest[0], rows,
+                                                 int(optimize_options.get("seed", 0)))}  # fmt: skip
     attempts = 0
     progress = bool(optimize_options.get("progress", False))
     for retry in range(retries + 1):
@@ -172,6 +226,10 @@ def exciting_trajectory(
             result, trajectory, rounds = _shorter(robot, result, trajectory, start, end,
                                                   float(max_duration))  # fmt: skip
             attempts += rounds
+        clear, slowed = None, 0
+        if trajectory is not None and scene is not None:
+            _stage(progress, f"{robot.name}: collisions along the path ({surroundings.describe()})")
+            trajectory, clear, slowed = _clear(robot, scene, trajectory, progress)
         if trajectory is not None:
             p, v, durations, coefficients = trajectory
             record = result.record
@@ -179,25 +237,31 @@ def exciting_trajectory(
             if np.isfinite(robot.limits.tau_max).any():
                 _stage(progress, f"{robot.name}: torques along the path at {TORQUE_RATE:g} Hz")
             for _ in range(TORQUE_ROUNDS):  # the peak may lie between the samples: check again
-                k = _torque_factor(robot, make_trajectory(robot, p, v, durations, coefficients,
+                k = torque_factor(robot, make_trajectory(robot, p, v, durations, coefficients,
                                                           None, None))  # fmt: skip
                 if k == 1.0:
                     break
                 # the same path, slower: inertial torques fall as 1/k²
                 v, durations, factor = v / k, durations * k, factor * k
                 coefficients = quintic_coefficients(p[:-1], p[1:], v[:-1], v[1:], durations)
-            if factor > 1:
+            if factor > 1 or slowed:
                 w = observation_matrix(robot, result.problem.base, p, v)
+                qd = v[1:-1] if slowed else record.qd / factor
                 record = dataclasses.replace(
-                    record, qd=record.qd / factor, cond=condition_number(w), scaling=scaling(w)
+                    record, qd=qd, cond=condition_number(w), scaling=scaling(w)
                 )
             else:
                 w = result.W
             seconds = time.perf_counter() - started  # all work: problems, runs, checks
-            record = dataclasses.replace(record, seconds=seconds, attempts=attempts)
+            line = _collision_line(robot, collisions, scene, clear, factor)
+            least = np.inf if clear is None else clear.distance
+            record = dataclasses.replace(record, seconds=seconds, attempts=attempts,
+                                         collisions=line, clearance=least)  # fmt: skip
             poorly_conditioned(w, result.problem.base.names,
                                f"{robot.name}: the exciting trajectory", stacklevel=3)  # fmt: skip
-            return make_trajectory(robot, p, v, durations, coefficients, design.limits, record)
+            made = make_trajectory(robot, p, v, durations, coefficients, design.limits, record)
+            kept = surroundings if scene is not None else None
+            return dataclasses.replace(made, environment=kept)
         p, v, durations, coefficients, q_lo, q_hi = _segments(robot, result, start, end)
         over = overshoot(limits, q_lo, q_hi).max(axis=0)
         overshooting = over > LIMIT_RTOL * limits.q_range
@@ -213,6 +277,65 @@ def exciting_trajectory(
     # still overshooting: the LimitError of the last attempt's worst overshoot
     check_positions(limits, q_lo, q_hi)
     raise AssertionError("unreachable: the last attempt overshoots")  # pragma: no cover
+
+
+def _clear(
+    robot: Robot, scene: Scene, trajectory: tuple[np.ndarray, ...], progress: bool
+) -> tuple[tuple[np.ndarray, ...], Clearance, int]:
+    """Check the path densely; while it is not proven clear, halve the velocities at both
+    ends of each unsafe segment (the chain's segments are then re-timed, time-optimally),
+    then stop them (HALVING_ROUNDS, VELOCITY_ROUNDS): a segment between points at rest is
+    their chord, which the first optimisation kept clear. Refuse the design if still not
+    clear.
+    Returns the chain, its clearance and the rounds run."""
+    p, v, durations, coefficients = trajectory
+    path = make_trajectory(robot, p, v, durations, coefficients, None, None)
+    clear = check_trajectory(scene, path)
+    factor = np.ones(len(p))
+    rounds = 0
+    while not clear.ok and rounds < VELOCITY_ROUNDS:
+        rounds += 1
+        _stage(progress, f"{robot.name}: {clear.summary()}; slowing the unsafe segments")
+        unsafe = np.unique([i for i, _ in instants_of(path, clear.unsafe)])
+        step = 0.5 if rounds <= HALVING_ROUNDS else 0.0
+        if rounds == VELOCITY_ROUNDS:  # the last: every point at rest, every segment a chord
+            unsafe = np.arange(len(p) - 1)
+        factor[unsafe] *= step
+        factor[unsafe + 1] *= step
+        v = trajectory[1] * factor[:, None]
+        durations, coefficients, q_lo, q_hi = segments(robot, p, v)
+        check_positions(robot.limits, q_lo, q_hi)  # slower ends leave the chord less
+        path = make_trajectory(robot, p, v, durations, coefficients, None, None)
+        clear = check_trajectory(scene, path)
+    if not clear.ok:
+        raise CollisionError(
+            f"{robot.name}: the design is not clear, even with its unsafe segments along their "
+            f"chords: {clear.summary()}; fewer rows, narrower joint ranges (q_min=, q_max=) or "
+            "fewer obstacles leave more room",
+            pair=clear.pair,
+            time=clear.time,
+        )
+    return (p, v, durations, coefficients), clear, rounds
+
+
+#: Rounds of slowing unsafe segments: the first HALVING_ROUNDS halve the velocities at
+#: their ends, the next stop them (a stopped end changes its other segment too), the last
+#: stops every point.
+HALVING_ROUNDS = 3
+VELOCITY_ROUNDS = 8
+
+
+def _collision_line(
+    robot: Robot, asked: bool, scene: Scene | None, clear: Clearance | None, factor: float
+) -> str:
+    """What the record says about collisions."""
+    if not asked:
+        return "not checked (collisions=False)"
+    if scene is None or clear is None:
+        return "not checked: the robot has no collision geometry"
+    when = clear.time * factor  # a slower run of the same path: the same poses, later
+    return (f"kept {scene.environment.describe()}; least {clear.distance:.4g} m at "
+            f"t = {when:.3f} s ({clear.pair[0]} - {clear.pair[1]})")  # fmt: skip
 
 
 def _stage(progress: bool, text: str) -> None:
@@ -257,53 +380,6 @@ def _within(
     if np.any(overshoot(limits, q_lo, q_hi) > LIMIT_RTOL * limits.q_range):
         return None
     return p, v, durations, coefficients
-
-
-#: Torques are checked along the path at this rate (Hz) and at every point, and the
-#: path slowed again at most this many times (a peak may fall between the samples).
-TORQUE_RATE = 1000.0
-TORQUE_ROUNDS = 5
-
-
-def _torque_factor(robot: Robot, traj: Trajectory) -> float:
-    """The time-scaling factor k >= 1 that brings the peak torques within the finite
-    ``tau_max`` (sampled at ``TORQUE_RATE`` and at the points): along the same path run
-    k times slower, τ = g + (τ₁ - g) / k², g the gravity torques (velocities scale as
-    1/k, accelerations as 1/k², the path and its position extrema do not change).
-
-    Raises
-    ------
-    LimitError
-        Gravity alone exceeds a torque limit somewhere on the path (joint named).
-    """
-    tau_max = robot.limits.tau_max
-    finite = np.isfinite(tau_max)
-    if not finite.any():
-        return 1.0
-    peaks = traj.peak_torques(robot, rate=TORQUE_RATE)
-    if np.all(peaks.ratio <= 1 + LIMIT_RTOL):
-        return 1.0
-    q, qd, qdd = traj.sample(peaks.times)
-    tau = robot.inverse_dynamics(q, qd, qdd)[:, finite]
-    gravity = robot.inverse_dynamics(q, np.zeros_like(qd), np.zeros_like(qdd))[:, finite]
-    bound = tau_max[finite]
-    if np.any(np.abs(gravity) > bound):
-        sample, joint = (int(i) for i in np.argwhere(np.abs(gravity) > bound)[0])
-        name = [n for n, f in zip(robot.joint_names, finite, strict=True) if f][joint]
-        raise LimitError(
-            f"joint {name!r}: gravity alone needs {abs(gravity[sample, joint]):.4g} N m "
-            f"(or N) at t = {peaks.times[sample]:.3f} s, beyond tau_max = {bound[joint]:g}; "
-            "no slower run of this path is within the torque limits",
-            joint=name,
-            value=float(abs(gravity[sample, joint])),
-            bound=float(bound[joint]),
-        )
-    excess = tau - gravity
-    with np.errstate(divide="ignore", invalid="ignore"):
-        share = np.where(excess > 0, (bound - gravity) / excess, (bound + gravity) / -excess)
-    share = np.where(excess == 0, np.inf, share)  # x = 1/k² that keeps each sample within
-    x = float(np.min(share))
-    return 1.0 if x >= 1 else 1.0 / np.sqrt(x) * (1 + LIMIT_RTOL)
 
 
 #: Duration rounds when a design lasts longer than max_duration: ν relative to f (D is
@@ -367,10 +443,11 @@ def _penalised(
 ) -> ExcitationResult:
     """The optimum of f + μ P (+ ν D with ``max_duration``) from ``result``'s points (one
     L-BFGS run): P the overshoot of its quintics beyond the robot's own limits, D the
-    excess of their duration, with the orientation they have now; μ = ν = weight × f."""
+    excess of their duration, with the orientation they have now; μ = ν = weight × f (the
+    collision penalty of the first optimisation, if any, kept as it was)."""
     problem = result.problem
     x0 = problem.variables(result.q, result.qd)
-    scale = weight * problem.cost(x0, w=result.W)  # relative to f alone
+    scale = weight * dataclasses.replace(problem, avoidance=None).cost(x0, w=result.W)  # f
     penalised = dataclasses.replace(
         problem,
         overshoot_weight=scale,
@@ -379,5 +456,6 @@ def _penalised(
         overshoot_band=PENALTY_BAND,
         duration_weight=0.0 if max_duration is None else scale,
         max_duration=max_duration,
+        avoidance=problem.avoidance,
     )
     return solve(penalised, [x0], seed=result.seed, maxiter=PENALTY_ITERATIONS)

@@ -43,6 +43,7 @@ from ..model.base import BaseParameters
 from ..model.criteria import condition_number, scaling
 from ..model.robot import Robot
 from ..motion.record import ExcitationRecord
+from .avoidance import Avoidance
 from .precision import NoiseModel
 from .problem import ExcitationProblem, build_problem
 
@@ -152,7 +153,9 @@ class ExcitationResult:
         """What a trajectory keeps: points and figures (no W, history or problem)."""
         names = [item.name for item in dataclasses.fields(ExcitationRecord)]
         values = {
-            name: getattr(self, name) for name in names if name not in ("weights", "attempts")
+            name: getattr(self, name)
+            for name in names
+            if name not in ("weights", "attempts", "collisions", "clearance")
         }
         return ExcitationRecord(weights=self.problem.weights, **values)
 
@@ -235,6 +238,7 @@ def optimize_excitation(
     initial: tuple[ArrayLike, ArrayLike] | None = None,
     rest: ArrayLike | None = None,
     noise: NoiseModel | None = None,
+    avoidance: Avoidance | None = None,
 ) -> ExcitationResult:
     """Optimise r+1 exciting points (section 4).
 
@@ -293,6 +297,9 @@ def optimize_excitation(
         With ``criterion="noise"``, the noise to design for
         (:func:`excite.experiment.precision.noise_model`; default: its defaults, 2 % of the peak
         torques, 1e-4 rad, 1 kHz).
+    avoidance
+        A collision penalty added to f (:class:`~excite.experiment.avoidance.Avoidance`;
+        :func:`~excite.experiment.design.exciting_trajectory` builds it), or None.
 
     Returns
     -------
@@ -319,6 +326,8 @@ def optimize_excitation(
         robot, rows, base=base, criterion=criterion, weights=weights, margin=margin, seed=seed,
         rest=rest, noise=noise,
     )  # fmt: skip
+    if avoidance is not None:  # exciting_trajectory's collision penalty on the points
+        problem = dataclasses.replace(problem, avoidance=avoidance)
     x0 = [problem.initial(np.random.default_rng([seed, 0, i])) for i in range(starts)]
     if initial is not None:
         q0, _ = as_points(initial[0], robot.n, "initial q", columns=robot.joint_names)

@@ -29,10 +29,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._tolerances import LIMIT_RTOL
+from ..errors import LimitError
 from ..model.limits import Limits
+from ..model.robot import Robot
 from ..motion.quintic import coefficients, duration_gradient, position_extrema, segment_durations
+from ..motion.trajectory import Trajectory
 
-__all__ = ["duration_penalty", "overshoot_penalty"]
+__all__ = ["TORQUE_RATE", "TORQUE_ROUNDS", "duration_penalty", "overshoot_penalty", "torque_factor"]
 
 
 def overshoot_penalty(
@@ -108,3 +112,50 @@ def duration_penalty(
     g_qd[:-1] += weight * d_va
     g_qd[1:] += weight * d_vb
     return excess**2, total, g_q, g_qd
+
+
+#: Torques are checked along the path at this rate (Hz) and at every point, and the
+#: path slowed again at most this many times (a peak may fall between the samples).
+TORQUE_RATE = 1000.0
+TORQUE_ROUNDS = 5
+
+
+def torque_factor(robot: Robot, traj: Trajectory) -> float:
+    """The time-scaling factor k >= 1 that brings the peak torques within the finite
+    ``tau_max`` (sampled at ``TORQUE_RATE`` and at the points): along the same path run
+    k times slower, τ = g + (τ₁ - g) / k², g the gravity torques (velocities scale as
+    1/k, accelerations as 1/k², the path and its position extrema do not change).
+
+    Raises
+    ------
+    LimitError
+        Gravity alone exceeds a torque limit somewhere on the path (joint named).
+    """
+    tau_max = robot.limits.tau_max
+    finite = np.isfinite(tau_max)
+    if not finite.any():
+        return 1.0
+    peaks = traj.peak_torques(robot, rate=TORQUE_RATE)
+    if np.all(peaks.ratio <= 1 + LIMIT_RTOL):
+        return 1.0
+    q, qd, qdd = traj.sample(peaks.times)
+    tau = robot.inverse_dynamics(q, qd, qdd)[:, finite]
+    gravity = robot.inverse_dynamics(q, np.zeros_like(qd), np.zeros_like(qdd))[:, finite]
+    bound = tau_max[finite]
+    if np.any(np.abs(gravity) > bound):
+        sample, joint = (int(i) for i in np.argwhere(np.abs(gravity) > bound)[0])
+        name = [n for n, f in zip(robot.joint_names, finite, strict=True) if f][joint]
+        raise LimitError(
+            f"joint {name!r}: gravity alone needs {abs(gravity[sample, joint]):.4g} N m "
+            f"(or N) at t = {peaks.times[sample]:.3f} s, beyond tau_max = {bound[joint]:g}; "
+            "no slower run of this path is within the torque limits",
+            joint=name,
+            value=float(abs(gravity[sample, joint])),
+            bound=float(bound[joint]),
+        )
+    excess = tau - gravity
+    with np.errstate(divide="ignore", invalid="ignore"):
+        share = np.where(excess > 0, (bound - gravity) / excess, (bound + gravity) / -excess)
+    share = np.where(excess == 0, np.inf, share)  # x = 1/k² that keeps each sample within
+    x = float(np.min(share))
+    return 1.0 if x >= 1 else 1.0 / np.sqrt(x) * (1 + LIMIT_RTOL)

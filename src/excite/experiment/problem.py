@@ -48,6 +48,7 @@ from ..model.limits import Limits
 from ..model.observation import base_rows, in_base, observation_matrix, shared_differences
 from ..model.regressor import energy_regressor_jacobians
 from ..model.robot import Robot
+from .avoidance import Avoidance
 from .feasibility import duration_penalty, overshoot_penalty
 from .precision import NoiseModel, expected_error, momentum, noise_model
 
@@ -124,6 +125,9 @@ class ExcitationProblem:
         With a positive weight ν, the cost also has ν D, D the squared relative excess of
         the path's time-optimal duration over ``max_duration``
         (:func:`~excite.experiment.feasibility.duration_penalty`).
+    avoidance
+        A collision penalty μ C on the points or the path
+        (:class:`~excite.experiment.avoidance.Avoidance`), or None.
     rest
         None (the paper's problem: W has r rows between the r+1 points), or the (2, n)
         positions of the rest points a trajectory starts and ends at (section 6.2),
@@ -151,6 +155,7 @@ class ExcitationProblem:
     duration_weight: float = 0.0
     max_duration: float | None = None
     noise: NoiseModel | None = None
+    avoidance: Avoidance | None = None
     _rest_rows: np.ndarray | None = field(init=False, repr=False, default=None)
     _beta: np.ndarray | None = field(init=False, repr=False, default=None)
 
@@ -289,7 +294,7 @@ class ExcitationProblem:
     @property
     def penalised(self) -> bool:
         """Whether the cost includes a penalty on the path of section 5."""
-        return bool(self.overshoot_weight or self.duration_weight)
+        return bool(self.overshoot_weight or self.duration_weight or self.avoidance)
 
     def penalties(self, x: ArrayLike) -> tuple[float, np.ndarray, np.ndarray]:
         """μ P + ν D at x, with its gradient in the points' q and q̇, (r+1, n) each."""
@@ -302,6 +307,7 @@ class ExcitationProblem:
                 (self.overshoot_weight, self._overshoot_term),
                 (self.duration_weight if self.max_duration is not None else 0.0,
                  self._duration_term),
+                (1.0 if self.avoidance is not None else 0.0, self._avoidance_term),
             ):  # fmt: skip
                 if weight:
                     t, t_q, t_qd = term(q, qd, limits)
@@ -318,6 +324,12 @@ class ExcitationProblem:
         self, q: np.ndarray, qd: np.ndarray, limits: Limits
     ) -> tuple[float, np.ndarray, np.ndarray]:
         return overshoot_penalty(q, qd, limits, band=self.overshoot_band)
+
+    def _avoidance_term(
+        self, q: np.ndarray, qd: np.ndarray, limits: Limits
+    ) -> tuple[float, np.ndarray, np.ndarray]:
+        assert self.avoidance is not None
+        return self.avoidance(q, qd, limits)
 
     def _duration_term(
         self, q: np.ndarray, qd: np.ndarray, limits: Limits

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import io
 import logging
+import os
+import sys
 import warnings
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -20,16 +22,25 @@ import pinocchio as pin
 
 from ..errors import ExciteWarning, LimitError, OptionError, RobotError
 from ._urdfcheck import check_structure
+from .collision import find_srdf
 from .limits import LIMIT_FIELDS, UNLIMITED
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - Python 3.10
+    import tomli as tomllib
 
 __all__ = [
     "armature_table",
     "check_inertials",
     "check_joints",
+    "given_dirs",
     "locks",
     "parse",
     "read",
+    "read_metadata",
     "reduce",
+    "resolve",
     "urdf_limits",
     "visual_model",
     "write_inertials",
@@ -191,11 +202,12 @@ def locks(
 
 
 def reduce(
-    model: pin.Model, visual: pin.GeometryModel | None, locked: Mapping[str, float]
-) -> tuple[pin.Model, pin.GeometryModel | None]:
-    """The model (and visual model) with the locked joints fixed at their positions."""
+    model: pin.Model, geometries: Sequence[pin.GeometryModel | None], locked: Mapping[str, float]
+) -> tuple[pin.Model, list[pin.GeometryModel | None]]:
+    """The model and its geometry models (visual, collision; None where absent) with the
+    locked joints fixed at their positions."""
     if not locked:
-        return model, visual
+        return model, list(geometries)
     q_ref = pin.neutral(model)
     ids = []
     for name, value in locked.items():
@@ -206,10 +218,12 @@ def reduce(
         elif joint.nq == 2 and joint.nv == 1:
             q_ref[joint.idx_q : joint.idx_q + 2] = (np.cos(value), np.sin(value))
         ids.append(joint_id)
-    if visual is None:
-        return pin.buildReducedModel(model, ids, q_ref), None
-    reduced, geoms = pin.buildReducedModel(model, [visual], ids, q_ref)
-    return reduced, geoms[0]
+    present = [g for g in geometries if g is not None]
+    if not present:
+        return pin.buildReducedModel(model, ids, q_ref), list(geometries)
+    reduced, built = pin.buildReducedModel(model, present, ids, q_ref)
+    out = iter(built)
+    return reduced, [None if g is None else next(out) for g in geometries]
 
 
 def check_joints(model: pin.Model, description: Any, path: Path) -> None:
@@ -372,3 +386,86 @@ def armature_table(table: object, joints: Sequence[str], path: Path | None) -> d
                              "inertia >= 0", path=str(path), joint=str(joint))  # fmt: skip
         out[str(joint)] = float(value)
     return out
+
+
+def given_dirs(given: Sequence[str | os.PathLike[str]]) -> tuple[str, ...]:
+    if isinstance(given, (str, os.PathLike)):
+        raise OptionError(
+            f"package_dirs: expected a sequence of folders, got {given!r} (write [{given!r}])",
+            argument="package_dirs",
+        )
+    out: list[str] = []
+    for folder in given:
+        path = Path(folder).expanduser()
+        if not path.is_dir():
+            raise OptionError(f"package_dirs: {path} is not a folder", argument="package_dirs")
+        out.append(str(path.resolve()))
+    return tuple(dict.fromkeys(out))
+
+
+def resolve(
+    source: str | os.PathLike[str], robots: Path
+) -> tuple[Path, str, Path | None, tuple[str, ...], str, Path | None]:
+    """(URDF path, name, metadata path, package dirs, source to load it again, the SRDF
+    an example-robot-data robot ships); ``robots`` the folder of the shipped robots."""
+    if not isinstance(source, (str, os.PathLike)):
+        raise OptionError(
+            f"source: expected a URDF path or a robot name, got {type(source).__name__}",
+            argument="source",
+        )
+    text = os.fspath(source)
+    path = Path(text).expanduser()
+    if isinstance(source, os.PathLike) or text.lower().endswith(".urdf") or path.is_file():
+        if not path.is_file():
+            raise RobotError(f"{path}: no such URDF file", path=str(path))
+        path = path.resolve()
+        metadata = path.with_suffix(".toml")
+        dirs = (str(path.parent), str(path.parent.parent), str(path.parent.parent.parent))
+        return path, path.stem, metadata if metadata.is_file() else None, dirs, str(path), None
+
+    shipped = robots / f"{text}.urdf"
+    if shipped.is_file():
+        metadata = shipped.with_suffix(".toml")
+        return (
+            shipped,
+            text,
+            metadata if metadata.is_file() else None,
+            (str(shipped.parent),),
+            text,
+            None,
+        )
+
+    try:
+        from example_robot_data import robots_loader
+    except ImportError:  # pragma: no cover - the package is a dependency
+        robots_loader = None
+    if robots_loader is not None and text in robots_loader.ROBOTS:
+        loader = robots_loader.ROBOTS[text]
+        if not loader.urdf_filename:
+            raise RobotError(
+                f"example-robot-data robot {text!r} is described by SDF only; excite reads URDF"
+            )
+        if loader.free_flyer:
+            raise RobotError(
+                f"example-robot-data robot {text!r} has a floating base; excite handles "
+                "fixed-base robots only (load a fixed-base URDF by path instead)"
+            )
+        relative = os.path.join(loader.path, loader.urdf_subpath, loader.urdf_filename)
+        model_path = loader.model_path or robots_loader.getModelPath(relative)
+        path = Path(model_path, relative).resolve()
+        root = str(Path(model_path, "..", "..").resolve())
+        return path, text, None, (root,), text, find_srdf(loader, model_path)
+
+    names = ", ".join(sorted(p.stem for p in robots.glob("*.urdf"))) or "none"
+    raise RobotError(
+        f"unknown robot {text!r}: not a URDF file, not a robot shipped in {robots} "
+        f"({names}), nor an example-robot-data robot (e.g. 'ur5', 'panda')"
+    )
+
+
+def read_metadata(path: Path) -> dict[str, Any]:
+    try:
+        with path.open("rb") as handle:
+            return tomllib.load(handle)
+    except (OSError, tomllib.TOMLDecodeError) as exc:
+        raise RobotError(f"{path}: cannot read the metadata: {exc}", path=str(path)) from None

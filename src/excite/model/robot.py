@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import dataclasses
 import os
-import sys
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -32,14 +31,9 @@ from numpy.typing import ArrayLike
 
 from .._checks import as_points, as_states
 from .._moved import forward
-from ..errors import OptionError, RobotError
 from . import _urdf
-from .limits import Limits, announce_implausible, given_limits, merge_limits
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover - Python 3.10
-    import tomli as tomllib
+from .collision import load_geometry, self_pairs
+from .limits import Limits, announce_implausible, given_limits, merge_limits, rest_position
 
 __all__ = [
     "PARAMETER_KINDS",
@@ -107,6 +101,16 @@ class Robot:
     visual_model
         The Pinocchio visual geometry model (reduced likewise), or None when the
         meshes could not be loaded (a warning says why).
+    collision_model
+        The URDF's collision geometry (reduced likewise) with the pairs of the robot's
+        own bodies that may meet (:mod:`excite.model.collision`), or None when the URDF
+        has none (the paper robot) or its meshes could not be loaded (announced).
+    left_out_pairs
+        ``{(link, link): reason}`` of the pairs of bodies never checked against each
+        other: on one rigid body, adjacent, disabled by the SRDF, in contact at rest.
+    srdf
+        The SRDF whose disabled pairs are left out (given, or shipped by
+        example-robot-data), or None.
     limits
         The joint limits in use.
     locked_joints
@@ -140,6 +144,9 @@ class Robot:
     limit_overrides: Mapping[str, Mapping[str, float]] = field(default_factory=dict)
     given_package_dirs: tuple[str, ...] = ()
     armature: Mapping[str, float] = field(default_factory=dict)
+    collision_model: pin.GeometryModel | None = field(default=None, repr=False)
+    left_out_pairs: Mapping[tuple[str, str], str] = field(default_factory=dict, repr=False)
+    srdf: Path | None = None
     _idx_q: np.ndarray = field(init=False, repr=False)
     _continuous: np.ndarray = field(init=False, repr=False)
 
@@ -299,6 +306,7 @@ class Robot:
             "source": self.source,
             "locked_joints": dict(self.locked_joints),
             "package_dirs": list(self.given_package_dirs),
+            **({"srdf": str(self.srdf)} if self.srdf is not None else {}),
             **{key: dict(value) for key, value in self.limit_overrides.items()},
         }
 
@@ -318,6 +326,7 @@ def load_robot(
     qd_max: LimitValue = None,
     qdd_max: LimitValue = None,
     tau_max: LimitValue = None,
+    srdf: str | os.PathLike[str] | None = None,
 ) -> Robot:
     """Load a fixed-base robot from a URDF, a shipped robot name, or example-robot-data.
 
@@ -344,6 +353,9 @@ def load_robot(
         has no position limits in URDF: it is limited to [-π, π] (one turn about 0,
         as :meth:`Robot.summary` says) unless ``q_min``/``q_max`` say otherwise.
         Implausible velocity or acceleration limits, from any source, are announced.
+    srdf
+        An SRDF whose ``<disable_collisions>`` pairs are never checked (default: the one
+        an example-robot-data robot ships, e.g. panda's, kinova's; none otherwise).
 
     Returns
     -------
@@ -354,23 +366,28 @@ def load_robot(
     RobotError
         Missing file, unknown name, malformed URDF, floating base, mimic joints,
         joints with more than one DOF.
+    CollisionError
+        An SRDF that cannot be read or names a link the robot lacks.
     LimitError
         Missing or invalid limits (the joint is named).
     OptionError
         A limit keyword of the wrong length or type.
     """
-    urdf_path, name, metadata_path, found_dirs, label = _resolve(source)
-    given_dirs = _given_dirs(package_dirs)
+    urdf_path, name, metadata_path, found_dirs, label, found_srdf = _urdf.resolve(
+        source, robots_dir()
+    )
+    given_dirs = _urdf.given_dirs(package_dirs)
     dirs = tuple(dict.fromkeys([*given_dirs, *found_dirs]))
     xml = _urdf.read(urdf_path)
     description = _urdf.parse(urdf_path, xml)
     _urdf.check_inertials(description, urdf_path)
-    metadata = _read_metadata(metadata_path) if metadata_path is not None else {}
+    metadata = _urdf.read_metadata(metadata_path) if metadata_path is not None else {}
 
     full_model = _urdf.build_model(urdf_path, xml)
     visual = _urdf.visual_model(full_model, urdf_path, dirs)
+    collision = load_geometry(full_model, urdf_path, dirs, description)
     locks = _urdf.locks(full_model, description, locked_joints, urdf_path)
-    model, visual = _urdf.reduce(full_model, visual, locks)
+    model, (visual, collision) = _urdf.reduce(full_model, [visual, collision], locks)
     _urdf.check_joints(model, description, urdf_path)
 
     joint_names = tuple(model.names[1:])
@@ -390,7 +407,8 @@ def load_robot(
     armature = _urdf.armature_table(metadata.get("armature", {}), joint_names, metadata_path)
     reference = metadata.get("reference_values", {})
     reference_values = {str(k): float(v) for k, v in reference.get("values", {}).items()}
-    return Robot(
+    srdf_path = found_srdf if srdf is None else Path(srdf).expanduser().resolve()
+    robot = Robot(
         name=name,
         source=label,
         urdf_path=urdf_path,
@@ -405,88 +423,13 @@ def load_robot(
         limit_overrides=overrides,
         given_package_dirs=given_dirs,
         armature=armature,
+        srdf=srdf_path,
     )
-
-
-def _given_dirs(given: Sequence[str | os.PathLike[str]]) -> tuple[str, ...]:
-    if isinstance(given, (str, os.PathLike)):
-        raise OptionError(
-            f"package_dirs: expected a sequence of folders, got {given!r} (write [{given!r}])",
-            argument="package_dirs",
-        )
-    out: list[str] = []
-    for folder in given:
-        path = Path(folder).expanduser()
-        if not path.is_dir():
-            raise OptionError(f"package_dirs: {path} is not a folder", argument="package_dirs")
-        out.append(str(path.resolve()))
-    return tuple(dict.fromkeys(out))
-
-
-def _resolve(
-    source: str | os.PathLike[str],
-) -> tuple[Path, str, Path | None, tuple[str, ...], str]:
-    """(URDF path, name, metadata path, package dirs, source to load it again)."""
-    if not isinstance(source, (str, os.PathLike)):
-        raise OptionError(
-            f"source: expected a URDF path or a robot name, got {type(source).__name__}",
-            argument="source",
-        )
-    text = os.fspath(source)
-    path = Path(text).expanduser()
-    if isinstance(source, os.PathLike) or text.lower().endswith(".urdf") or path.is_file():
-        if not path.is_file():
-            raise RobotError(f"{path}: no such URDF file", path=str(path))
-        path = path.resolve()
-        metadata = path.with_suffix(".toml")
-        dirs = (str(path.parent), str(path.parent.parent), str(path.parent.parent.parent))
-        return path, path.stem, metadata if metadata.is_file() else None, dirs, str(path)
-
-    shipped = robots_dir() / f"{text}.urdf"
-    if shipped.is_file():
-        metadata = shipped.with_suffix(".toml")
-        return (
-            shipped,
-            text,
-            metadata if metadata.is_file() else None,
-            (str(shipped.parent),),
-            text,
-        )
-
-    try:
-        from example_robot_data import robots_loader
-    except ImportError:  # pragma: no cover - the package is a dependency
-        robots_loader = None
-    if robots_loader is not None and text in robots_loader.ROBOTS:
-        loader = robots_loader.ROBOTS[text]
-        if not loader.urdf_filename:
-            raise RobotError(
-                f"example-robot-data robot {text!r} is described by SDF only; excite reads URDF"
-            )
-        if loader.free_flyer:
-            raise RobotError(
-                f"example-robot-data robot {text!r} has a floating base; excite handles "
-                "fixed-base robots only (load a fixed-base URDF by path instead)"
-            )
-        relative = os.path.join(loader.path, loader.urdf_subpath, loader.urdf_filename)
-        model_path = loader.model_path or robots_loader.getModelPath(relative)
-        path = Path(model_path, relative).resolve()
-        root = str(Path(model_path, "..", "..").resolve())
-        return path, text, None, (root,), text
-
-    names = ", ".join(shipped_robots()) or "none"
-    raise RobotError(
-        f"unknown robot {text!r}: not a URDF file, not a robot shipped in {robots_dir()} "
-        f"({names}), nor an example-robot-data robot (e.g. 'ur5', 'panda')"
-    )
-
-
-def _read_metadata(path: Path) -> dict[str, Any]:
-    try:
-        with path.open("rb") as handle:
-            return tomllib.load(handle)
-    except (OSError, tomllib.TOMLDecodeError) as exc:
-        raise RobotError(f"{path}: cannot read the metadata: {exc}", path=str(path)) from None
+    if collision is None:
+        return robot
+    rest = robot.configuration(rest_position(limits))
+    collision, left_out = self_pairs(model, collision, description, rest, srdf_path)
+    return dataclasses.replace(robot, collision_model=collision, left_out_pairs=left_out)
 
 
 #: Names excite 0.1 had here (DeprecationWarning, then the object from its new home).

@@ -59,6 +59,12 @@ class ExcitationRecord:
         How many optimisations :func:`~excite.experiment.design.exciting_trajectory` ran
         (1 for a plain :func:`~excite.experiment.excitation.optimize_excitation`);
         ``seconds`` covers them all.
+    collisions
+        What the design kept clear of and the least clearance it found (a line), or why
+        collisions were not checked; empty for a plain optimisation.
+    clearance
+        The least distance (m) on the collision meshes over the trajectory; ``inf`` when
+        not checked.
     """
 
     q: np.ndarray
@@ -78,6 +84,8 @@ class ExcitationRecord:
     start_costs: tuple[float, ...]
     rest_rows: bool = False
     attempts: int = 1
+    collisions: str = ""
+    clearance: float = float("inf")
 
     def __post_init__(self) -> None:
         # plain types whatever was given (numpy scalars, lists from JSON)
@@ -94,8 +102,10 @@ class ExcitationRecord:
                 value = int(value)
             elif item.name == "rest_rows":
                 value = bool(value)
-            elif item.name in ("criterion", "method"):
+            elif item.name in ("criterion", "method", "collisions"):
                 value = str(value)
+            elif item.name == "clearance" and value is None:  # JSON has no inf
+                value = float("inf")
             else:
                 value = float(value)
             object.__setattr__(self, item.name, value)
@@ -109,6 +119,8 @@ class ExcitationRecord:
                 value = value.tolist()
             elif isinstance(value, tuple):
                 value = list(value)
+            elif isinstance(value, float) and not np.isfinite(value):
+                value = None
             out[item.name] = value
         return out
 

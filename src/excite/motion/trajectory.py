@@ -15,7 +15,7 @@ from __future__ import annotations
 import csv
 import json
 import os
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -25,7 +25,10 @@ from numpy.typing import ArrayLike
 
 from .._checks import positive
 from .._tolerances import CLOCK_RTOL, LIMIT_RTOL
-from ..errors import DataError, OptionError
+from ..collision.clearance import Clearance, check_path
+from ..collision.obstacles import CLEARANCE, FLOOR, Environment, Obstacle, environment
+from ..collision.scene import Scene, build_scene
+from ..errors import DataError, OptionError, RobotError
 from ..model.limits import Limits
 from ..model.robot import Robot, load_robot
 from .quintic import extrema
@@ -41,6 +44,8 @@ FORMAT = "excite.trajectory/2"
 #: duration (about 0.1 % of a time-optimal segment's stroke); fewer cannot resolve it.
 MIN_SAMPLES_PER_SEGMENT = 10
 _READABLE = ("excite.trajectory/1", FORMAT)
+#: :meth:`Trajectory.clearance` checks first at the points and at this rate (Hz).
+CHECK_RATE = 100.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -119,6 +124,10 @@ class Trajectory:
         Everything :func:`~excite.model.robot.load_robot` was given for the robot
         (:meth:`Robot.load_arguments`): :meth:`load_robot` loads it again, from any
         folder.
+    environment
+        The floor, obstacles and clearance the design kept clear of
+        (:class:`~excite.collision.obstacles.Environment`), or None when it did not
+        check collisions; :meth:`clearance` checks against it by default.
     """
 
     q: np.ndarray
@@ -131,6 +140,7 @@ class Trajectory:
     design_limits: Limits | None = None
     excitation: ExcitationRecord | None = field(default=None, repr=False)
     robot_arguments: Mapping[str, Any] = field(default_factory=dict, repr=False)
+    environment: Environment | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "excitation", as_record(self.excitation))
@@ -297,6 +307,7 @@ class Trajectory:
             "excitation": self.excitation.as_dict()
             if isinstance(self.excitation, ExcitationRecord)
             else None,
+            "environment": None if self.environment is None else self.environment.as_dict(),
         }
         text = json.dumps(document, indent=1)
         if path is not None:
@@ -329,6 +340,7 @@ class Trajectory:
             limits = Limits(joints, **robot.pop("limits"))
             design = document.get("design_limits")
             record = document.get("excitation")
+            kept = document.get("environment")
             excitation = (
                 ExcitationRecord.from_dict(record)
                 if record is not None and kind == FORMAT
@@ -345,9 +357,49 @@ class Trajectory:
                 design_limits=None if design is None else Limits(joints, **design),
                 excitation=excitation,
                 robot_arguments=robot,
+                environment=None if kept is None else Environment.from_dict(kept),
             )
-        except (ValueError, KeyError, TypeError, AttributeError) as exc:
+        except (ValueError, KeyError, TypeError, AttributeError, OptionError) as exc:
             raise DataError(f"not an excite trajectory: {type(exc).__name__}: {exc}") from None
+
+    def clearance(
+        self,
+        robot: Robot,
+        *,
+        obstacles: Sequence[Obstacle] | None = None,
+        floor: float | None = FLOOR,
+        clearance: float = CLEARANCE,
+    ) -> Clearance:
+        """How close the trajectory comes to the robot itself, the floor and the
+        obstacles, on the robot's collision meshes, checked densely with the bound of
+        :mod:`excite.collision.clearance` (at every instant, not only at samples).
+
+        Against the environment the design kept (:attr:`environment`) when none of
+        ``obstacles``, ``floor``, ``clearance`` is given; else against those (defaults: the
+        floor at z = 0, no obstacle, 2 cm).
+
+        Raises
+        ------
+        RobotError
+            The robot has no collision geometry.
+        """
+        self._same_joints(robot.joint_names, "robot")
+        given = obstacles is not None or floor != FLOOR or clearance != CLEARANCE
+        kept = self.environment if self.environment is not None and not given else None
+        surroundings = kept if kept is not None else environment(obstacles, floor, clearance)
+        scene = build_scene(robot, surroundings, self.q[[0, -1]])
+        if scene is None:
+            raise RobotError(f"{robot.name}: no collision geometry to check against",
+                             path=str(robot.urdf_path))  # fmt: skip
+        return self.clearance_in(scene)
+
+    def clearance_in(self, scene: Scene) -> Clearance:
+        """:meth:`clearance` in a built scene (:func:`excite.collision.scene.build_scene`):
+        checks at the points and every 1/CHECK_RATE s, refined as the bound needs."""
+        grid = np.arange(0.0, self.duration, 1.0 / CHECK_RATE)
+        times = np.unique(np.r_[grid, self.times])
+        qdd_max = scene.robot.limits.qdd_max
+        return check_path(scene, times, lambda t: self.sample(t)[0], qdd_max)
 
     def load_robot(self) -> Robot:
         """The robot the trajectory was made for, loaded again with everything
@@ -364,6 +416,7 @@ class Trajectory:
             self.robot_source,
             locked_joints=arguments.get("locked_joints", {}),
             package_dirs=arguments.get("package_dirs", ()),
+            srdf=self.robot_arguments.get("srdf"),
             q_min=limits.q_min,
             q_max=limits.q_max,
             qd_max=limits.qd_max,

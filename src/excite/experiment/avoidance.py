@@ -1,0 +1,84 @@
+"""Keeping clear: the collision penalty on the points and on the path between them.
+
+:class:`Avoidance` is a penalty term of :class:`~excite.experiment.problem.ExcitationProblem`
+(as :func:`~excite.experiment.feasibility.overshoot_penalty` is): μ C with
+
+    C = Σ_poses Σ_pairs max(0, (target_k - d_k(q)) / scale)²,
+
+d_k the signed capsule distance of pair k (:func:`excite.collision.distance.penalty`,
+exact gradient from the witness points), over poses of the chain of quintics of section 5:
+
+* the optimised points (their velocities do not matter);
+* and the chords between them: at fixed shares s of every segment, q_a + (q_b - q_a)
+  P₅(s), the quintic of eq. (28) less its velocity terms u_f (q̇_a a(s) + q̇_b b(s)). The
+  chord is the segment itself when its end velocities are zero, which is how
+  :func:`~excite.experiment.design.exciting_trajectory` repairs a segment whose swing
+  collides; it needs no durations. The quintic itself was measured unfit for L-BFGS: its
+  time-optimal durations u_f jump and have cusps (:mod:`excite.motion.quintic`), and
+  held for a round they moved by up to 17 s once recomputed (double pendulum, r = 12);
+  penalised through them (exact gradient, checked), C stalled at 1.9e6 after 167
+  iterations of C alone (UR5, r = 36).
+
+The chain's first and last points are the rest points: fixed, so left out.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..collision.distance import penalty
+from ..collision.scene import Scene
+from ..model.limits import Limits
+
+__all__ = ["SCALE", "Avoidance"]
+
+#: C counts a shortfall in units of this length (m): 1 cm short costs μ.
+SCALE = 0.01
+
+
+@dataclass(frozen=True, eq=False)
+class Avoidance:
+    """The collision penalty μ C (see the module's docstring).
+
+    Attributes
+    ----------
+    scene
+        The robot in its environment.
+    targets
+        (P,) the capsule distance each pair should keep.
+    weight
+        μ.
+    shares
+        Shares s in (0, 1) of every segment where its chord is penalised; empty: the
+        points only.
+    """
+
+    scene: Scene
+    targets: np.ndarray
+    weight: float
+    shares: tuple[float, ...] = ()
+
+    def __call__(
+        self, q: np.ndarray, qd: np.ndarray, limits: Limits
+    ) -> tuple[float, np.ndarray, np.ndarray]:
+        """μ C for the chain (k, n) of points and velocities, with ∂/∂q and ∂/∂q̇ (zero:
+        chords do not depend on the velocities; ``limits``, of the penalty terms'
+        signature, unused)."""
+        robot = self.scene.robot
+        k = len(q)
+        g_q, g_qd = np.zeros_like(q), np.zeros_like(qd)
+        grid = np.array(self.shares, dtype=float)
+        segment = np.r_[np.arange(1, k - 1), np.repeat(np.arange(k - 1), len(grid))]
+        share = np.r_[np.zeros(k - 2), np.tile(grid, k - 1)]  # the points: s = 0
+        qa, qb = q[segment], q[segment + 1]
+        p5 = share**3 * (10 + share * (-15 + 6 * share))
+        poses = qa + (qb - qa) * p5[:, None]
+        value, grad, _ = penalty(self.scene, robot.configuration(poses), self.targets, SCALE)
+        if value == 0.0:
+            return 0.0, g_q, g_qd
+        grad = self.weight * grad
+        np.add.at(g_q, segment, grad * (1 - p5)[:, None])
+        np.add.at(g_q, segment + 1, grad * p5[:, None])
+        return self.weight * value, g_q, g_qd

@@ -1,0 +1,240 @@
+"""Collisions: the robot's collision geometry, the surroundings, capsule distances and their
+gradients, the dense check of a motion, and designs that keep clear."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import excite
+from excite.collision.clearance import check_path
+from excite.collision.distance import distances, mesh_distances, penalty
+from excite.collision.obstacles import environment, parse_obstacle
+from excite.collision.scene import build_scene
+from excite.experiment.safety import first_avoidance
+
+UP = np.array([0.0, -np.pi / 2, 0.0, -np.pi / 2, 0.0, 0.0])  # a UR5 standing upright
+
+
+@pytest.fixture(scope="module")
+def pendulum() -> excite.Robot:
+    return excite.load_robot("double_pendulum_continuous", qd_max=3.0, qdd_max=10.0, tau_max=5.0)
+
+
+#: beside the pendulum, in the plane it swings in
+SPHERE = excite.Sphere(center=(0.03, 0.22, 0.12), radius=0.04)
+
+
+def test_the_urdf_collision_geometry_and_its_pairs(ur5, panda, paper_robot):
+    assert paper_robot.collision_model is None  # the paper robot has none
+    assert ur5.collision_model is not None and ur5.srdf is not None  # found: ur5.srdf
+    reasons = dict(ur5.left_out_pairs)
+    assert reasons[("base_link", "shoulder_link")] == "adjacent"
+    assert reasons[("wrist_3_link", "ee_link")] == "one rigid body"
+    assert reasons[("base_link", "upper_arm_link")] == "disabled by the SRDF"
+    kept = {
+        frozenset((ur5.model.frames[ur5.collision_model.geometryObjects[p.first].parentFrame].name,
+                   ur5.model.frames[ur5.collision_model.geometryObjects[p.second].parentFrame].name))
+        for p in ur5.collision_model.collisionPairs
+    }  # fmt: skip
+    assert frozenset(("base_link", "forearm_link")) in kept
+    assert not kept & {frozenset(pair) for pair in reasons}
+    # the panda's fingers are locked onto the hand: one rigid body
+    assert dict(panda.left_out_pairs)[("panda_hand", "panda_leftfinger")] in (
+        "one rigid body", "adjacent", "disabled by the SRDF")  # fmt: skip
+    assert panda.load_arguments()["srdf"] == str(panda.srdf)
+
+
+def test_an_srdf_naming_a_link_the_robot_lacks_is_refused(tmp_path):
+    srdf = tmp_path / "bad.srdf"
+    srdf.write_text('<robot name="ur5"><disable_collisions link1="base_link" '
+                    'link2="no_such_link" reason="Never"/></robot>')  # fmt: skip
+    with pytest.raises(excite.CollisionError, match="no_such_link"):
+        excite.load_robot("ur5", srdf=srdf, qdd_max=10.0)
+    with pytest.raises(excite.OptionError, match="srdf"):
+        excite.load_robot("ur5", srdf=tmp_path / "missing.srdf", qdd_max=10.0)
+
+
+@pytest.mark.parametrize(
+    ("make", "match"),
+    [
+        (lambda: excite.Box(center=(0, 0, 0), size=(0.1, 0.0, 0.1)), "size"),
+        (lambda: excite.Box(center=(0, np.nan, 0), size=(0.1, 0.1, 0.1)), "center"),
+        (lambda: excite.Box(center=(0, 0), size=(0.1, 0.1, 0.1)), "center"),
+        (lambda: excite.Sphere(center=(0, 0, 0), radius=-1), "radius"),
+        (lambda: excite.Cylinder(center=(0, 0, 0), radius=0.1, length=np.inf), "length"),
+        (lambda: environment(floor=np.nan), "floor"),
+        (lambda: environment(clearance=0.0), "clearance"),
+        (lambda: environment(clearance=float("nan")), "clearance"),
+        (lambda: environment(["box"]), "obstacles"),
+        (lambda: parse_obstacle("box:1,2,3"), "obstacle"),
+    ],
+)
+def test_bad_surroundings_are_refused_with_what_is_wrong(make, match):
+    with pytest.raises(excite.OptionError, match=match):
+        make()
+
+
+def test_the_environment_goes_through_json():
+    kept = environment([excite.Box(center=(0.5, 0, 0.3), size=(0.1, 1, 0.6)), SPHERE,
+                        excite.Cylinder(center=(0, 0.5, 0), radius=0.05, length=1)], floor=-0.1,
+                       clearance=0.03)  # fmt: skip
+    assert [o.name for o in kept.obstacles] == ["box 1", "sphere 1", "cylinder 1"]
+    again = excite.collision.Environment.from_dict(json.loads(json.dumps(kept.as_dict())))
+    assert again == kept
+
+
+@pytest.fixture(scope="module")
+def ur5_scene(ur5):
+    box = excite.Box(center=(0.45, 0.0, 0.3), size=(0.1, 1.0, 0.6))
+    return build_scene(ur5, environment([box]), UP[None, :])
+
+
+def test_capsules_hold_their_meshes(ur5_scene, ur5):
+    """Every capsule contains its geometry: its distance is a lower bound of the mesh's."""
+    rng = np.random.default_rng(0)
+    q = rng.uniform(ur5.limits.q_min, ur5.limits.q_max, (40, ur5.n))
+    config = ur5.configuration(q)
+    capsule = distances(ur5_scene, config)
+    mesh = mesh_distances(ur5_scene, config, np.ones(capsule.shape, bool))
+    assert np.all(capsule <= mesh + 1e-6)
+    assert np.mean(mesh - capsule) < 0.05  # and fits them closely (m)
+
+
+def test_screened_distances_are_exact_near_and_bounds_far(ur5_scene, ur5):
+    q = np.random.default_rng(1).uniform(-3, 3, (30, ur5.n))
+    config = ur5.configuration(q)
+    exact = distances(ur5_scene, config)
+    margins = np.full(ur5_scene.n_pairs, 0.05)
+    screened = distances(ur5_scene, config, margins)
+    near = (exact < margins).any(axis=1)
+    np.testing.assert_allclose(screened[near], exact[near], atol=1e-12)
+    assert np.all(screened[~near] <= exact[~near] + 1e-9)
+
+
+def test_the_penalty_gradient_is_the_finite_difference(ur5_scene, ur5):
+    rng = np.random.default_rng(2)
+    q = rng.uniform(-2, 2, (6, ur5.n))
+    targets = np.full(ur5_scene.n_pairs, 0.3)
+    value, gradient, _ = penalty(ur5_scene, ur5.configuration(q), targets, 0.01)
+    assert value > 0
+    h = 1e-6
+    numeric = np.zeros_like(gradient)
+    for i in range(len(q)):
+        for j in range(ur5.n):
+            up, down = q.copy(), q.copy()
+            up[i, j] += h
+            down[i, j] -= h
+            above = penalty(ur5_scene, ur5.configuration(up), targets, 0.01)[0]
+            below = penalty(ur5_scene, ur5.configuration(down), targets, 0.01)[0]
+            numeric[i, j] = (above - below) / (2 * h)
+    np.testing.assert_allclose(gradient, numeric, rtol=1e-4, atol=1e-6 * np.abs(numeric).max())
+
+
+def test_the_chord_penalty_gradient_is_the_finite_difference(ur5_scene, ur5):
+    avoidance = first_avoidance(ur5_scene)
+    rng = np.random.default_rng(3)
+    q = np.vstack([UP, UP + rng.uniform(-1.5, 1.5, (4, ur5.n)), UP])
+    qd = rng.uniform(-1, 1, q.shape)
+    value, g_q, g_qd = avoidance(q, qd, ur5.limits)
+    assert value > 0 and not g_qd.any()  # chords: the velocities do not matter
+    h = 1e-6
+    for i in range(1, len(q) - 1):
+        for j in range(ur5.n):
+            up, down = q.copy(), q.copy()
+            up[i, j] += h
+            down[i, j] -= h
+            numeric = (avoidance(up, qd, ur5.limits)[0] - avoidance(down, qd, ur5.limits)[0]) / (
+                2 * h
+            )
+            assert g_q[i, j] == pytest.approx(numeric, rel=1e-4, abs=1e-6 * (1 + abs(numeric)))
+
+
+def test_a_motion_that_grazes_an_obstacle_between_two_checks_is_caught(ur5):
+    """A sphere on the path midway between two points: checks at the points alone are
+    clear, the bound between them is not, and the refined check finds the contact."""
+    a, b = UP + np.array([0, 0.8, 0, 0, 0, 0]), UP - np.array([0, 0.8, 0, 0, 0, 0])
+    traj = excite.interpolate(ur5, UP[None, :], np.zeros((1, ur5.n)), start=a, end=b)
+    middle = traj.sample(traj.times[1:2])[0]  # UP, halfway
+    data = ur5.model.createData()
+    pin.framesForwardKinematics(ur5.model, data, ur5.configuration(middle[0]))
+    tip = data.oMf[ur5.model.getFrameId("ee_link")].translation
+    sphere = excite.Sphere(center=tuple(tip + np.array([0, 0, 0.05])), radius=0.03)
+    scene = build_scene(ur5, environment([sphere], floor=None), np.array([a, b]))
+    ends = np.array([0.0, traj.duration])
+    at_ends = mesh_distances(scene, ur5.configuration(traj.sample(ends)[0]),
+                             np.ones((2, scene.n_pairs), bool))  # fmt: skip
+    assert np.all(at_ends[:, scene.with_environment] > 0.1)  # the two checks see nothing
+    found = check_path(scene, ends, lambda t: traj.sample(t)[0], ur5.limits.qdd_max)
+    assert not found.ok and found.pair[1] == "sphere 1"
+    assert found.distance < 0.02 and 0 < found.time < traj.duration
+    assert found.unsafe  # and when
+
+
+def test_samples_from_anywhere_are_checked(ur5):
+    q = np.array([UP, UP + 0.1, UP - 0.1])
+    wall = excite.Box(center=(0.0, 0.0, 0.6), size=(2.0, 2.0, 0.05))  # a ceiling it reaches
+    found = excite.clearance(ur5, [0.0, 1.0, 2.0], q, obstacles=[wall])
+    assert not found.ok and found.pair[1] == "box 1"
+    free = excite.clearance(ur5, [0.0, 1.0, 2.0], q, floor=None, clearance=0.01)
+    assert free.ok and free.distance >= 0.01
+    with pytest.raises(excite.OptionError, match="times"):
+        excite.clearance(ur5, [0.0, 1.0], q)
+
+
+def test_a_rest_pose_in_collision_is_refused_naming_the_pair(ur5):
+    """The UR5 at q = 0 holds its wrist below the plane its base stands on."""
+    with pytest.raises(excite.CollisionError, match="floor") as caught:
+        excite.exciting_trajectory(ur5, 36, collisions=True)
+    assert "floor" in caught.value.pair
+
+
+def test_a_design_keeps_clear_of_a_sphere_it_would_hit(pendulum):
+    free = excite.exciting_trajectory(pendulum, 12, seed=0)
+    hit = free.clearance(pendulum, obstacles=[SPHERE], floor=None)
+    assert not hit.ok  # the unconstrained design swings through the sphere
+    safe = excite.exciting_trajectory(pendulum, 12, seed=0, collisions=True, obstacles=[SPHERE],
+                                      floor=None)  # fmt: skip
+    assert safe.environment == environment([SPHERE], floor=None)
+    assert "kept no floor, sphere 1, clearance 0.02 m" in safe.excitation.collisions
+    checked = safe.clearance(pendulum)  # against the environment it kept
+    assert checked.ok and checked.distance >= 0.02
+    # our own check, independent of the scene: the meshes every 2 ms
+    model, geometry = pendulum.model, pendulum.collision_model.copy()
+    index = geometry.addGeometryObject(pin.GeometryObject("sphere", 0, 0, SPHERE.placement(),
+                                                          SPHERE.shape()))  # fmt: skip
+    for k in range(geometry.ngeoms - 1):
+        geometry.addCollisionPair(pin.CollisionPair(k, index))
+    data, geometry_data = model.createData(), geometry.createData()
+    least = np.inf
+    for q in safe.sample(np.arange(0.0, safe.duration, 0.002))[0]:
+        pin.computeDistances(model, data, geometry, geometry_data, pendulum.configuration(q))
+        least = min(least, min(r.min_distance for r in geometry_data.distanceResults))
+    assert least >= 0.02
+    again = excite.Trajectory.from_json(safe.to_json())
+    assert again.environment == safe.environment
+    assert again.excitation.clearance == pytest.approx(safe.excitation.clearance)
+
+
+def test_a_robot_without_collision_geometry_says_so(paper_robot, paper_base):
+    traj = excite.exciting_trajectory(paper_robot, 15, base=paper_base, seed=0, maxiter=30,
+                                      collisions=True)  # fmt: skip
+    assert traj.excitation.collisions == "not checked: the robot has no collision geometry"
+    assert traj.environment is None
+    with pytest.warns(excite.ExciteWarning, match="no collision geometry"):
+        excite.exciting_trajectory(paper_robot, 15, base=paper_base, seed=0, maxiter=30,
+                                   collisions=True, obstacles=[SPHERE])  # fmt: skip
+    with pytest.raises(excite.RobotError, match="no collision geometry"):
+        traj.clearance(paper_robot)
+
+
+def test_without_collisions_the_design_is_that_of_0_2(pendulum):
+    plain = excite.exciting_trajectory(pendulum, 12, seed=0)
+    off = excite.exciting_trajectory(pendulum, 12, seed=0, collisions=False)
+    np.testing.assert_array_equal(plain.q, off.q)
+    assert off.excitation.collisions == "not checked (collisions=False)"
+    assert dataclasses.replace(off, environment=None).environment is None
