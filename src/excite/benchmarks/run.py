@@ -34,6 +34,10 @@ design
     (r = 2b), judged by what users get: time, criterion, Cond of the identification W,
     duration, peak ratios, and the parameter error of least squares on simulated noisy
     logs (energy and dynamic models) beside random points with the same rows.
+safe
+    ``exciting_trajectory`` with and without collision constraints on UR5, UR10, Panda,
+    xArm7, Kinova and a UR5 before a wall: seconds, duration, Cond, least clearance
+    (:mod:`excite.benchmarks.safe`).
 startup
     ``excite --help`` (the lazy face and command line) against a bare Python, ``import
     pinocchio`` and importing every stage (what each call cost before they were lazy).
@@ -86,6 +90,7 @@ from ..model.robot import Robot, load_robot
 from ..motion.trajectory import Trajectory
 from . import _measured, _realdata
 from ._measured import _median_seconds, _robot
+from .safe import bench_safe
 from .studies import median_random_points, noise_study, random_points, table2_rows
 
 __all__ = ["main"]
@@ -438,6 +443,7 @@ BENCHMARKS: dict[str, Callable[[], bool | None]] = {
     "readme": bench_readme,
     "design": bench_design,
     "real": _realdata.bench_real,
+    "safe": bench_safe,
 }
 
 

@@ -64,13 +64,15 @@ def body_name(model: pin.Model, geometry: pin.GeometryObject) -> str:
     return str(model.frames[geometry.parentFrame].name)
 
 
-def read_srdf(path: str | Path, links: Sequence[str]) -> list[tuple[str, str]]:
-    """The link pairs an SRDF disables.
+def read_srdf(path: str | Path, links: Sequence[str], strict: bool = True) -> list[tuple[str, str]]:
+    """The link pairs an SRDF disables; with ``strict`` False, pairs naming a link the
+    robot lacks are skipped (example-robot-data's talos_arm finds the SRDF of the whole
+    Talos).
 
     Raises
     ------
     CollisionError
-        The file cannot be read or parsed, or names a link the robot lacks.
+        The file cannot be read or parsed, or (``strict``) names a link the robot lacks.
     """
     path = Path(path)
     try:
@@ -81,6 +83,8 @@ def read_srdf(path: str | Path, links: Sequence[str]) -> list[tuple[str, str]]:
     pairs = []
     for element in root.iter("disable_collisions"):
         pair = (element.get("link1", ""), element.get("link2", ""))
+        if not strict and not set(pair) <= known:
+            continue
         for name in pair:
             if name not in known:
                 raise CollisionError(
@@ -98,11 +102,13 @@ def self_pairs(
     description: Any,
     rest: np.ndarray,
     srdf: str | Path | None,
+    strict: bool = True,
 ) -> tuple[pin.GeometryModel, dict[tuple[str, str], str]]:
     """A copy of ``geometry`` with the pairs of the robot's bodies that may meet, and
     ``{(link, link): reason}`` of the pairs left out (see the module's docstring).
 
-    ``rest`` is the Pinocchio configuration of the rest pose."""
+    ``rest`` is the Pinocchio configuration of the rest pose; ``strict``: whether the
+    SRDF was given (then a link the robot lacks is an error) or found."""
     geometry = geometry.copy()
     geometry.removeAllCollisionPairs()
     links = [str(link.name) for link in description.links]
@@ -111,7 +117,7 @@ def self_pairs(
     if srdf is not None:
         if not Path(srdf).is_file():
             raise OptionError(f"srdf: {srdf}: no such file", argument="srdf")
-        disabled = {frozenset(p) for p in read_srdf(srdf, links)}
+        disabled = {frozenset(p) for p in read_srdf(srdf, links, strict)}
     left_out: dict[tuple[str, str], str] = {}
     objects = geometry.geometryObjects
     for i in range(len(objects)):

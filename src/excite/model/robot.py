@@ -428,7 +428,8 @@ def load_robot(
     if collision is None:
         return robot
     rest = robot.configuration(rest_position(limits))
-    collision, left_out = self_pairs(model, collision, description, rest, srdf_path)
+    collision, left_out = self_pairs(model, collision, description, rest, srdf_path,
+                                     strict=srdf is not None)  # fmt: skip
     return dataclasses.replace(robot, collision_model=collision, left_out_pairs=left_out)
 
 

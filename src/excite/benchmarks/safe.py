@@ -1,0 +1,76 @@
+"""``python -m excite.benchmarks safe``: designs that keep clear, beside the same designs
+without collision constraints (issue 18's benchmark).
+
+For each robot at r = 2b, seed 0: the design's seconds, duration, the Cond of the energy
+model's identification W (rest rows included) and the least clearance over the whole path
+on the robot's own collision meshes (:meth:`~excite.motion.trajectory.Trajectory.clearance`,
+the dense check with its bound between checks), with ``collisions=True`` (the floor at
+z = 0 and a 2 cm clearance) and with ``collisions=False`` in the same run; then a UR5 with
+a box wall in front of it. A design that is refused prints its error.
+"""
+
+from __future__ import annotations
+
+import time
+import warnings
+from typing import Any
+
+import numpy as np
+
+from ..collision.obstacles import Box, Obstacle
+from ..errors import ExciteError
+from ..experiment.design import exciting_trajectory
+from ..model.base import base_parameters
+from ..model.robot import load_robot
+
+__all__ = ["SAFE_ROBOTS", "bench_safe"]
+
+#: The UR5 and UR10 rest upright: at q = 0 their wrists lie below the plane of the base.
+UPRIGHT = [0.0, -np.pi / 2, 0.0, -np.pi / 2, 0.0, 0.0]
+_FINGERS = ["panda_finger_joint1", "panda_finger_joint2"]
+#: (label, robot, load keywords, design keywords, obstacles)
+SAFE_ROBOTS: tuple[tuple[str, str, dict[str, Any], dict[str, Any], tuple[Obstacle, ...]], ...] = (
+    ("ur5", "ur5", {"qdd_max": 10.0}, {"start": UPRIGHT, "end": UPRIGHT}, ()),
+    ("ur10", "ur10", {"qdd_max": 10.0}, {"start": UPRIGHT, "end": UPRIGHT}, ()),
+    ("panda", "panda", {"locked_joints": _FINGERS, "qdd_max": 10.0}, {}, ()),
+    ("xarm7", "xarm7", {"qdd_max": 10.0}, {}, ()),
+    ("kinova", "kinova", {"qdd_max": 10.0}, {}, ()),
+    ("ur5 + wall", "ur5", {"qdd_max": 10.0}, {"start": UPRIGHT, "end": UPRIGHT},
+     (Box(center=(0.45, 0.0, 0.4), size=(0.05, 1.2, 0.8), name="wall"),)),
+)  # fmt: skip
+
+
+def bench_safe(robots: tuple[str, ...] | None = None) -> None:
+    """The table of the module's docstring (``robots``: labels to run, default all)."""
+    print("exciting_trajectory at r = 2b, seed 0, with and without collision constraints "
+          "(floor z = 0, clearance 0.02 m); least clearance on the collision meshes over the "
+          "whole path (dense check, bound between checks)")  # fmt: skip
+    print(f"{'robot':<11} {'collisions':<10} {'r':>4} {'s':>7} {'T s':>7} {'Cond':>7} "
+          f"{'least m':>9} {'pair':<34} ok")  # fmt: skip
+    for label, name, load, design, obstacles in SAFE_ROBOTS:
+        if robots is not None and label not in robots:
+            continue
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            robot = load_robot(name, **load)
+        base = base_parameters(robot)
+        rows = 2 * base.count
+        for collisions in (True, False):
+            started = time.perf_counter()
+            try:
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore")
+                    traj = exciting_trajectory(robot, rows, base=base, seed=0,
+                                               collisions=collisions, obstacles=list(obstacles),
+                                               **design)  # fmt: skip
+            except ExciteError as exc:
+                print(f"{label:<11} {collisions!s:<10} {rows:>4} "
+                      f"{time.perf_counter() - started:>7.1f} refused: {exc}")  # fmt: skip
+                continue
+            seconds = time.perf_counter() - started
+            assert traj.excitation is not None
+            least = traj.clearance(robot, obstacles=list(obstacles))
+            pair = f"{least.pair[0]} - {least.pair[1]}"
+            print(f"{label:<11} {collisions!s:<10} {rows:>4} {seconds:>7.1f} "
+                  f"{traj.duration:>7.1f} {traj.excitation.cond:>7.2f} {least.distance:>9.4f} "
+                  f"{pair:<34} {'yes' if least.ok else 'NO'}", flush=True)  # fmt: skip
