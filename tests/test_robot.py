@@ -685,7 +685,11 @@ def test_moving_links_with_geometry_and_no_inertial_are_announced(tmp_path):
     path.write_text(f'<robot name="bare">{links}{joints}</robot>')
     match = (re.escape(f"{path}: links ['link1', 'flange'] have <visual> or <collision> geometry "
              "but no <inertial>, so the model takes them as massless"))  # fmt: skip
-    with pytest.warns(excite.ExciteWarning, match=match):
+    contact = "pedestal-flange"  # their boxes overlap at rest: announced too
+    with (
+        pytest.warns(excite.ExciteWarning, match=contact),
+        pytest.warns(excite.ExciteWarning, match=match),
+    ):
         robot = excite.load_robot(path, qdd_max=1.0)
     assert robot.standard_parameters[9] == 0.0 and robot.standard_parameters[19] == 1.0
 

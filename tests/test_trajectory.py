@@ -26,6 +26,8 @@ def panda_trajectory(panda):
     return robot, excite.interpolate(robot, q, qd)
 
 
+# fingers open 2 cm touch link 5 at the Panda's rest pose (announced)
+@pytest.mark.filterwarnings("ignore:.*in contact at the rest pose:excite.ExciteWarning")
 def test_locked_panda_reloads_from_another_folder(tmp_path, monkeypatch, panda_trajectory):
     robot, traj = panda_trajectory
     path = tmp_path / "panda.json"
@@ -49,6 +51,8 @@ def test_locked_panda_reloads_from_another_folder(tmp_path, monkeypatch, panda_t
     assert (elsewhere / "panda.html").stat().st_size > 100_000
 
 
+# fingers open 2 cm touch link 5 at the Panda's rest pose (announced)
+@pytest.mark.filterwarnings("ignore:.*in contact at the rest pose:excite.ExciteWarning")
 def test_found_mesh_folders_are_not_recorded(tmp_path, paper_robot, panda_trajectory):
     """Only the folders given to load_robot go into the JSON: the ones found beside a
     URDF or in a registry are found again where the trajectory is reloaded."""

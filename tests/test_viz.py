@@ -511,7 +511,8 @@ def test_a_ur5_page_marks_the_instant_of_least_clearance(tmp_path, ur5):
     assert 0.0 <= clearance.time <= traj.duration
     line = clearance_line(clearance)
     assert line is not None
-    assert line.startswith(f"least clearance {clearance.distance:.3g} m at t = "
+    bound = "" if clearance.exact else "about "
+    assert line.startswith(f"least clearance {bound}{clearance.distance:.3g} m at t = "
                            f"{clearance.time:.2f} s ({' - '.join(clearance.pair)})")  # fmt: skip
     html = excite.export_html(ur5, traj, tmp_path / "ur5.html", fps=5, max_mb=50).read_text()
     head = f"ur5: exciting trajectory, {traj.segments} segments, {traj.duration:.1f} s"

@@ -152,8 +152,9 @@ def self_pairs(
         for names in found:
             left_out[names] = "in contact at the rest pose"
         warnings.warn(
-            f"{len(found)} pairs of bodies are in contact at the rest pose and are left out of "
-            f"the collision checks: {', '.join(f'{a}-{b}' for a, b in found)}",
+            f"{len(found)} {'pair' if len(found) == 1 else 'pairs'} of bodies in contact at "
+            "the rest pose, left out of the collision checks: "
+            f"{', '.join(f'{a}-{b}' for a, b in found)}",
             ExciteWarning,
             stacklevel=4,
         )

@@ -169,7 +169,7 @@ def clearance_line(clearance: Clearance | None) -> str | None:
     bodies may meet."""
     if clearance is None or not math.isfinite(clearance.distance):
         return None
-    bound = "" if clearance.exact else "≥ "
+    bound = "" if clearance.exact else "about "
     verdict = "" if clearance.ok else f": COLLISION (required {clearance.required:.3g} m)"
     first, second = clearance.pair
     return (f"least clearance {bound}{clearance.distance:.3g} m at t = {clearance.time:.2f} s "
