@@ -128,12 +128,15 @@ def exciting_trajectory(
     frame), at every instant, on the robot's own collision meshes; pairs of bodies are
     those of :attr:`Robot.collision_model <excite.model.robot.Robot>` (the base and the
     first moving bodies may touch the floor). How (:mod:`excite.experiment.safety`): the
-    first optimisation penalises the points' capsule distances; the path is checked
-    densely with a bound that holds between the checks — between checks each body moves
-    at most δ = Σ_j reach_j (|Δq_j| + q̈_M,j h²/8), so two bodies may close by 2δ and a
-    body and an obstacle by δ, and a check must find at least clearance + 2δ
-    (clearance + δ) (:mod:`excite.collision.clearance`); while it is not proven clear,
-    warm-started rounds penalise the path's capsule distances and the overshoot together.
+    first optimisation penalises the capsule distances of the points and of the chords
+    between them, from a start about the rest pose; the path is checked densely with a
+    bound that holds between the checks — between checks each body moves at most
+    δ = Σ_j reach_j (|Δq_j| + q̈_M,j h²/8), so two bodies may close by 2δ and a body and an
+    obstacle by δ, and a check must find at least clearance + 2δ (clearance + δ); tighter,
+    each pair counts only the joints that move one body relative to the other
+    (:mod:`excite.collision.clearance`); while it is not proven clear, the velocities at
+    the ends of the unsafe segments are halved, then stopped (the segment is then its
+    chord), and the record's Cond is that of the final points.
     The record's ``collisions`` line says what was kept and the least clearance found;
     ``trajectory.environment`` keeps the environment. A robot without collision geometry
     (the paper robot) is designed without these constraints, as the record says (with an
