@@ -36,8 +36,12 @@ from .obstacles import Environment
 __all__ = ["CAPSULE_SLACK", "Scene", "build_scene", "fit_capsule"]
 
 #: A pair whose capsules are nearer than this (m) beyond their required distance at
-#: the rest pose is held, on the capsules, at its rest distance less this.
-CAPSULE_SLACK = 0.01
+#: the rest pose is held, on the capsules, at its rest distance less this. More than the
+#: checks' screening margin (2 DELTA + 1 mm of excite.collision.clearance): a pair that
+#: keeps its rest distance (the UR5's wrist 2 and its flange box, at a fixed distance) is
+#: then never read back, which was measured to make every pose of a UR5 read all its
+#: distances (about 2 iterations a second in the first optimisation at r = 36).
+CAPSULE_SLACK = 0.015
 #: A pair held at its rest distance may come this much nearer (m).
 HOLD_TOLERANCE = 1e-3
 
