@@ -213,6 +213,9 @@ def exciting_trajectory(
             _stage(progress, f"{robot.name}: section 5.2, retry {retry}: optimising again "
                    f"within shrunk limits of {', '.join(shrunk)}")  # fmt: skip
         result = optimize_excitation(design, rows, rest=rest, **optimize_options)
+        if scene is not None:
+            result, rounds = _clearer(result)
+            attempts += rounds
         attempts += 1
         _stage(progress, f"{robot.name}: section 5, time-optimal quintics and the limits")
         result, trajectory = _best_within(robot, result, start, end)
@@ -326,6 +329,31 @@ def _clear(
 #: stops every point.
 HALVING_ROUNDS = 3
 VELOCITY_ROUNDS = 8
+
+
+def _clearer(result: ExcitationResult) -> tuple[ExcitationResult, int]:
+    """While the first optimisation's points or chords fall short of their capsule
+    targets (a quadratic penalty leaves some shortfall), warm-started rounds with the
+    penalty's weight multiplied by CHORD_WEIGHT_STEP each (chords are smooth in the
+    points: no durations). Returns the result and the rounds run."""
+    problem = result.problem
+    avoidance = problem.avoidance
+    assert avoidance is not None
+    rounds = 0
+    while rounds < CHORD_ROUNDS:
+        q, qd = problem.with_rest(result.q, result.qd)
+        if avoidance(q, qd, problem.robot.limits)[0] == 0.0:
+            break
+        rounds += 1
+        avoidance = dataclasses.replace(avoidance, weight=avoidance.weight * CHORD_WEIGHT_STEP)
+        problem = dataclasses.replace(problem, avoidance=avoidance)
+        x0 = problem.variables(result.q, result.qd)
+        result = solve(problem, [x0], seed=result.seed, maxiter=PENALTY_ITERATIONS)
+    return result, rounds
+
+
+#: Rounds that drive the chords' shortfall to zero, and the weight's step between them.
+CHORD_ROUNDS, CHORD_WEIGHT_STEP = 3, 100.0
 
 
 def _collision_line(
