@@ -36,6 +36,7 @@ def test_the_urdf_collision_geometry_and_its_pairs(ur5, panda, paper_robot):
     assert reasons[("base_link", "shoulder_link")] == "adjacent"
     assert reasons[("wrist_3_link", "ee_link")] == "one rigid body"
     assert reasons[("base_link", "upper_arm_link")] == "disabled by the SRDF"
+    assert ur5.srdf_given is False and "srdf" not in ur5.load_arguments()
     kept = {
         frozenset((ur5.model.frames[ur5.collision_model.geometryObjects[p.first].parentFrame].name,
                    ur5.model.frames[ur5.collision_model.geometryObjects[p.second].parentFrame].name))
@@ -46,7 +47,10 @@ def test_the_urdf_collision_geometry_and_its_pairs(ur5, panda, paper_robot):
     # the panda's fingers are locked onto the hand: one rigid body
     assert dict(panda.left_out_pairs)[("panda_hand", "panda_leftfinger")] in (
         "one rigid body", "adjacent", "disabled by the SRDF")  # fmt: skip
-    assert panda.load_arguments()["srdf"] == str(panda.srdf)
+    given = excite.load_robot(
+        "panda", srdf=panda.srdf, locked_joints=panda.locked_joints, qdd_max=10.0
+    )
+    assert given.load_arguments()["srdf"] == str(panda.srdf)
 
 
 def test_an_srdf_naming_a_link_the_robot_lacks_is_refused(tmp_path):
@@ -238,3 +242,35 @@ def test_without_collisions_the_design_is_that_of_0_2(pendulum):
     np.testing.assert_array_equal(plain.q, off.q)
     assert off.excitation.collisions == "not checked (collisions=False)"
     assert dataclasses.replace(off, environment=None).environment is None
+
+
+INERTIA = ('<inertial><mass value="1"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" '
+           'ixz="0" iyz="0"/></inertial>')  # fmt: skip
+
+
+def test_a_prismatic_stroke_counts_in_the_reach_of_the_joints_before_it(tmp_path):
+    """A revolute joint, then a slide of 1 m, then a small sphere: turning the first joint
+    moves the sphere up to ~1 m per rad, and the bound between checks must know it."""
+    path = tmp_path / "turn_and_slide.urdf"
+    path.write_text(
+        f'<robot name="rp"><link name="base"/>'
+        f'<link name="l1">{INERTIA}<collision><geometry><sphere radius="0.02"/></geometry>'
+        f'</collision></link><link name="l2">{INERTIA}<collision><geometry>'
+        f'<sphere radius="0.005"/></geometry></collision></link>'
+        f'<joint name="r" type="revolute"><parent link="base"/><child link="l1"/>'
+        f'<origin xyz="0 0 0.5"/><axis xyz="0 0 1"/>'
+        f'<limit lower="-3" upper="3" velocity="2" effort="10"/></joint>'
+        f'<joint name="p" type="prismatic"><parent link="l1"/><child link="l2"/>'
+        f'<axis xyz="1 0 0"/><limit lower="0" upper="1.0" velocity="1" effort="10"/></joint>'
+        f"</robot>"
+    )
+    robot = excite.load_robot(path, qdd_max=10.0)
+    scene = build_scene(robot, environment(floor=None))
+    assert scene.reach[0] >= 1.0  # the stroke, not only the offsets
+
+
+def test_a_saved_environment_with_a_bad_obstacle_is_an_option_error():
+    with pytest.raises(excite.OptionError, match="obstacle"):
+        excite.collision.Environment.from_dict({"obstacles": [{"kind": "box", "centre": [0]}]})
+    with pytest.raises(excite.OptionError, match="obstacle"):
+        excite.collision.Environment.from_dict({"obstacles": [3]})

@@ -65,6 +65,10 @@ class Clearance:
     ok
         Whether every pair keeps its required distance at every instant (between the
         checks too, by the bound of the module's docstring; for samples, at the samples).
+        A pair of the robot's own bodies held at its rest distance (see
+        :attr:`~excite.collision.scene.Scene.capsule_required`) is proven on its capsules
+        against its rest capsule distance less a slack, and on its meshes only at the
+        checks examined: for such a pair ``ok`` is not a proof.
     checks
         How many poses were checked.
     step
@@ -195,7 +199,16 @@ def check_path(
     """Check a continuous motion from checks at ``times`` (sorted, covering it), halving
     the intervals the bound of the module's docstring does not prove safe.
 
-    ``sample(t)`` gives the (N, n) positions at times t; ``qdd_max`` bounds |q̈|."""
+    ``sample(t)`` gives the (N, n) positions at times t; ``qdd_max`` (n,) bounds |q̈|
+    along the motion (finite: e.g. the motion's own peaks).
+
+    Raises
+    ------
+    OptionError
+        ``qdd_max`` not finite (the bound between checks needs it)."""
+    if not np.all(np.isfinite(qdd_max)):
+        raise OptionError("qdd_max: the bound between checks needs finite accelerations",
+                          argument="qdd_max")  # fmt: skip
     if not scene.n_pairs:
         return Clearance(np.inf, 0.0, ("", ""), 0.0, True, len(times), 0.0)
     margins = scene.capsule_required + 2 * DELTA + 1e-3  # farther apart: not read
@@ -232,7 +245,7 @@ def check_path(
             mesh = np.where(ends, mesh_distances(scene, scene.robot.configuration(q), ends), mesh)
             unproven &= np.maximum(mesh[:-1], mesh[1:]) < need
         # a sample below its required distance is a collision found: no need to look closer
-        below = np.any(np.maximum(mesh, capsule) < scene.required, axis=1)
+        below = np.any(np.where(mesh == -np.inf, np.inf, mesh) < scene.required, axis=1)
         split = np.flatnonzero(unproven.any(axis=1) & (h > SHORTEST) & ~below[:-1] & ~below[1:])
         if not len(split):
             break

@@ -193,12 +193,15 @@ class Environment:
         """The inverse of :meth:`as_dict` (OptionError on a bad document)."""
         items = []
         for item in document.get("obstacles", ()):
-            fields = dict(item)
-            kind = fields.pop("kind", None)
-            if kind not in _KINDS:
-                raise OptionError(f"obstacle: unknown kind {kind!r}; accepted: {list(_KINDS)}",
-                                  argument="obstacles")  # fmt: skip
-            items.append(_KINDS[kind](**fields))
+            try:
+                fields = dict(item)
+                kind = fields.pop("kind", None)
+                if kind not in _KINDS:
+                    raise OptionError(f"obstacle: unknown kind {kind!r}; accepted: "
+                                      f"{list(_KINDS)}", argument="obstacles")  # fmt: skip
+                items.append(_KINDS[kind](**fields))
+            except (TypeError, ValueError) as exc:
+                raise OptionError(f"obstacle {item!r}: {exc}", argument="obstacles") from None
         return environment(items, document.get("floor"), document.get("clearance", CLEARANCE))
 
     def describe(self) -> str:

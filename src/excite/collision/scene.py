@@ -28,7 +28,8 @@ import coal
 import numpy as np
 import pinocchio as pin
 
-from ..model.collision import body_name
+from ..errors import CollisionError
+from ..model.collision import CONTACT, body_name
 from ..model.limits import rest_position
 from ..model.robot import Robot
 from .obstacles import Environment
@@ -224,7 +225,16 @@ def build_scene(
     # a pair held at its rest distance keeps it to HOLD_TOLERANCE (else never provable)
     held = required < environment.clearance
     required[held] -= HOLD_TOLERANCE
-    capsule_required = np.minimum(required, rest_capsules - CAPSULE_SLACK)
+    touching = own_pairs & (rest_meshes < CONTACT)
+    if touching.any():
+        near, far = pairs[int(np.argmax(touching))]
+        raise CollisionError(f"{robot.name}: {near} and {far} are in contact at a rest "
+                             f"pose ({rest_meshes[touching].min():.4g} m); move it (start=, end=)",
+                             pair=(near, far))  # fmt: skip
+    # only the robot's own pairs are held: the floor and the obstacles keep the clearance
+    capsule_required = np.where(
+        own_pairs, np.minimum(required, rest_capsules - CAPSULE_SLACK), required
+    )
     reach = _reach(model, own, extents)
     closing = np.zeros((len(pairs), model.nv))
     movers = [_joints_before(model, g.parentJoint) for g in capsules.geometryObjects]
@@ -265,5 +275,9 @@ def _reach(model: pin.Model, own: pin.GeometryModel, extents: np.ndarray) -> np.
             prismatic = model.joints[joint].shortname().startswith("JointModelP")
             reach[index] = max(reach[index], 1.0 if prismatic else length)
             length += float(np.linalg.norm(model.jointPlacements[joint].translation))
+            if prismatic:  # its stroke moves what lies beyond it away from the joints before
+                at = model.joints[joint].idx_q
+                low, high = model.lowerPositionLimit[at], model.upperPositionLimit[at]
+                length += float(max(abs(low), abs(high)))
             joint = model.parents[joint]
     return reach

@@ -183,8 +183,8 @@ def exciting_trajectory(
                 argument=keyword,
             )
     surroundings = environment(obstacles, floor, clearance)
-    if collisions is None:
-        collisions = bool(surroundings.obstacles)
+    if collisions is None:  # asked for by obstacles, a floor or a clearance of one's own
+        collisions = bool(surroundings.obstacles) or floor != FLOOR or clearance != CLEARANCE
     if not isinstance(collisions, bool):
         raise OptionError(f"collisions: expected True, False or None, got {collisions!r}",
                           argument="collisions")  # fmt: skip
@@ -201,9 +201,9 @@ def exciting_trajectory(
         warnings.warn(f"{robot.name}: no collision geometry, so the floor and obstacles "
                       "asked for are not kept clear of", ExciteWarning, stacklevel=2)  # fmt: skip
     if scene is not None:
+        start_points = near_rest(robot, rest[0], rows, _seed(optimize_options))
         optimize_options = {**optimize_options, "avoidance": first_avoidance(scene),
-                            "initial": near_rest(robot, rest[0], rows,
-                                                 int(optimize_options.get("seed", 0)))}  # fmt: skip
+                            "initial": start_points}  # fmt: skip
     attempts = 0
     progress = bool(optimize_options.get("progress", False))
     for retry in range(retries + 1):
@@ -302,7 +302,9 @@ def _clear(
     while not clear.ok and rounds < VELOCITY_ROUNDS:
         rounds += 1
         _stage(progress, f"{robot.name}: {clear.summary()}; slowing the unsafe segments")
-        unsafe = np.unique([i for i, _ in instants_of(path, clear.unsafe)])
+        unsafe = np.unique([i for i, _ in instants_of(path, clear.unsafe)]).astype(int)
+        if not len(unsafe):  # found on the meshes only: the segment of the least clearance
+            unsafe = np.array([i for i, _ in instants_of(path, (clear.time,))], dtype=int)
         step = 0.5 if rounds <= HALVING_ROUNDS else 0.0
         if rounds == VELOCITY_ROUNDS:  # the last: every point at rest, every segment a chord
             unsafe = np.arange(len(p) - 1)
@@ -310,7 +312,13 @@ def _clear(
         factor[unsafe + 1] *= step
         v = trajectory[1] * factor[:, None]
         durations, coefficients, q_lo, q_hi = segments(robot, p, v)
-        check_positions(robot.limits, q_lo, q_hi)  # slower ends leave the chord less
+        over = np.any(overshoot(robot.limits, q_lo, q_hi) > LIMIT_RTOL * robot.limits.q_range,
+                      axis=1)  # fmt: skip
+        if over.any():  # a slowed swing left the limits: stop those too (chords never do)
+            factor[np.flatnonzero(over)] = 0.0
+            factor[np.flatnonzero(over) + 1] = 0.0
+            v = trajectory[1] * factor[:, None]
+            durations, coefficients, q_lo, q_hi = segments(robot, p, v)
         path = make_trajectory(robot, p, v, durations, coefficients, None, None)
         clear = check_trajectory(scene, path)
     if not clear.ok:
@@ -329,6 +337,13 @@ def _clear(
 #: stops every point.
 HALVING_ROUNDS = 3
 VELOCITY_ROUNDS = 8
+
+
+def _seed(options: dict[str, Any]) -> int:
+    """The seed for the start about the rest pose (a bad one: 0, and optimize_excitation
+    refuses it)."""
+    seed = options.get("seed", 0)
+    return seed if isinstance(seed, int) and not isinstance(seed, bool) and seed >= 0 else 0
 
 
 def _clearer(result: ExcitationResult) -> tuple[ExcitationResult, int]:

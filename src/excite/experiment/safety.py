@@ -10,9 +10,10 @@ limits:
    (:class:`~excite.experiment.avoidance.Avoidance`, weight :data:`FIRST_WEIGHT`);
 3. the path of section 5 is checked densely (:func:`excite.collision.clearance.check_path`,
    with its bound between checks); while it is not proven clear, the velocities at both
-   ends of each unsafe segment are halved (the segments re-timed), and stopped at the
-   last round (:data:`~excite.experiment.design.VELOCITY_ROUNDS`): a segment between
-   points at rest is its chord, which step 2 kept clear. The kinetic-energy rows of those
+   ends of each unsafe segment are halved (the segments re-timed) for
+   :data:`~excite.experiment.design.HALVING_ROUNDS` rounds, then stopped, and at the last
+   of :data:`~excite.experiment.design.VELOCITY_ROUNDS` every point is stopped: a segment
+   between points at rest is its chord, which step 2 kept clear. The kinetic-energy rows of those
    points lose some excitation: the record's Cond is that of the final points;
 4. a design still not clear is refused (CollisionError naming the pair, the time and the
    distance).

@@ -111,6 +111,9 @@ class Robot:
     srdf
         The SRDF whose disabled pairs are left out (given, or shipped by
         example-robot-data), or None.
+    srdf_given
+        Whether ``load_robot`` was given ``srdf`` (only then is it a load argument: a
+        found one is found again).
     limits
         The joint limits in use.
     locked_joints
@@ -147,6 +150,7 @@ class Robot:
     collision_model: pin.GeometryModel | None = field(default=None, repr=False)
     left_out_pairs: Mapping[tuple[str, str], str] = field(default_factory=dict, repr=False)
     srdf: Path | None = None
+    srdf_given: bool = False
     _idx_q: np.ndarray = field(init=False, repr=False)
     _continuous: np.ndarray = field(init=False, repr=False)
 
@@ -306,7 +310,7 @@ class Robot:
             "source": self.source,
             "locked_joints": dict(self.locked_joints),
             "package_dirs": list(self.given_package_dirs),
-            **({"srdf": str(self.srdf)} if self.srdf is not None else {}),
+            **({"srdf": str(self.srdf)} if self.srdf_given else {}),
             **{key: dict(value) for key, value in self.limit_overrides.items()},
         }
 
@@ -424,6 +428,7 @@ def load_robot(
         given_package_dirs=given_dirs,
         armature=armature,
         srdf=srdf_path,
+        srdf_given=srdf is not None,
     )
     if collision is None:
         return robot

@@ -398,8 +398,9 @@ class Trajectory:
         checks at the points and every 1/CHECK_RATE s, refined as the bound needs."""
         grid = np.arange(0.0, self.duration, 1.0 / CHECK_RATE)
         times = np.unique(np.r_[grid, self.times])
-        qdd_max = scene.robot.limits.qdd_max
-        return check_path(scene, times, lambda t: self.sample(t)[0], qdd_max)
+        a_lo, a_hi = extrema(self.coefficients, self.durations, 2)  # its own |q̈| peaks
+        peak = np.maximum(np.abs(a_lo), np.abs(a_hi)).max(axis=0)
+        return check_path(scene, times, lambda t: self.sample(t)[0], peak)
 
     def load_robot(self) -> Robot:
         """The robot the trajectory was made for, loaded again with everything
