@@ -39,7 +39,16 @@ from .interpolation import (
     segments,
     with_rest_points,
 )
-from .safety import check_trajectory, first_avoidance, instants_of, near_rest, prepare
+from .safety import (
+    check_trajectory,
+    clearer,
+    collision_line,
+    first_avoidance,
+    instants_of,
+    near_rest,
+    prepare,
+    seed_of,
+)
 
 __all__ = ["FEASIBILITY", "exciting_trajectory"]
 
@@ -142,7 +151,8 @@ def exciting_trajectory(
     (the paper robot) is designed without these constraints, as the record says (with an
     ExciteWarning when ``obstacles`` or a floor other than the default were asked for).
     ``collisions``: True keeps clear, False designs as excite 0.2 did, None (default) keeps
-    clear when ``obstacles`` are given. Not yet on by default, for its cost: measured on
+    clear when ``obstacles``, a ``floor`` or a ``clearance`` other than the defaults are
+    given. Not yet on by default, for its cost: measured on
     this 2-core machine (seed 0, q̈ ≤ 10), Panda r = 60: 92.0 s and Cond 8.96 against
     15.9 s and Cond 11.09 without (the floor kept at 2 cm); UR5 r = 36: the first
     optimisation runs at about 2 iterations a second against 20 (24 chord poses a
@@ -201,7 +211,7 @@ def exciting_trajectory(
         warnings.warn(f"{robot.name}: no collision geometry, so the floor and obstacles "
                       "asked for are not kept clear of", ExciteWarning, stacklevel=2)  # fmt: skip
     if scene is not None:
-        start_points = near_rest(robot, rest[0], rows, _seed(optimize_options))
+        start_points = near_rest(robot, rest[0], rows, seed_of(optimize_options))
         optimize_options = {**optimize_options, "avoidance": first_avoidance(scene),
                             "initial": start_points}  # fmt: skip
     attempts = 0
@@ -214,7 +224,7 @@ def exciting_trajectory(
                    f"within shrunk limits of {', '.join(shrunk)}")  # fmt: skip
         result = optimize_excitation(design, rows, rest=rest, **optimize_options)
         if scene is not None:
-            result, rounds = _clearer(result)
+            result, rounds = clearer(result)
             attempts += rounds
         attempts += 1
         _stage(progress, f"{robot.name}: section 5, time-optimal quintics and the limits")
@@ -259,7 +269,7 @@ def exciting_trajectory(
             else:
                 w = result.W
             seconds = time.perf_counter() - started  # all work: problems, runs, checks
-            line = _collision_line(robot, collisions, scene, clear, factor)
+            line = collision_line(collisions, scene, clear, factor)
             least = np.inf if clear is None else clear.distance
             record = dataclasses.replace(record, seconds=seconds, attempts=attempts,
                                          collisions=line, clearance=least)  # fmt: skip
@@ -337,51 +347,6 @@ def _clear(
 #: stops every point.
 HALVING_ROUNDS = 3
 VELOCITY_ROUNDS = 8
-
-
-def _seed(options: dict[str, Any]) -> int:
-    """The seed for the start about the rest pose (a bad one: 0, and optimize_excitation
-    refuses it)."""
-    seed = options.get("seed", 0)
-    return seed if isinstance(seed, int) and not isinstance(seed, bool) and seed >= 0 else 0
-
-
-def _clearer(result: ExcitationResult) -> tuple[ExcitationResult, int]:
-    """While the first optimisation's points or chords fall short of their capsule
-    targets (a quadratic penalty leaves some shortfall), warm-started rounds with the
-    penalty's weight multiplied by CHORD_WEIGHT_STEP each (chords are smooth in the
-    points: no durations). Returns the result and the rounds run."""
-    problem = result.problem
-    avoidance = problem.avoidance
-    assert avoidance is not None
-    rounds = 0
-    while rounds < CHORD_ROUNDS:
-        q, qd = problem.with_rest(result.q, result.qd)
-        if avoidance(q, qd, problem.robot.limits)[0] == 0.0:
-            break
-        rounds += 1
-        avoidance = dataclasses.replace(avoidance, weight=avoidance.weight * CHORD_WEIGHT_STEP)
-        problem = dataclasses.replace(problem, avoidance=avoidance)
-        x0 = problem.variables(result.q, result.qd)
-        result = solve(problem, [x0], seed=result.seed, maxiter=PENALTY_ITERATIONS)
-    return result, rounds
-
-
-#: Rounds that drive the chords' shortfall to zero, and the weight's step between them.
-CHORD_ROUNDS, CHORD_WEIGHT_STEP = 3, 100.0
-
-
-def _collision_line(
-    robot: Robot, asked: bool, scene: Scene | None, clear: Clearance | None, factor: float
-) -> str:
-    """What the record says about collisions."""
-    if not asked:
-        return "not checked (collisions=False)"
-    if scene is None or clear is None:
-        return "not checked: the robot has no collision geometry"
-    when = clear.time * factor  # a slower run of the same path: the same poses, later
-    return (f"kept {scene.environment.describe()}; least {clear.distance:.4g} m at "
-            f"t = {when:.3f} s ({clear.pair[0]} - {clear.pair[1]})")  # fmt: skip
 
 
 def _stage(progress: bool, text: str) -> None:

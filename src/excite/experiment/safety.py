@@ -27,6 +27,9 @@ at no more than its rest distance.
 
 from __future__ import annotations
 
+import dataclasses
+from typing import Any
+
 import numpy as np
 
 from ..collision.clearance import DELTA, Clearance, check_pose
@@ -35,16 +38,20 @@ from ..collision.scene import Scene, build_scene
 from ..model.robot import Robot
 from ..motion.trajectory import Trajectory
 from .avoidance import Avoidance
+from .excitation import ExcitationResult, solve
 
 __all__ = [
     "FIRST_WEIGHT",
     "SHARES",
     "TARGET_MARGIN",
     "check_trajectory",
+    "clearer",
+    "collision_line",
     "first_avoidance",
     "instants_of",
     "near_rest",
     "prepare",
+    "seed_of",
 ]
 
 #: μ of the collision penalty in the first optimisation (C counts 1 per cm
@@ -109,3 +116,47 @@ def instants_of(trajectory: Trajectory, times: tuple[float, ...]) -> tuple[tuple
                       trajectory.segments - 1)  # fmt: skip
     share = (t - trajectory.times[segment]) / trajectory.durations[segment]
     return tuple((int(i), float(s)) for i, s in zip(segment, np.clip(share, 0, 1), strict=True))
+
+
+def seed_of(options: dict[str, Any]) -> int:
+    """The seed for the start about the rest pose (a bad one: 0, and optimize_excitation
+    refuses it)."""
+    seed = options.get("seed", 0)
+    return seed if isinstance(seed, int) and not isinstance(seed, bool) and seed >= 0 else 0
+
+
+def clearer(result: ExcitationResult) -> tuple[ExcitationResult, int]:
+    """While the first optimisation's points or chords fall short of their capsule
+    targets (a quadratic penalty leaves some shortfall), warm-started rounds with the
+    penalty's weight multiplied by CHORD_WEIGHT_STEP each (chords are smooth in the
+    points: no durations). Returns the result and the rounds run."""
+    problem = result.problem
+    avoidance = problem.avoidance
+    assert avoidance is not None
+    rounds = 0
+    while rounds < CHORD_ROUNDS:
+        q, qd = problem.with_rest(result.q, result.qd)
+        if avoidance(q, qd, problem.robot.limits)[0] == 0.0:
+            break
+        rounds += 1
+        avoidance = dataclasses.replace(avoidance, weight=avoidance.weight * CHORD_WEIGHT_STEP)
+        problem = dataclasses.replace(problem, avoidance=avoidance)
+        x0 = problem.variables(result.q, result.qd)
+        result = solve(problem, [x0], seed=result.seed, maxiter=CHORD_ITERATIONS)
+    return result, rounds
+
+
+#: Rounds that drive the chords' shortfall to zero, the weight's step between them, and
+#: the iterations of each (those of a penalty round of the design).
+CHORD_ROUNDS, CHORD_WEIGHT_STEP, CHORD_ITERATIONS = 3, 100.0, 300
+
+
+def collision_line(asked: bool, scene: Scene | None, clear: Clearance | None, factor: float) -> str:
+    """What the record says about collisions."""
+    if not asked:
+        return "not checked (collisions=False)"
+    if scene is None or clear is None:
+        return "not checked: the robot has no collision geometry"
+    when = clear.time * factor  # a slower run of the same path: the same poses, later
+    return (f"kept {scene.environment.describe()}; least {clear.distance:.4g} m at "
+            f"t = {when:.3f} s ({clear.pair[0]} - {clear.pair[1]})")  # fmt: skip
