@@ -124,20 +124,31 @@ def _least(
     scene: Scene, q: np.ndarray, capsule: np.ndarray, times: np.ndarray, bad: bool
 ) -> Clearance:
     """The least mesh distance over the samples, by branch and bound on the capsule
-    distances (each a lower bound of its mesh distance). The pairs held at their rest
-    distance, whose capsules overlap where their meshes do not, would make every pose a
-    candidate: each is evaluated at the :data:`HELD_POSES` poses of its least capsule
-    distance, and the result is then marked not exact."""
+    distances (each a lower bound of its mesh distance); when some pair falls short of
+    its requirement, the one that falls short most instead (its distance, time, pair).
+    The pairs held at their rest distance, whose capsules overlap where their meshes do
+    not, would make every pose a candidate: each is evaluated at the :data:`HELD_POSES`
+    poses of its least capsule distance, and the result is then marked not exact."""
     config = scene.robot.configuration(q)
     held = scene.capsule_required < scene.required
     best, where, evaluated, exact = np.inf, (0, 0), 0, not held.any()
     which = np.zeros(capsule.shape, bool)
     for pair in np.flatnonzero(held):
         which[np.argsort(capsule[:, pair], kind="stable")[:HELD_POSES], pair] = True
-    if which.any():
-        mesh = mesh_distances(scene, config, which)
+    worst, worst_where = np.inf, (0, 0)  # the deepest shortfall below a requirement
+
+    def look(mesh: np.ndarray) -> None:
+        nonlocal best, where, worst, worst_where
         row, col = (int(v) for v in np.unravel_index(int(np.argmin(mesh)), mesh.shape))
-        best, where = float(mesh[row, col]), (row, col)
+        if mesh[row, col] < best:
+            best, where = float(mesh[row, col]), (row, col)
+        gap = mesh - scene.required
+        row, col = (int(v) for v in np.unravel_index(int(np.argmin(gap)), gap.shape))
+        if gap[row, col] < worst:
+            worst, worst_where = float(gap[row, col]), (row, col)
+
+    if which.any():
+        look(mesh_distances(scene, config, which))
     capsule = np.where(held, np.inf, capsule)
     order = np.argsort(capsule, axis=None, kind="stable")
     for start in range(0, order.size, 64):
@@ -153,14 +164,14 @@ def _least(
             break
         which[:] = False
         which[rows[keep], cols[keep]] = True
-        mesh = mesh_distances(scene, config, which)
+        look(mesh_distances(scene, config, which))
         evaluated += int(keep.sum())
-        row, col = (int(v) for v in np.unravel_index(int(np.argmin(mesh)), mesh.shape))
-        if mesh[row, col] < best:
-            best, where = float(mesh[row, col]), (row, col)
+    found_ok = worst >= -1e-9  # the meshes found, not the bound
+    if not found_ok:  # name the pair that falls short most, not merely the nearest
+        where = worst_where
+        best = worst + float(scene.required[where[1]])
     i, k = where
-    found_ok = best >= scene.required[k] - 1e-9  # the meshes found, not the bound
-    if evaluated >= MESH_BUDGET:
+    if evaluated >= MESH_BUDGET and found_ok:
         bound = float(capsule.ravel()[order[min(evaluated, order.size - 1)]])
         best = min(best, bound)
     return Clearance(distance=best, time=float(times[i]), pair=scene.pairs[k],
