@@ -1,4 +1,4 @@
-"""Collisions: the robot's collision geometry, the surroundings, capsule distances and their
+"""Collisions: the robot's collision geometry, the surroundings, hull distances and their
 gradients, the dense check of a motion, and designs that keep clear."""
 
 from __future__ import annotations
@@ -98,15 +98,16 @@ def ur5_scene(ur5):
     return build_scene(ur5, environment([box]), UP[None, :])
 
 
-def test_capsules_hold_their_meshes(ur5_scene, ur5):
-    """Every capsule contains its geometry: its distance is a lower bound of the mesh's."""
+def test_hulls_hold_their_meshes(ur5_scene, ur5):
+    """Every hull contains its geometry: its distance is a lower bound of the mesh's."""
     rng = np.random.default_rng(0)
     q = rng.uniform(ur5.limits.q_min, ur5.limits.q_max, (40, ur5.n))
     config = ur5.configuration(q)
-    capsule = distances(ur5_scene, config)
-    mesh = mesh_distances(ur5_scene, config, np.ones(capsule.shape, bool))
-    assert np.all(capsule <= mesh + 1e-6)
-    assert np.mean(mesh - capsule) < 0.05  # and fits them closely (m)
+    hull = distances(ur5_scene, config)
+    mesh = mesh_distances(ur5_scene, config, np.ones(hull.shape, bool))
+    assert np.all(hull <= mesh + 1e-6)
+    apart = mesh > 0  # coal's mesh distances are not signed: compare separated pairs
+    assert np.mean(mesh[apart] - hull[apart]) < 0.002  # and fits them closely (m)
 
 
 def test_screened_distances_are_exact_near_and_bounds_far(ur5_scene, ur5):

@@ -13,7 +13,7 @@ and the floor or an obstacle by δ; tighter, a pair closes by at most δ_k = Σ_
 + q̈_M,j h²/8), c_k the pair's row of :attr:`~excite.collision.scene.Scene.closing`
 (only the joints that move one body relative to the other count, each once). So a pair is
 safe on [t_A, t_B] when it keeps its required distance plus δ_k at t_A or at t_B, on the
-capsules (a lower bound of the mesh distance) or, where they are too coarse, on the meshes.
+hulls (a lower bound of the mesh distance) or, where they are too coarse, on the meshes.
 Intervals that neither proves are halved, down to :data:`SHORTEST` s; what is still not
 proven there is a collision, reported at the sample of least mesh distance.
 """
@@ -66,8 +66,8 @@ class Clearance:
         Whether every pair keeps its required distance at every instant (between the
         checks too, by the bound of the module's docstring; for samples, at the samples).
         A pair of the robot's own bodies held at its rest distance (see
-        :attr:`~excite.collision.scene.Scene.capsule_required`) is proven on its capsules
-        against its rest capsule distance less a slack, and on its meshes only at the
+        :attr:`~excite.collision.scene.Scene.hull_required`) is proven on its hulls
+        against its rest hull distance less a slack, and on its meshes only at the
         checks examined: for such a pair ``ok`` is not a proof.
     checks
         How many poses were checked.
@@ -75,7 +75,7 @@ class Clearance:
         The largest δ (m) between two consecutive checks.
     exact
         Whether ``distance`` is the least mesh distance at the checks; else it is the least
-        found, or a capsule bound when the meshes of too many near poses would have been
+        found, or a hull bound when the meshes of too many near poses would have been
         needed (pairs held at their rest distance are evaluated at a few poses only).
     unsafe
         Times (s) of the checks that the bound does not prove safe, at most
@@ -121,20 +121,20 @@ def _closing(scene: Scene, q: np.ndarray, h: np.ndarray, qdd_max: np.ndarray) ->
 
 
 def _least(
-    scene: Scene, q: np.ndarray, capsule: np.ndarray, times: np.ndarray, bad: bool
+    scene: Scene, q: np.ndarray, hull: np.ndarray, times: np.ndarray, bad: bool
 ) -> Clearance:
-    """The least mesh distance over the samples, by branch and bound on the capsule
+    """The least mesh distance over the samples, by branch and bound on the hull
     distances (each a lower bound of its mesh distance); when some pair falls short of
     its requirement, the one that falls short most instead (its distance, time, pair).
-    The pairs held at their rest distance, whose capsules overlap where their meshes do
+    The pairs held at their rest distance, whose hulls overlap where their meshes do
     not, would make every pose a candidate: each is evaluated at the :data:`HELD_POSES`
-    poses of its least capsule distance, and the result is then marked not exact."""
+    poses of its least hull distance, and the result is then marked not exact."""
     config = scene.robot.configuration(q)
-    held = scene.capsule_required < scene.required
+    held = scene.hull_required < scene.required
     best, where, evaluated, exact = np.inf, (0, 0), 0, not held.any()
-    which = np.zeros(capsule.shape, bool)
+    which = np.zeros(hull.shape, bool)
     for pair in np.flatnonzero(held):
-        which[np.argsort(capsule[:, pair], kind="stable")[:HELD_POSES], pair] = True
+        which[np.argsort(hull[:, pair], kind="stable")[:HELD_POSES], pair] = True
     worst, worst_where = np.inf, (0, 0)  # the deepest shortfall below a requirement
 
     def look(mesh: np.ndarray) -> None:
@@ -149,18 +149,18 @@ def _least(
 
     if which.any():
         look(mesh_distances(scene, config, which))
-    capsule = np.where(held, np.inf, capsule)
-    order = np.argsort(capsule, axis=None, kind="stable")
+    hull = np.where(held, np.inf, hull)
+    order = np.argsort(hull, axis=None, kind="stable")
     for start in range(0, order.size, 64):
         chunk = order[start : start + 64]
-        rows, cols = np.unravel_index(chunk, capsule.shape)
-        keep = capsule[rows, cols] < best
+        rows, cols = np.unravel_index(chunk, hull.shape)
+        keep = hull[rows, cols] < best
         if not keep.any():
             break
         if evaluated >= MESH_BUDGET:
             exact = False
             break
-        if not np.isfinite(capsule[rows, cols]).any():
+        if not np.isfinite(hull[rows, cols]).any():
             break
         which[:] = False
         which[rows[keep], cols[keep]] = True
@@ -172,7 +172,7 @@ def _least(
         best = worst + float(scene.required[where[1]])
     i, k = where
     if evaluated >= MESH_BUDGET and found_ok:
-        bound = float(capsule.ravel()[order[min(evaluated, order.size - 1)]])
+        bound = float(hull.ravel()[order[min(evaluated, order.size - 1)]])
         best = min(best, bound)
     return Clearance(distance=best, time=float(times[i]), pair=scene.pairs[k],
                      required=float(scene.required[k]),
@@ -186,11 +186,11 @@ def check_samples(scene: Scene, times: np.ndarray, q: np.ndarray) -> Clearance:
     samples: ``step`` is the bound δ with no acceleration term)."""
     if not scene.n_pairs:
         return Clearance(np.inf, 0.0, ("", ""), 0.0, True, len(q), 0.0)
-    capsule = distances(scene, scene.robot.configuration(q), scene.required + 1e-3)
-    near = capsule < scene.required
+    hull = distances(scene, scene.robot.configuration(q), scene.required + 1e-3)
+    near = hull < scene.required
     mesh = mesh_distances(scene, scene.robot.configuration(q), near)
     bad = bool(np.any(mesh < scene.required))
-    least = _least(scene, q, capsule, times, bad)
+    least = _least(scene, q, hull, times, bad)
     step = float(_steps(scene, q, np.diff(times), None).max()) if len(q) > 1 else 0.0
     return _with(least, step=step)
 
@@ -222,7 +222,7 @@ def check_path(
                           argument="qdd_max")  # fmt: skip
     if not scene.n_pairs:
         return Clearance(np.inf, 0.0, ("", ""), 0.0, True, len(times), 0.0)
-    margins = scene.capsule_required + 2 * DELTA + 1e-3  # farther apart: not read
+    margins = scene.hull_required + 2 * DELTA + 1e-3  # farther apart: not read
     t = np.asarray(times, dtype=float)
     q = sample(t)
     pieces = np.ceil(_steps(scene, q, np.diff(t), qdd_max) / DELTA).astype(int)
@@ -231,25 +231,25 @@ def check_path(
              for a, b, k in zip(t[:-1], t[1:], pieces, strict=True)]  # fmt: skip
     t = np.r_[np.concatenate(parts), t[-1]]
     q = sample(t)
-    capsule = distances(scene, scene.robot.configuration(q), margins)
-    if _collides(scene, q, capsule):  # no proof needed: find the least distance
+    hull = distances(scene, scene.robot.configuration(q), margins)
+    if _collides(scene, q, hull):  # no proof needed: find the least distance
         delta = _steps(scene, q, np.diff(t), qdd_max)
         spread = _closing(scene, q, np.diff(t), qdd_max)
-        short = capsule - scene.capsule_required - np.r_[spread, spread[-1:]]
+        short = hull - scene.hull_required - np.r_[spread, spread[-1:]]
         worst = short.min(axis=1)
         kept = np.argsort(worst)[:UNSAFE_KEPT]
         kept = kept[worst[kept] < 0]
-        least = _least(scene, q, capsule, t, True)
+        least = _least(scene, q, hull, t, True)
         return _with(least, step=float(delta.max()), unsafe=tuple(float(v) for v in t[kept]))
-    mesh = np.full(capsule.shape, -np.inf)  # -inf: not computed (no proof)
+    mesh = np.full(hull.shape, -np.inf)  # -inf: not computed (no proof)
     while True:
         h = np.diff(t)
         delta = _steps(scene, q, h, qdd_max)
         spread = _closing(scene, q, h, qdd_max)
         need = scene.required + spread  # (N-1, P), on the meshes
-        unproven = np.maximum(capsule[:-1], capsule[1:]) < scene.capsule_required + spread
+        unproven = np.maximum(hull[:-1], hull[1:]) < scene.hull_required + spread
         if unproven.any():  # the meshes at both ends of those intervals
-            ends = np.zeros(capsule.shape, bool)
+            ends = np.zeros(hull.shape, bool)
             ends[:-1] |= unproven
             ends[1:] |= unproven
             ends &= mesh == -np.inf
@@ -264,31 +264,31 @@ def check_path(
         q_middle = sample(middle)
         t = np.insert(t, split + 1, middle)
         q = np.insert(q, split + 1, q_middle, axis=0)
-        capsule = np.insert(
-            capsule,
+        hull = np.insert(
+            hull,
             split + 1,
             distances(scene, scene.robot.configuration(q_middle), margins),
             axis=0,
         )
         mesh = np.insert(mesh, split + 1, -np.inf, axis=0)
-    least = _least(scene, q, capsule, t, bool(unproven.any()))
+    least = _least(scene, q, hull, t, bool(unproven.any()))
     bad = np.flatnonzero(unproven.any(axis=1))
-    gap = (np.maximum(capsule[:-1], capsule[1:]) - scene.capsule_required - spread).min(axis=1)
+    gap = (np.maximum(hull[:-1], hull[1:]) - scene.hull_required - spread).min(axis=1)
     bad = bad[np.argsort(gap[bad], kind="stable")][:UNSAFE_KEPT]
     unsafe = tuple(float(v) for v in 0.5 * (t[bad] + t[bad + 1]))
     return _with(least, step=float(delta.max()) if len(delta) else 0.0, unsafe=unsafe)
 
 
-def _collides(scene: Scene, q: np.ndarray, capsule: np.ndarray) -> bool:
+def _collides(scene: Scene, q: np.ndarray, hull: np.ndarray) -> bool:
     """Whether some sample is below a required distance on the meshes (looked for among
-    the samples whose capsules are, nearest first, within :data:`MESH_BUDGET` meshes)."""
-    near = np.argwhere(capsule < scene.required)
+    the samples whose hulls are, nearest first, within :data:`MESH_BUDGET` meshes)."""
+    near = np.argwhere(hull < scene.required)
     if not len(near):
         return False
-    near = near[np.argsort(capsule[near[:, 0], near[:, 1]], kind="stable")][:MESH_BUDGET]
+    near = near[np.argsort(hull[near[:, 0], near[:, 1]], kind="stable")][:MESH_BUDGET]
     config = scene.robot.configuration(q)
     for start in range(0, len(near), 64):
-        which = np.zeros(capsule.shape, bool)
+        which = np.zeros(hull.shape, bool)
         rows, cols = near[start : start + 64].T
         which[rows, cols] = True
         if np.any(mesh_distances(scene, config, which) < scene.required):

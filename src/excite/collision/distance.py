@@ -1,6 +1,6 @@
 """Signed distances of a scene's pairs at given poses, and their gradients.
 
-Distances come from coal through Pinocchio (``computeDistances``): on the capsules they
+Distances come from coal through Pinocchio (``computeDistances``): on the hulls they
 are signed (negative: the penetration depth) with the witness points p₁, p₂ and the
 normal n from the first body to the second. Their gradient in the joint coordinates is
 
@@ -9,11 +9,12 @@ normal n from the first body to the second. Their gradient in the joint coordina
 J(p) the linear Jacobian of the point p fixed on its body, from the body's joint
 Jacobian in the world frame (``getJointJacobian(..., WORLD)``: linear part at the world
 origin, angular part); an obstacle's J is zero. The witness points are those of the pose
-itself: for capsules they move continuously with it, except where two segments are
-parallel (the gradient is then one of the equally near pairs').
+itself: between convex shapes they move continuously with it while the nearest features
+(vertex, edge, face) stay the same, and jump where two features are equally near (the
+distance is continuous there and the gradient one of theirs).
 
 Reading one distance back from Pinocchio costs about as much as coal's computing all of
-them (≈1 µs each against 5 µs for the 31 pairs of a UR5), so poses are first screened by
+them (≈1 µs each, against a few µs each for coal's GJK on hulls), so poses are first screened by
 coal's collision test with each pair's margin as ``security_margin`` (pairs farther
 apart than their margin are not read): :func:`distances` with ``margins`` returns the
 exact distance of a pose with some pair within its margin, and the margins themselves (a
@@ -34,22 +35,33 @@ def _skew(p: np.ndarray) -> np.ndarray:
     return np.array([[0.0, -p[2], p[1]], [p[2], 0.0, -p[0]], [-p[1], p[0], 0.0]])
 
 
-def _screened(geometry: pin.GeometryModel, margins: np.ndarray) -> pin.GeometryData:
+#: GJK's and EPA's tolerance (m) on the hulls' distances: coal's default, 1e-6, left
+#: noise of that order in the distances, enough to spoil a finite-difference check of
+#: their gradients at h = 1e-6 (measured: -183.9 against an exact -149.9).
+TOLERANCE = 1e-9
+
+
+def _data(geometry: pin.GeometryModel, margins: np.ndarray | None = None) -> pin.GeometryData:
+    """Geometry data with tight distance tolerances and, with ``margins``, each pair's
+    margin as coal's ``security_margin`` (see the module's docstring)."""
     data = geometry.createData()
-    for k, margin in enumerate(margins):
-        data.collisionRequests[k].security_margin = float(margin)
+    for request in data.distanceRequests:
+        request.gjk_tolerance = request.epa_tolerance = TOLERANCE
+    if margins is not None:
+        for k, margin in enumerate(margins):
+            data.collisionRequests[k].security_margin = float(margin)
     return data
 
 
 def distances(
     scene: Scene, configurations: np.ndarray, margins: np.ndarray | None = None
 ) -> np.ndarray:
-    """(N, P) signed capsule distances at N Pinocchio configurations (N, nq); with
+    """(N, P) signed hull distances at N Pinocchio configurations (N, nq); with
     ``margins`` (P,), a pose whose pairs are all farther apart than their margins gets
     the margins instead (lower bounds, see the module's docstring)."""
-    model, geometry = scene.robot.model, scene.capsules
+    model, geometry = scene.robot.model, scene.hulls
     data = model.createData()
-    geometry_data = geometry.createData() if margins is None else _screened(geometry, margins)
+    geometry_data = _data(geometry, margins)
     out = np.empty((len(configurations), scene.n_pairs))
     for i, q in enumerate(configurations):
         if margins is not None and not pin.computeCollisions(
@@ -82,8 +94,8 @@ def penalty(
     """C = Σᵢₖ max(0, (targetₖ - dᵢₖ) / scale)² over N configurations and the P pairs,
     its gradient (N, nv) in the joint coordinates, and lower bounds of the distances
     (N, P): exact where a pair is within its target, the targets elsewhere."""
-    model, geometry = scene.robot.model, scene.capsules
-    data, geometry_data = model.createData(), _screened(geometry, targets)
+    model, geometry = scene.robot.model, scene.hulls
+    data, geometry_data = model.createData(), _data(geometry, targets)
     objects = geometry.geometryObjects
     joints = [(objects[p.first].parentJoint, objects[p.second].parentJoint)
               for p in geometry.collisionPairs]  # fmt: skip
@@ -91,12 +103,13 @@ def penalty(
     gradient = np.zeros((len(configurations), model.nv))
     total = 0.0
     for i, q in enumerate(configurations):
+        values[i] = targets
         if not pin.computeCollisions(model, data, geometry, geometry_data, q, False):
-            values[i] = targets
             continue
-        pin.computeDistances(model, data, geometry, geometry_data, q)
-        results = geometry_data.distanceResults
-        values[i] = [r.min_distance for r in results]
+        near = [k for k, r in enumerate(geometry_data.collisionResults) if r.isCollision()]
+        results = {k: pin.computeDistance(geometry, geometry_data, k) for k in near}
+        for k, result in results.items():
+            values[i, k] = result.min_distance
         short = (targets - values[i]) / scale
         active = np.flatnonzero(short > 0)
         if not len(active):

@@ -1,17 +1,20 @@
-"""One robot in one environment: the pairs to keep apart, on capsules and on meshes.
+"""One robot in one environment: the pairs to keep apart, on convex hulls and on meshes.
 
 A :class:`Scene` holds two Pinocchio geometry models with the same objects and pairs:
 
 * ``meshes``: the robot's collision geometry as the URDF gives it (coal meshes and
   primitives) — the model a trajectory is checked against;
-* ``capsules``: one capsule fitted around each of those geometries — the model a design
-  optimises on. Mesh-mesh distances give no penetration depth and their closest points
-  jump between triangles; capsule distances are signed, smooth in the pose, and cheap
-  (a few µs for all pairs of a 7-DOF arm against ~10 ms on the meshes).
+* ``hulls``: the convex hull of each of those geometries (:func:`convex_hull`) — the
+  model a design optimises on. Mesh-mesh distances give no penetration depth and their
+  closest points jump between triangles; distances between convex shapes are signed
+  (GJK, EPA inside), continuous in the pose, and cheap (about 4 µs for each of the UR5's
+  23 pairs against ~13 ms for all of them on the meshes).
 
-Each capsule contains its geometry (it is fitted around every vertex, see
-:func:`fit_capsule`), so a capsule distance is a lower bound of the mesh distance: a pose
-whose capsules keep the clearance keeps it on the meshes too.
+Each hull contains its geometry, so a hull distance is a lower bound of the mesh distance:
+a pose whose hulls keep the clearance keeps it on the meshes too. Hulls fit links that are
+nearly convex closely (0.06 mm on average over 10 random UR5 poses); one capsule per link,
+tried first, was 12 cm short on average and could not let the UR5's upper arm stand upright
+2.9 cm above the table (its capsule reached 3.6 mm into it).
 
 Both models end with the environment's obstacles, fixed in the base frame: the floor as a
 coal ``Halfspace`` (the solid below the plane), then the boxes, spheres and cylinders.
@@ -34,74 +37,57 @@ from ..model.limits import rest_position
 from ..model.robot import Robot
 from .obstacles import Environment
 
-__all__ = ["CAPSULE_SLACK", "Scene", "build_scene", "fit_capsule"]
+__all__ = ["HULL_SLACK", "Scene", "build_scene", "convex_hull"]
 
-#: A pair whose capsules are nearer than this (m) beyond their required distance at
-#: the rest pose is held, on the capsules, at its rest distance less this. More than the
+#: A pair whose hulls are nearer than this (m) beyond their required distance at
+#: the rest pose is held, on the hulls, at its rest distance less this. More than the
 #: checks' screening margin (2 DELTA + 1 mm of excite.collision.clearance): a pair that
 #: keeps its rest distance (the UR5's wrist 2 and its flange box, at a fixed distance) is
 #: then never read back, which was measured to make every pose of a UR5 read all its
 #: distances (about 2 iterations a second in the first optimisation at r = 36).
-CAPSULE_SLACK = 0.015
+HULL_SLACK = 0.015
 #: A pair held at its rest distance may come this much nearer (m).
 HOLD_TOLERANCE = 1e-3
 
 
-def fit_capsule(points: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
-    """The ends a, b and radius R of a capsule that contains every point, of small
-    volume: about each principal axis of the points, for radii from the smallest that
-    holds them (about the centre of their projection's bounding box) up to 3 times it,
-    the shortest segment that keeps every point within R of it; the smallest volume wins.
-    A set that no segment suits (a compact one) gets the sphere about its bounding box's
-    centre."""
-    points = np.asarray(points, dtype=float)
-    centre0 = points.mean(axis=0)
-    _, _, axes = np.linalg.svd(points - centre0, full_matrices=False)
-    best: tuple[float, np.ndarray, np.ndarray, float] | None = None
-    for axis in axes:
-        t = (points - centre0) @ axis
-        other = axes[0] if abs(axis @ axes[0]) < 0.9 else axes[1]
-        e1 = np.cross(axis, other)
-        e1 /= np.linalg.norm(e1)
-        e2 = np.cross(axis, e1)
-        u, w = (points - centre0) @ e1, (points - centre0) @ e2
-        cu, cw = 0.5 * (u.max() + u.min()), 0.5 * (w.max() + w.min())
-        centre = centre0 + cu * e1 + cw * e2
-        rho = np.hypot(u - cu, w - cw)
-        for radius in rho.max() * np.linspace(1.0, 3.0, 41):
-            slack = np.sqrt(np.maximum(radius**2 - rho**2, 0.0))
-            low, high = np.min(t + slack), np.max(t - slack)
-            if low > high:
-                continue
-            volume = np.pi * radius**2 * (high - low) + 4 / 3 * np.pi * radius**3
-            if best is None or volume < best[0]:
-                best = (volume, centre + low * axis, centre + high * axis, float(radius))
-    sphere_centre = 0.5 * (points.max(axis=0) + points.min(axis=0))
-    sphere = float(np.linalg.norm(points - sphere_centre, axis=1).max())
-    if best is None or 4 / 3 * np.pi * sphere**3 <= best[0]:
-        return sphere_centre, sphere_centre.copy(), sphere
-    return best[1], best[2], best[3]
+def convex_hull(geometry: coal.CollisionGeometry) -> coal.CollisionGeometry:
+    """The convex shape a design optimises on for one collision geometry: coal's convex
+    hull (qhull) of a mesh's vertices, or a primitive itself (boxes, spheres, cylinders,
+    capsules and convex shapes are convex already). The hull contains the mesh, so its
+    distance to anything is a lower bound of the mesh's. The mesh is left as it is.
+
+    The mesh's own ``buildConvexRepresentation`` is not used: it keeps the mesh's
+    triangles, and GJK's support search over a non-convex mesh's neighbours stops at local
+    maxima (measured on the UR5's upper arm: 0.296 m from a sphere whose mesh distance is
+    0.240 m)."""
+    if not isinstance(geometry, coal.BVHModelBase):
+        return geometry
+    points = coal.StdVec_Vec3s()
+    for vertex in np.asarray(geometry.vertices(), dtype=float):
+        points.append(vertex)
+    return coal.ConvexBase.convexHull(points, True, "Qt")
 
 
-def _points(geometry: object) -> np.ndarray:
-    """Points whose capsule contains the geometry (its vertices, or a primitive's own)."""
+def _vertices(geometry: coal.CollisionGeometry) -> np.ndarray:
+    """(V, 3) points whose farthest from a frame bounds the geometry's, less ``_radius``."""
     if isinstance(geometry, coal.Box):
         h = np.asarray(geometry.halfSide)
         return np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)]) * h
     if isinstance(geometry, coal.Sphere):
-        return np.zeros((1, 3))  # the sphere: radius added by the caller
+        return np.zeros((1, 3))
     if isinstance(geometry, (coal.Cylinder, coal.Capsule)):
         h = geometry.halfLength
-        return np.array([[0.0, 0.0, -h], [0.0, 0.0, h]])  # and the radius
+        return np.array([[0.0, 0.0, -h], [0.0, 0.0, h]])
+    if isinstance(geometry, coal.ConvexBase):
+        return np.asarray(geometry.points(), dtype=float)
     return np.asarray(geometry.vertices(), dtype=float)  # type: ignore[attr-defined]
 
 
-def _capsule(geometry: object) -> tuple[np.ndarray, np.ndarray, float]:
-    """Ends and radius, in the geometry's frame."""
+def _radius(geometry: coal.CollisionGeometry) -> float:
+    """What the geometry extends beyond its ``_vertices`` (a round primitive's radius)."""
     if isinstance(geometry, (coal.Sphere, coal.Cylinder, coal.Capsule)):
-        pts = _points(geometry)
-        return pts[0], pts[-1], float(geometry.radius)  # a cylinder's rims are within R
-    return fit_capsule(_points(geometry))
+        return float(geometry.radius)
+    return 0.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -112,7 +98,7 @@ class Scene:
     ----------
     robot, environment
         What the scene was built from.
-    meshes, capsules
+    meshes, hulls
         Geometry models with the same objects and pairs (see the module's docstring).
     pairs
         ``(name, name)`` of each pair, in the models' order: link names, or an obstacle's
@@ -125,19 +111,19 @@ class Scene:
         own bodies already closer than that at a rest pose is held at its distance there
         (so a robot that rests with two links 1.4 cm apart, as the UR5's wrists do, keeps
         them at least 1.4 cm apart).
-    capsule_required
-        (P,) what the capsules must keep to prove ``required`` on the meshes: ``required``
-        itself, except for a pair whose capsules already come within
-        :data:`CAPSULE_SLACK` of it at the rest pose (the Panda's fingers and its link 5,
-        the xArm's links 2 and 4, whose capsules overlap where the meshes do not): such a
-        pair is kept, on the capsules, no closer than at rest less the slack, and its
+    hull_required
+        (P,) what the hulls must keep to prove ``required`` on the meshes: ``required``
+        itself, except for a pair whose hulls already come within
+        :data:`HULL_SLACK` of it at the rest pose (the Panda's fingers and its link 5,
+        the xArm's links 2 and 4, whose hulls overlap where the meshes do not): such a
+        pair is kept, on the hulls, no closer than at rest less the slack, and its
         meshes are checked at the poses where it comes nearer.
-    rest_capsules
-        (P,) the capsule distances at the rest pose.
+    rest_hulls
+        (P,) the hull distances at the rest pose.
     reach
         (n,) m per unit of each joint: how fast any point of the robot moves, at most, per
         rad/s (per m/s on a prismatic joint) of that joint, whatever the pose: the
-        distance from the joint's origin to the farthest capsule point beyond it, along
+        distance from the joint's origin to the farthest hull point beyond it, along
         the chain.
     closing
         (P, n) how fast each pair may close, at most, per unit of each joint: ``reach`` on
@@ -150,12 +136,12 @@ class Scene:
     robot: Robot
     environment: Environment
     meshes: pin.GeometryModel
-    capsules: pin.GeometryModel
+    hulls: pin.GeometryModel
     pairs: tuple[tuple[str, str], ...]
     with_environment: np.ndarray
     required: np.ndarray
-    capsule_required: np.ndarray
-    rest_capsules: np.ndarray
+    hull_required: np.ndarray
+    rest_hulls: np.ndarray
     reach: np.ndarray
     closing: np.ndarray
 
@@ -175,26 +161,20 @@ def build_scene(
     if own is None:
         return None
     meshes = own.copy()
-    capsules = pin.GeometryModel()
+    hulls = pin.GeometryModel()
     extents = np.zeros(own.ngeoms)
     for k, item in enumerate(own.geometryObjects):
-        a, b, radius = _capsule(item.geometry)
-        axis = b - a
-        length = float(np.linalg.norm(axis))
-        z = axis / length if length > 1e-12 else np.array([0.0, 0.0, 1.0])
-        turn = pin.Quaternion.FromTwoVectors(np.array([0.0, 0.0, 1.0]), z).matrix()
-        local = item.placement * pin.SE3(turn, 0.5 * (a + b))
-        shape = coal.Capsule(radius, length)
-        capsules.addGeometryObject(
-            pin.GeometryObject(item.name, item.parentJoint, item.parentFrame, local, shape)
+        shape = convex_hull(item.geometry)
+        hulls.addGeometryObject(
+            pin.GeometryObject(item.name, item.parentJoint, item.parentFrame, item.placement, shape)
         )
-        ends = [item.placement.act(a), item.placement.act(b)]
-        extents[k] = max(np.linalg.norm(e) for e in ends) + radius
+        points = _vertices(shape) @ item.placement.rotation.T + item.placement.translation
+        extents[k] = float(np.linalg.norm(points, axis=1).max()) + _radius(shape)
     objects = own.geometryObjects
     pairs = [(body_name(model, objects[p.first]), body_name(model, objects[p.second]))
              for p in own.collisionPairs]  # fmt: skip
     for p in own.collisionPairs:
-        capsules.addCollisionPair(pin.CollisionPair(p.first, p.second))
+        hulls.addCollisionPair(pin.CollisionPair(p.first, p.second))
     fixed = []
     if environment.floor is not None:
         floor = coal.Halfspace(np.array([0.0, 0.0, 1.0]), environment.floor)
@@ -203,21 +183,21 @@ def build_scene(
     first = {j for j in range(1, model.njoints) if model.parents[j] == 0}
     env_pairs = 0
     for name, shape, placement in fixed:
-        for target in (meshes, capsules):
+        for target in (meshes, hulls):
             index = target.addGeometryObject(pin.GeometryObject(name, 0, 0, placement, shape))
         for k, item in enumerate(own.geometryObjects):
             if name == "floor" and (item.parentJoint == 0 or item.parentJoint in first):
                 continue  # the base and the first moving bodies may touch the floor
-            for target in (meshes, capsules):
+            for target in (meshes, hulls):
                 target.addCollisionPair(pin.CollisionPair(k, index))
             pairs.append((body_name(model, item), name))
             env_pairs += 1
     with_environment = np.r_[np.zeros(len(own.collisionPairs), bool), np.ones(env_pairs, bool)]
     poses = np.atleast_2d(rest_position(robot.limits) if rest is None else rest)
     configurations = robot.configuration(poses)
-    rest_meshes, rest_capsules = (
+    rest_meshes, rest_hulls = (
         np.min([_distances_at(model, g, c) for c in configurations], axis=0)
-        for g in (meshes, capsules)
+        for g in (meshes, hulls)
     )
     required = np.full(len(pairs), environment.clearance)
     own_pairs = ~with_environment
@@ -232,20 +212,18 @@ def build_scene(
                              f"pose ({rest_meshes[touching].min():.4g} m); move it (start=, end=)",
                              pair=(near, far))  # fmt: skip
     # only the robot's own pairs are held: the floor and the obstacles keep the clearance
-    capsule_required = np.where(
-        own_pairs, np.minimum(required, rest_capsules - CAPSULE_SLACK), required
-    )
+    hull_required = np.where(own_pairs, np.minimum(required, rest_hulls - HULL_SLACK), required)
     reach = _reach(model, own, extents)
     closing = np.zeros((len(pairs), model.nv))
-    movers = [_joints_before(model, g.parentJoint) for g in capsules.geometryObjects]
-    for k, pair in enumerate(capsules.collisionPairs):
+    movers = [_joints_before(model, g.parentJoint) for g in hulls.geometryObjects]
+    for k, pair in enumerate(hulls.collisionPairs):
         moving = sorted(movers[pair.first] ^ movers[pair.second])
         closing[k, moving] = reach[moving]
-    for array in (with_environment, required, capsule_required, rest_capsules, reach, closing):
+    for array in (with_environment, required, hull_required, rest_hulls, reach, closing):
         array.setflags(write=False)
-    return Scene(robot=robot, environment=environment, meshes=meshes, capsules=capsules,
+    return Scene(robot=robot, environment=environment, meshes=meshes, hulls=hulls,
                  pairs=tuple(pairs), with_environment=with_environment, required=required,
-                 capsule_required=capsule_required, rest_capsules=rest_capsules,
+                 hull_required=hull_required, rest_hulls=rest_hulls,
                  reach=reach, closing=closing)  # fmt: skip
 
 

@@ -5,19 +5,24 @@
 
     C = Σ_poses Σ_pairs max(0, (target_k - d_k(q)) / scale)²,
 
-d_k the signed capsule distance of pair k (:func:`excite.collision.distance.penalty`,
+d_k the signed hull distance of pair k (:func:`excite.collision.distance.penalty`,
 exact gradient from the witness points), over poses of the chain of quintics of section 5:
 
 * the optimised points (their velocities do not matter);
-* and the chords between them: at fixed shares s of every segment, q_a + (q_b - q_a)
-  P₅(s), the quintic of eq. (28) less its velocity terms u_f (q̇_a a(s) + q̇_b b(s)). The
-  chord is the segment itself when its end velocities are zero, which is how
-  :func:`~excite.experiment.design.exciting_trajectory` repairs a segment whose swing
-  collides; it needs no durations. The quintic itself was measured unfit for L-BFGS: its
-  time-optimal durations u_f jump and have cusps (:mod:`excite.motion.quintic`), and
-  held for a round they moved by up to 17 s once recomputed (double pendulum, r = 12);
-  penalised through them (exact gradient, checked), C stalled at 1.9e6 after 167
-  iterations of C alone (UR5, r = 36).
+* and the path between them at fixed shares s of every segment: the quintic of eq. (28),
+
+      q(s) = q_a + (q_b - q_a) P₅(s) + u_f (q̇_a a(s) + q̇_b b(s)),
+      P₅ = 10s³ - 15s⁴ + 6s⁵,  a = s - 6s³ + 8s⁴ - 3s⁵,  b = -4s³ + 7s⁴ - 3s⁵,
+
+  with the durations u_f held fixed (``durations``), or without ``durations`` its chord
+  (the velocity terms left out), which needs none: the chord is the segment itself when
+  its end velocities are zero. The first optimisation of a design penalises the chords:
+  the quintic through time-optimal durations was measured unfit for L-BFGS (the
+  durations jump and have cusps, :mod:`excite.motion.quintic`; penalised through them,
+  exact gradient checked, C stalled at 1.9e6 after 167 iterations, UR5, r = 36), and
+  durations held over a whole first optimisation moved by up to 17 s once recomputed
+  (double pendulum, r = 12). The repair rounds of a design, which start from a path that
+  swings into something and move the points little, hold the durations of that path.
 
 The chain's first and last points are the rest points: fixed, so left out.
 """
@@ -47,25 +52,28 @@ class Avoidance:
     scene
         The robot in its environment.
     targets
-        (P,) the capsule distance each pair should keep.
+        (P,) the hull distance each pair should keep.
     weight
         μ.
     shares
-        Shares s in (0, 1) of every segment where its chord is penalised; empty: the
+        Shares s in (0, 1) of every segment where its path is penalised; empty: the
         points only.
+    durations
+        (k-1,) the durations u_f (s) held for the chain's k-1 segments: the path is the
+        quintic; None: its chord.
     """
 
     scene: Scene
     targets: np.ndarray
     weight: float
     shares: tuple[float, ...] = ()
+    durations: np.ndarray | None = None
 
     def __call__(
         self, q: np.ndarray, qd: np.ndarray, limits: Limits
     ) -> tuple[float, np.ndarray, np.ndarray]:
-        """μ C for the chain (k, n) of points and velocities, with ∂/∂q and ∂/∂q̇ (zero:
-        chords do not depend on the velocities; ``limits``, of the penalty terms'
-        signature, unused)."""
+        """μ C for the chain (k, n) of points and velocities, with ∂/∂q and ∂/∂q̇ (zero
+        on chords; ``limits``, of the penalty terms' signature, unused)."""
         robot = self.scene.robot
         k = len(q)
         g_q, g_qd = np.zeros_like(q), np.zeros_like(qd)
@@ -75,10 +83,18 @@ class Avoidance:
         qa, qb = q[segment], q[segment + 1]
         p5 = share**3 * (10 + share * (-15 + 6 * share))
         poses = qa + (qb - qa) * p5[:, None]
+        if self.durations is not None:
+            duration = np.asarray(self.durations, dtype=float)[segment]
+            a = duration * share * (1 + share**2 * (-6 + share * (8 - 3 * share)))
+            b = duration * share**3 * (-4 + share * (7 - 3 * share))
+            poses = poses + qd[segment] * a[:, None] + qd[segment + 1] * b[:, None]
         value, grad, _ = penalty(self.scene, robot.configuration(poses), self.targets, SCALE)
         if value == 0.0:
             return 0.0, g_q, g_qd
         grad = self.weight * grad
         np.add.at(g_q, segment, grad * (1 - p5)[:, None])
         np.add.at(g_q, segment + 1, grad * p5[:, None])
+        if self.durations is not None:
+            np.add.at(g_qd, segment, grad * a[:, None])
+            np.add.at(g_qd, segment + 1, grad * b[:, None])
         return self.weight * value, g_q, g_qd

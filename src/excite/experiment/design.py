@@ -20,17 +20,15 @@ from numpy.typing import ArrayLike
 
 from .._checks import positive
 from .._tolerances import LIMIT_RTOL
-from ..collision.clearance import Clearance
 from ..collision.obstacles import CLEARANCE, FLOOR, Obstacle, environment
-from ..collision.scene import Scene
-from ..errors import CollisionError, ExciteWarning, OptionError
+from ..errors import ExciteWarning, OptionError
 from ..model.criteria import condition_number, poorly_conditioned, scaling
 from ..model.observation import observation_matrix
 from ..model.robot import Robot
 from ..motion.quintic import coefficients as quintic_coefficients
 from ..motion.trajectory import Trajectory
 from .excitation import ExcitationResult, optimize_excitation, solve
-from .feasibility import TORQUE_RATE, TORQUE_ROUNDS, torque_factor
+from .feasibility import PENALTY_BAND, TORQUE_RATE, TORQUE_ROUNDS, torque_factor
 from .interpolation import (
     check_positions,
     make_trajectory,
@@ -40,11 +38,10 @@ from .interpolation import (
     with_rest_points,
 )
 from .safety import (
-    check_trajectory,
+    clear_path,
     clearer,
     collision_line,
     first_avoidance,
-    instants_of,
     near_rest,
     prepare,
     seed_of,
@@ -137,7 +134,7 @@ def exciting_trajectory(
     frame), at every instant, on the robot's own collision meshes; pairs of bodies are
     those of :attr:`Robot.collision_model <excite.model.robot.Robot>` (the base and the
     first moving bodies may touch the floor). How (:mod:`excite.experiment.safety`): the
-    first optimisation penalises the capsule distances of the points and of the chords
+    first optimisation penalises the hull distances of the points and of the chords
     between them, from a start about the rest pose; the path is checked densely with a
     bound that holds between the checks — between checks each body moves at most
     δ = Σ_j reach_j (|Δq_j| + q̈_M,j h²/8), so two bodies may close by 2δ and a body and an
@@ -211,8 +208,9 @@ def exciting_trajectory(
         warnings.warn(f"{robot.name}: no collision geometry, so the floor and obstacles "
                       "asked for are not kept clear of", ExciteWarning, stacklevel=2)  # fmt: skip
     if scene is not None:
-        start_points = near_rest(robot, rest[0], rows, seed_of(optimize_options))
-        optimize_options = {**optimize_options, "avoidance": first_avoidance(scene),
+        avoidance = first_avoidance(scene)
+        start_points = near_rest(robot, rest, rows, seed_of(optimize_options), avoidance)
+        optimize_options = {**optimize_options, "avoidance": avoidance,
                             "initial": start_points}  # fmt: skip
     attempts = 0
     progress = bool(optimize_options.get("progress", False))
@@ -245,7 +243,9 @@ def exciting_trajectory(
         clear, slowed = None, 0
         if trajectory is not None and scene is not None:
             _stage(progress, f"{robot.name}: collisions along the path ({surroundings.describe()})")
-            trajectory, clear, slowed = _clear(robot, scene, trajectory, progress)
+            result, trajectory, clear, slowed = clear_path(
+                robot, scene, result, trajectory, start, end, lambda text: _stage(progress, text)
+            )
         if trajectory is not None:
             p, v, durations, coefficients = trajectory
             record = result.record
@@ -295,60 +295,6 @@ def exciting_trajectory(
     raise AssertionError("unreachable: the last attempt overshoots")  # pragma: no cover
 
 
-def _clear(
-    robot: Robot, scene: Scene, trajectory: tuple[np.ndarray, ...], progress: bool
-) -> tuple[tuple[np.ndarray, ...], Clearance, int]:
-    """Check the path densely; while it is not proven clear, halve the velocities at both
-    ends of each unsafe segment (the chain's segments are then re-timed, time-optimally),
-    then stop them (HALVING_ROUNDS, VELOCITY_ROUNDS): a segment between points at rest is
-    their chord, which the first optimisation kept clear. Refuse the design if still not
-    clear.
-    Returns the chain, its clearance and the rounds run."""
-    p, v, durations, coefficients = trajectory
-    path = make_trajectory(robot, p, v, durations, coefficients, None, None)
-    clear = check_trajectory(scene, path)
-    factor = np.ones(len(p))
-    rounds = 0
-    while not clear.ok and rounds < VELOCITY_ROUNDS:
-        rounds += 1
-        _stage(progress, f"{robot.name}: {clear.summary()}; slowing the unsafe segments")
-        unsafe = np.unique([i for i, _ in instants_of(path, clear.unsafe)]).astype(int)
-        if not len(unsafe):  # found on the meshes only: the segment of the least clearance
-            unsafe = np.array([i for i, _ in instants_of(path, (clear.time,))], dtype=int)
-        step = 0.5 if rounds <= HALVING_ROUNDS else 0.0
-        if rounds == VELOCITY_ROUNDS:  # the last: every point at rest, every segment a chord
-            unsafe = np.arange(len(p) - 1)
-        factor[unsafe] *= step
-        factor[unsafe + 1] *= step
-        v = trajectory[1] * factor[:, None]
-        durations, coefficients, q_lo, q_hi = segments(robot, p, v)
-        over = np.any(overshoot(robot.limits, q_lo, q_hi) > LIMIT_RTOL * robot.limits.q_range,
-                      axis=1)  # fmt: skip
-        if over.any():  # a slowed swing left the limits: stop those too (chords never do)
-            factor[np.flatnonzero(over)] = 0.0
-            factor[np.flatnonzero(over) + 1] = 0.0
-            v = trajectory[1] * factor[:, None]
-            durations, coefficients, q_lo, q_hi = segments(robot, p, v)
-        path = make_trajectory(robot, p, v, durations, coefficients, None, None)
-        clear = check_trajectory(scene, path)
-    if not clear.ok:
-        raise CollisionError(
-            f"{robot.name}: the design is not clear, even with its unsafe segments along their "
-            f"chords: {clear.summary()}; fewer rows, narrower joint ranges (q_min=, q_max=) or "
-            "fewer obstacles leave more room",
-            pair=clear.pair,
-            time=clear.time,
-        )
-    return (p, v, durations, coefficients), clear, rounds
-
-
-#: Rounds of slowing unsafe segments: the first HALVING_ROUNDS halve the velocities at
-#: their ends, the next stop them (a stopped end changes its other segment too), the last
-#: stops every point.
-HALVING_ROUNDS = 3
-VELOCITY_ROUNDS = 8
-
-
 def _stage(progress: bool, text: str) -> None:
     """Say what the design does now (with ``progress``: on stderr, between tqdm's bars)."""
     if progress:
@@ -364,9 +310,6 @@ FEASIBILITY = ("shrink", "penalty")
 #: each round warm-started from the previous one (P is a squared share of the range,
 #: so μ = 1e3 f prices a 3 % overshoot like the whole of f).
 PENALTY_WEIGHTS = (1e2, 1e4)
-#: The penalty aims this share of the range inside the position limits (a quadratic
-#: penalty's minimiser lands a little beyond its bound).
-PENALTY_BAND = 0.01
 #: Iterations of each penalty round.
 PENALTY_ITERATIONS = 300
 

@@ -36,7 +36,14 @@ from ..model.robot import Robot
 from ..motion.quintic import coefficients, duration_gradient, position_extrema, segment_durations
 from ..motion.trajectory import Trajectory
 
-__all__ = ["TORQUE_RATE", "TORQUE_ROUNDS", "duration_penalty", "overshoot_penalty", "torque_factor"]
+__all__ = [
+    "PENALTY_BAND",
+    "TORQUE_RATE",
+    "TORQUE_ROUNDS",
+    "duration_penalty",
+    "overshoot_penalty",
+    "torque_factor",
+]
 
 
 def overshoot_penalty(
@@ -114,6 +121,9 @@ def duration_penalty(
     return excess**2, total, g_q, g_qd
 
 
+#: The overshoot penalty's rounds aim this share of the range inside the position limits
+#: (a quadratic penalty's minimiser lands a little beyond its bound).
+PENALTY_BAND = 0.01
 #: Torques are checked along the path at this rate (Hz) and at every point, and the
 #: path slowed again at most this many times (a peak may fall between the samples).
 TORQUE_RATE = 1000.0

@@ -9,42 +9,48 @@ limits:
    the chords between them at :data:`SHARES` of every segment
    (:class:`~excite.experiment.avoidance.Avoidance`, weight :data:`FIRST_WEIGHT`);
 3. the path of section 5 is checked densely (:func:`excite.collision.clearance.check_path`,
-   with its bound between checks); while it is not proven clear, the velocities at both
-   ends of each unsafe segment are halved (the segments re-timed) for
-   :data:`~excite.experiment.design.HALVING_ROUNDS` rounds, then stopped, and at the last
-   of :data:`~excite.experiment.design.VELOCITY_ROUNDS` every point is stopped: a segment
-   between points at rest is its chord, which step 2 kept clear. The kinetic-energy rows of those
-   points lose some excitation: the record's Cond is that of the final points;
+   with its bound between checks); while it is not proven clear, repair rounds penalise the
+   quintics themselves, their durations held (:func:`clear_path`), and the slowing of
+   unsafe segments down to their chords is the last resort; the record's Cond is that of
+   the final points;
 4. a design still not clear is refused (CollisionError naming the pair, the time and the
    distance).
 
-Capsule targets: each pair's capsule requirement
-(:attr:`~excite.collision.scene.Scene.capsule_required`) plus :data:`TARGET_MARGIN`, which
-covers the check's 2δ (δ ≤ :data:`excite.collision.clearance.DELTA`) and the few tenths of a
-millimetre a quadratic penalty leaves short; a pair held at its rest distance is targeted
-at no more than its rest distance.
+Hull targets: each pair's hull requirement
+(:attr:`~excite.collision.scene.Scene.hull_required`) plus :data:`TARGET_MARGIN`, which
+covers the few tenths of a millimetre a quadratic penalty leaves short and some of what a
+chord sags between its shares; the check then proves the path where it keeps 2δ more
+(δ ≤ :data:`excite.collision.clearance.DELTA`) and refines it elsewhere. A pair held at
+its rest distance is targeted at no more than its rest distance.
 """
 
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
-from ..collision.clearance import DELTA, Clearance, check_pose
+from .._tolerances import LIMIT_RTOL
+from ..collision.clearance import Clearance, check_pose
 from ..collision.obstacles import Environment
 from ..collision.scene import Scene, build_scene
+from ..errors import CollisionError
 from ..model.robot import Robot
 from ..motion.trajectory import Trajectory
 from .avoidance import Avoidance
 from .excitation import ExcitationResult, solve
+from .feasibility import PENALTY_BAND
+from .interpolation import make_trajectory, orient_velocities, overshoot, segments, with_rest_points
 
 __all__ = [
     "FIRST_WEIGHT",
     "SHARES",
     "TARGET_MARGIN",
     "check_trajectory",
+    "clear_path",
     "clearer",
     "collision_line",
     "first_avoidance",
@@ -61,8 +67,10 @@ FIRST_WEIGHT = 1000.0
 #: Shares of every segment where the first optimisation penalises the chord (24: a
 #: chord of 8 shares missed a 4 cm sphere between two of them, double pendulum, r = 12).
 SHARES = tuple(float(s) for s in np.linspace(0.0, 1.0, 26)[1:-1])
-#: The capsule targets' margin beyond what the check must prove (m).
-TARGET_MARGIN = 2 * DELTA + 0.003
+#: The hull targets' margin beyond what the check must prove (m): 2 δ + 3 mm (13 mm) was
+#: measured too much, for a UR5 standing upright holds its upper arm 2.9 cm above the
+#: table (its hull), under the 3.3 cm target, so no start about the rest pose was clear.
+TARGET_MARGIN = 0.005
 
 
 def prepare(robot: Robot, environment: Environment, rest: np.ndarray) -> Scene | None:
@@ -75,10 +83,10 @@ def prepare(robot: Robot, environment: Environment, rest: np.ndarray) -> Scene |
 
 
 def targets(scene: Scene) -> np.ndarray:
-    """The capsule distance each pair aims at (module docstring)."""
-    held = scene.capsule_required < scene.required
-    aim = scene.capsule_required + TARGET_MARGIN
-    return np.where(held, np.minimum(aim, scene.rest_capsules), aim)
+    """The hull distance each pair aims at (module docstring)."""
+    held = scene.hull_required < scene.required
+    aim = scene.hull_required + TARGET_MARGIN
+    return np.where(held, np.minimum(aim, scene.rest_hulls), aim)
 
 
 def first_avoidance(scene: Scene) -> Avoidance:
@@ -86,22 +94,42 @@ def first_avoidance(scene: Scene) -> Avoidance:
     return Avoidance(scene=scene, targets=targets(scene), weight=FIRST_WEIGHT, shares=SHARES)
 
 
-def near_rest(robot: Robot, rest: np.ndarray, rows: int, seed: int) -> tuple[np.ndarray, ...]:
-    """The first start of a design with collisions: r+1 points about the rest pose (a
-    tenth of each range, within the limits) at a tenth of the velocity limits, seeded.
+def near_rest(
+    robot: Robot, rest: np.ndarray, rows: int, seed: int, avoidance: Avoidance
+) -> tuple[np.ndarray, ...]:
+    """The first start of a design with collisions: r+1 points about the start pose
+    ``rest[0]``, clear with their chords (those from ``rest[0]`` and to ``rest[1]``
+    included), seeded; their velocities a tenth of the velocity limits.
+
+    The points are the start pose plus normal steps of a tenth of each joint's range
+    (within the limits), all scaled by 2^-m, m = 0, 1, ... up to :data:`START_HALVINGS`:
+    the first scale whose points and chords keep their targets (``avoidance`` is zero)
+    wins, else the smallest.
 
     The free space can be cut in pieces (a UR5's shoulder over ±2π is clear of the table
     on [-π, 0] and again on [π, 2π]; a joint swinging past an obstacle), and a chord
     between points in two pieces crosses what separates them: the penalty cannot move a
     point across it. Random starts over the whole range were measured stuck there (double
-    pendulum beside a sphere, r = 12: C = 252 at the optimum); starting in the rest pose's
-    piece, the points spread from there."""
+    pendulum beside a sphere, r = 12: C = 252 at the optimum), and so were points about
+    the rest pose at the full scale, some already past the sphere (C = 11 after the
+    rounds of :func:`clearer`); starting clear in the rest pose's piece, the points spread
+    from there."""
     rng = np.random.default_rng([seed, 18])
     limits = robot.limits
-    q = rest + 0.1 * limits.q_range * rng.standard_normal((rows + 1, robot.n))
-    q = np.clip(q, limits.q_min + 0.01 * limits.q_range, limits.q_max - 0.01 * limits.q_range)
+    steps = 0.1 * limits.q_range * rng.standard_normal((rows + 1, robot.n))
     qd = 0.1 * limits.qd_max * rng.standard_normal((rows + 1, robot.n))
+    low, high = limits.q_min + 0.01 * limits.q_range, limits.q_max - 0.01 * limits.q_range
+    ends = np.zeros((1, robot.n))
+    for halving in range(START_HALVINGS + 1):
+        q = np.clip(rest[0] + 2.0**-halving * steps, low, high)
+        chain = np.vstack([rest[0], q, rest[1]])
+        if avoidance(chain, np.vstack([ends, qd, ends]), limits)[0] == 0.0:
+            break
     return q, qd
+
+
+#: How many times :func:`near_rest` may halve its points' spread about the rest pose.
+START_HALVINGS = 8
 
 
 def check_trajectory(scene: Scene, trajectory: Trajectory) -> Clearance:
@@ -126,7 +154,7 @@ def seed_of(options: dict[str, Any]) -> int:
 
 
 def clearer(result: ExcitationResult) -> tuple[ExcitationResult, int]:
-    """While the first optimisation's points or chords fall short of their capsule
+    """While the first optimisation's points or chords fall short of their hull
     targets (a quadratic penalty leaves some shortfall), warm-started rounds with the
     penalty's weight multiplied by CHORD_WEIGHT_STEP each (chords are smooth in the
     points: no durations). Returns the result and the rounds run."""
@@ -149,6 +177,140 @@ def clearer(result: ExcitationResult) -> tuple[ExcitationResult, int]:
 #: Rounds that drive the chords' shortfall to zero, the weight's step between them, and
 #: the iterations of each (those of a penalty round of the design).
 CHORD_ROUNDS, CHORD_WEIGHT_STEP, CHORD_ITERATIONS = 3, 100.0, 300
+
+
+def clear_path(
+    robot: Robot,
+    scene: Scene,
+    result: ExcitationResult,
+    trajectory: tuple[np.ndarray, ...],
+    start: ArrayLike | None,
+    end: ArrayLike | None,
+    say: Callable[[str], None],
+) -> tuple[ExcitationResult, tuple[np.ndarray, ...], Clearance, int]:
+    """Check the design's path densely and repair it until it is proven clear.
+
+    1. Repair rounds (at most :data:`PATH_ROUNDS`): warm-started from the points, one
+       L-BFGS run of f + μ C + μ_P P, C the collision penalty on the quintics themselves
+       at :data:`SHARES` of every segment, their durations held at those of the path
+       now and their velocities oriented as now (:class:`Avoidance` with
+       ``durations``), P the overshoot of the position limits (as the design's penalty
+       rounds); μ starts at :data:`FIRST_WEIGHT` and grows by :data:`CHORD_WEIGHT_STEP`
+       each round. The repaired points keep their velocities, so the excitation of the
+       kinetic energy: measured on the UR5 standing upright (r = 36), whose path swung its
+       wrist 0.59 m through the table while its chords were clear, stopping segments
+       instead gave Cond = inf (every point stopped).
+    2. Then, while still not clear, the velocities at both ends of each unsafe segment
+       are halved (:data:`HALVING_ROUNDS`), then stopped: a segment between points at
+       rest is their chord, which the first optimisation kept clear; at the last of
+       :data:`VELOCITY_ROUNDS` every point is stopped.
+
+    Returns the result whose points the path goes through (their velocities before the
+    halving of step 2), the chain (points, velocities, durations, coefficients), its
+    clearance and the slowing rounds of step 2 run (0: the chain's velocities are the
+    result's, oriented). Raises a CollisionError when the path is still not clear."""
+    path = make_trajectory(robot, *trajectory, None, None)
+    clear = check_trajectory(scene, path)
+    avoidance = result.problem.avoidance
+    assert avoidance is not None
+    weight = FIRST_WEIGHT
+    for _ in range(PATH_ROUNDS):
+        if clear.ok:
+            break
+        say(f"{robot.name}: {clear.summary()}; repairing the path (mu = {weight:g})")
+        repaired = _along_path(robot, result, trajectory, start, end, weight)
+        weight *= CHORD_WEIGHT_STEP
+        if repaired is None:  # it left the position limits
+            continue
+        candidate_path = make_trajectory(robot, *repaired[1], None, None)
+        candidate = check_trajectory(scene, candidate_path)
+        if candidate.ok or _shortfall(candidate) < _shortfall(clear):
+            (result, trajectory), clear = repaired, candidate
+    p, v, durations, coefficients = trajectory
+    factor = np.ones(len(p))
+    rounds = 0
+    path = make_trajectory(robot, *trajectory, None, None)
+    while not clear.ok and rounds < VELOCITY_ROUNDS:
+        rounds += 1
+        say(f"{robot.name}: {clear.summary()}; slowing the unsafe segments")
+        unsafe = np.unique([i for i, _ in instants_of(path, clear.unsafe)]).astype(int)
+        if not len(unsafe):  # found on the meshes only: the segment of the least clearance
+            unsafe = np.array([i for i, _ in instants_of(path, (clear.time,))], dtype=int)
+        step = 0.5 if rounds <= HALVING_ROUNDS else 0.0
+        if rounds == VELOCITY_ROUNDS:  # the last: every point at rest, every segment a chord
+            unsafe = np.arange(len(p) - 1)
+        factor[unsafe] *= step
+        factor[unsafe + 1] *= step
+        v = trajectory[1] * factor[:, None]
+        durations, coefficients, q_lo, q_hi = segments(robot, p, v)
+        over = np.any(overshoot(robot.limits, q_lo, q_hi) > LIMIT_RTOL * robot.limits.q_range,
+                      axis=1)  # fmt: skip
+        if over.any():  # a slowed swing left the limits: stop those too (chords never do)
+            factor[np.flatnonzero(over)] = 0.0
+            factor[np.flatnonzero(over) + 1] = 0.0
+            v = trajectory[1] * factor[:, None]
+            durations, coefficients, q_lo, q_hi = segments(robot, p, v)
+        path = make_trajectory(robot, p, v, durations, coefficients, None, None)
+        clear = check_trajectory(scene, path)
+    if not clear.ok:
+        raise CollisionError(
+            f"{robot.name}: the design is not clear, even with its unsafe segments along their "
+            f"chords: {clear.summary()}; fewer rows, narrower joint ranges (q_min=, q_max=) or "
+            "fewer obstacles leave more room",
+            pair=clear.pair,
+            time=clear.time,
+        )
+    return result, (p, v, durations, coefficients), clear, rounds
+
+
+#: Repair rounds on the path itself; slowing rounds after them: the first HALVING_ROUNDS
+#: halve the velocities at the ends of unsafe segments, the next stop them (a stopped end
+#: changes its other segment too), the last stops every point.
+PATH_ROUNDS = 3
+HALVING_ROUNDS = 3
+VELOCITY_ROUNDS = 8
+
+
+def _shortfall(clear: Clearance) -> float:
+    """How far a clearance falls short of its pair's requirement (m)."""
+    return clear.required - clear.distance
+
+
+def _along_path(
+    robot: Robot,
+    result: ExcitationResult,
+    trajectory: tuple[np.ndarray, ...],
+    start: ArrayLike | None,
+    end: ArrayLike | None,
+    weight: float,
+) -> tuple[ExcitationResult, tuple[np.ndarray, ...]] | None:
+    """One repair round of :func:`clear_path`: the repaired result and its chain (with
+    the same orientation), or None when it leaves the position limits."""
+    problem = result.problem
+    avoidance = problem.avoidance
+    assert avoidance is not None
+    signs = orient_velocities(robot, result.q, result.qd, start=start, end=end)
+    x0 = problem.variables(result.q, result.qd)
+    f = dataclasses.replace(problem, avoidance=None).cost(x0, w=result.W)
+    repair = dataclasses.replace(
+        problem,
+        avoidance=dataclasses.replace(avoidance, weight=weight, durations=trajectory[2]),
+        signs=signs,
+        overshoot_weight=PENALTY_WEIGHT * f,
+        overshoot_limits=robot.limits,
+        overshoot_band=PENALTY_BAND,
+    )
+    repaired = solve(repair, [x0], seed=result.seed, maxiter=CHORD_ITERATIONS)
+    p, v = with_rest_points(robot, repaired.q, signs[:, None] * repaired.qd, start, end)
+    durations, coefficients, q_lo, q_hi = segments(robot, p, v)
+    if np.any(overshoot(robot.limits, q_lo, q_hi) > LIMIT_RTOL * robot.limits.q_range):
+        return None
+    return dataclasses.replace(repaired, problem=problem), (p, v, durations, coefficients)
+
+
+#: The overshoot penalty's weight in a repair round, relative to f (as the design's first
+#: penalty round).
+PENALTY_WEIGHT = 1e2
 
 
 def collision_line(asked: bool, scene: Scene | None, clear: Clearance | None, factor: float) -> str:

@@ -367,16 +367,18 @@ class Trajectory:
         robot: Robot,
         *,
         obstacles: Sequence[Obstacle] | None = None,
-        floor: float | None = FLOOR,
-        clearance: float = CLEARANCE,
+        floor: float | str | None = "kept",
+        clearance: float | None = None,
     ) -> Clearance:
         """How close the trajectory comes to the robot itself, the floor and the
         obstacles, on the robot's collision meshes, checked densely with the bound of
         :mod:`excite.collision.clearance` (at every instant, not only at samples).
 
         Against the environment the design kept (:attr:`environment`) when none of
-        ``obstacles``, ``floor``, ``clearance`` is given; else against those (defaults: the
-        floor at z = 0, no obstacle, 2 cm).
+        ``obstacles``, ``floor``, ``clearance`` is given; else against those, each
+        ``"kept"`` (``floor``) or None (``obstacles``, ``clearance``) standing for the
+        kept environment's own, or for the defaults when there is none (the floor at
+        z = 0, no obstacle, 2 cm). ``floor=None``: no floor.
 
         Raises
         ------
@@ -384,9 +386,15 @@ class Trajectory:
             The robot has no collision geometry.
         """
         self._same_joints(robot.joint_names, "robot")
-        given = obstacles is not None or floor != FLOOR or clearance != CLEARANCE
-        kept = self.environment if self.environment is not None and not given else None
-        surroundings = kept if kept is not None else environment(obstacles, floor, clearance)
+        kept = self.environment
+        if isinstance(floor, str) and floor != "kept":
+            raise OptionError(f"floor: expected a height (m), None or 'kept', got {floor!r}",
+                              argument="floor")  # fmt: skip
+        surroundings = environment(
+            (kept.obstacles if kept is not None else ()) if obstacles is None else obstacles,
+            (kept.floor if kept is not None else FLOOR) if floor == "kept" else floor,
+            (kept.clearance if kept is not None else CLEARANCE) if clearance is None else clearance,
+        )
         scene = build_scene(robot, surroundings, self.q[[0, -1]])
         if scene is None:
             raise RobotError(f"{robot.name}: no collision geometry to check against",
