@@ -48,8 +48,10 @@ def paper_trajectory(paper_robot, paper_base) -> excite.Trajectory:
 
 @pytest.fixture(scope="session")
 def ur5_trajectory(ur5) -> excite.Trajectory:
-    """A UR5 exciting trajectory with r = b = 36 rows (small settings for speed)."""
-    return excite.exciting_trajectory(ur5, 36, seed=0, maxiter=400)
+    """A UR5 exciting trajectory with r = b = 36 rows (small settings for speed), without
+    collision constraints (its default rest pose, q = 0, is below the floor): the stages
+    after section 4 are tested on it; designs that keep clear, in test_collision."""
+    return excite.exciting_trajectory(ur5, 36, seed=0, maxiter=400, collisions=False)
 
 
 def random_states(robot: excite.Robot, count: int, seed: int) -> tuple[np.ndarray, np.ndarray]:

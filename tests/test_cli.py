@@ -213,7 +213,7 @@ def test_bad_arguments_before_any_work(argv, message, capsys):
 def test_identify_refuses_another_robots_windows(tmp_path, capsys, paper_robot, paper_trajectory):
     """Windows from a trajectory designed for another robot are refused, not fitted."""
     other = excite.load_robot("ur5", qdd_max=10.0)
-    ur5_traj = excite.exciting_trajectory(other, 36, seed=0, maxiter=30)
+    ur5_traj = excite.exciting_trajectory(other, 36, seed=0, maxiter=30, collisions=False)
     path = tmp_path / "ur5.json"
     ur5_traj.to_json(path)
     log = excite.simulate(paper_robot, paper_trajectory, rate=200.0).to_csv(tmp_path / "l.csv")
@@ -392,7 +392,7 @@ UR5_UP = [0.0, -1.5708, 0.0, -1.5708, 0.0, 0.0]
 @pytest.mark.parametrize(
     ("extra", "expected"),
     [
-        ([], {"floor": 0.0, "clearance": 0.02, "obstacles": [], "collisions": False,
+        ([], {"floor": 0.0, "clearance": 0.02, "obstacles": [], "collisions": True,
               "start": None, "end": None}),
         (["--floor", "none"], {"floor": None, "collisions": True}),
         (["--floor", "-0.1", "--clearance", "0.05"],

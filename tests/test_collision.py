@@ -15,7 +15,9 @@ from excite.collision.clearance import check_path
 from excite.collision.distance import distances, mesh_distances, penalty
 from excite.collision.obstacles import environment, parse_obstacle
 from excite.collision.scene import build_scene
+from excite.experiment.interpolation import make_trajectory
 from excite.experiment.safety import first_avoidance
+from excite.motion.quintic import coefficients as quintic_coefficients
 
 UP = np.array([0.0, -np.pi / 2, 0.0, -np.pi / 2, 0.0, 0.0])  # a UR5 standing upright
 
@@ -140,23 +142,38 @@ def test_the_penalty_gradient_is_the_finite_difference(ur5_scene, ur5):
     np.testing.assert_allclose(gradient, numeric, rtol=1e-4, atol=1e-6 * np.abs(numeric).max())
 
 
-def test_the_chord_penalty_gradient_is_the_finite_difference(ur5_scene, ur5):
-    avoidance = first_avoidance(ur5_scene)
+@pytest.mark.parametrize("held", [False, True], ids=["chords", "quintics"])
+def test_the_path_penalty_gradient_is_the_finite_difference(ur5_scene, ur5, held):
+    """On chords the velocities do not matter; on the quintics with their durations held,
+    each pose is q_a + Δq P5(s) + u_f (q̇_a a(s) + q̇_b b(s)), which the sampled quintic of
+    excite.motion must reproduce."""
     rng = np.random.default_rng(3)
     q = np.vstack([UP, UP + rng.uniform(-1.5, 1.5, (4, ur5.n)), UP])
     qd = rng.uniform(-1, 1, q.shape)
+    qd[[0, -1]] = 0.0
+    durations = rng.uniform(0.5, 2.0, len(q) - 1) if held else None
+    avoidance = dataclasses.replace(first_avoidance(ur5_scene), durations=durations)
     value, g_q, g_qd = avoidance(q, qd, ur5.limits)
-    assert value > 0 and not g_qd.any()  # chords: the velocities do not matter
+    assert value > 0 and g_qd.any() == held
+    if held:  # the poses penalised are the quintic's own (eq. 28)
+        coefficients = quintic_coefficients(q[:-1], q[1:], qd[:-1], qd[1:], durations)
+        path = make_trajectory(ur5, q, qd, durations, coefficients, None, None)
+        times = path.times[:-1, None] + np.array(avoidance.shares) * durations[:, None]
+        poses = avoidance.poses(q, qd)[len(q) - 2 :]
+        np.testing.assert_allclose(poses, path.sample(times.ravel())[0], atol=1e-12)
     h = 1e-6
-    for i in range(1, len(q) - 1):
-        for j in range(ur5.n):
-            up, down = q.copy(), q.copy()
-            up[i, j] += h
-            down[i, j] -= h
-            numeric = (avoidance(up, qd, ur5.limits)[0] - avoidance(down, qd, ur5.limits)[0]) / (
-                2 * h
-            )
-            assert g_q[i, j] == pytest.approx(numeric, rel=1e-4, abs=1e-6 * (1 + abs(numeric)))
+    for values, grad in ((q, g_q), (qd, g_qd)):
+        numeric = np.zeros_like(grad)
+        for i in range(1, len(q) - 1):
+            for j in range(ur5.n):
+                up, down = values.copy(), values.copy()
+                up[i, j] += h
+                down[i, j] -= h
+                above = avoidance(*((up, qd) if values is q else (q, up)), ur5.limits)[0]
+                below = avoidance(*((down, qd) if values is q else (q, down)), ur5.limits)[0]
+                numeric[i, j] = (above - below) / (2 * h)
+        scale = np.abs(numeric).max()
+        np.testing.assert_allclose(grad, numeric, rtol=1e-4, atol=1e-6 * max(scale, 1.0))
 
 
 def test_a_motion_that_grazes_an_obstacle_between_two_checks_is_caught(ur5):
@@ -199,7 +216,7 @@ def test_a_rest_pose_in_collision_is_refused_naming_the_pair(ur5):
 
 
 def test_a_design_keeps_clear_of_a_sphere_it_would_hit(pendulum):
-    free = excite.exciting_trajectory(pendulum, 12, seed=0)
+    free = excite.exciting_trajectory(pendulum, 12, seed=0, collisions=False)
     hit = free.clearance(pendulum, obstacles=[SPHERE], floor=None)
     assert not hit.ok  # the unconstrained design swings through the sphere
     safe = excite.exciting_trajectory(pendulum, 12, seed=0, collisions=True, obstacles=[SPHERE],
@@ -208,6 +225,9 @@ def test_a_design_keeps_clear_of_a_sphere_it_would_hit(pendulum):
     assert "kept no floor, sphere 1, clearance 0.02 m" in safe.excitation.collisions
     checked = safe.clearance(pendulum)  # against the environment it kept
     assert checked.ok and checked.distance >= 0.02
+    raised = safe.clearance(pendulum, floor=0.3)  # a floor where the design kept none
+    assert raised.pair[1] == "floor" and not raised.ok
+    assert "sphere 1" not in safe.clearance(pendulum, obstacles=[]).pair  # the sphere left out
     # our own check, independent of the scene: the meshes every 2 ms
     model, geometry = pendulum.model, pendulum.collision_model.copy()
     index = geometry.addGeometryObject(pin.GeometryObject("sphere", 0, 0, SPHERE.placement(),
@@ -238,11 +258,18 @@ def test_a_robot_without_collision_geometry_says_so(paper_robot, paper_base):
 
 
 def test_without_collisions_the_design_is_that_of_0_2(pendulum):
-    plain = excite.exciting_trajectory(pendulum, 12, seed=0)
+    """collisions=False designs as the same robot without collision geometry is designed
+    (as excite 0.2 did); surroundings given beside it are refused, not ignored."""
+    bare = excite.exciting_trajectory(dataclasses.replace(pendulum, collision_model=None), 12,
+                                      seed=0)  # fmt: skip
     off = excite.exciting_trajectory(pendulum, 12, seed=0, collisions=False)
-    np.testing.assert_array_equal(plain.q, off.q)
+    np.testing.assert_array_equal(bare.q, off.q)
+    assert bare.excitation.collisions == "not checked: the robot has no collision geometry"
     assert off.excitation.collisions == "not checked (collisions=False)"
-    assert dataclasses.replace(off, environment=None).environment is None
+    assert off.environment is None
+    for keywords in ({"obstacles": [SPHERE]}, {"floor": None}, {"clearance": 0.05}):
+        with pytest.raises(excite.OptionError, match="collisions=False"):
+            excite.exciting_trajectory(pendulum, 12, collisions=False, **keywords)
 
 
 INERTIA = ('<inertial><mass value="1"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" '

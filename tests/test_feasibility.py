@@ -151,7 +151,9 @@ def test_ur5_designs_stay_within_random_limits(ur5, seed, share, speed):
     robot = ur5.with_limits(q_min=limits.middle - half, q_max=limits.middle + half,
                             qd_max=limits.qd_max * speed)  # fmt: skip
     base = excite.base_parameters(robot)
-    traj = exciting_trajectory(robot, base.count, base=base, seed=seed, maxiter=30)
+    traj = exciting_trajectory(
+        robot, base.count, base=base, seed=seed, maxiter=30, collisions=False
+    )  # the limits only: q = 0 is below the floor
     assert_within(traj, robot.limits, 200)
 
 

@@ -47,7 +47,7 @@ def test_main_checks_the_page_path_before_any_work(capsys, tmp_path):
 def test_main_prints_warnings_as_the_command_does(capsys, tmp_path):
     """python -m excite prints warnings as 'excite: warning: ...', with the flags' names
     (finger_edu's URDF has no acceleration limits, and implausible velocity limits)."""
-    assert main(["finger_edu", "--starts", "1", "--html", ""]) == 0
+    assert main(["finger_edu", "--starts", "1", "--html", "", "--no-collisions"]) == 0
     err = capsys.readouterr().err
     assert "excite: warning: " in err and "Pass --qdd-max" in err
     assert "ExciteWarning" not in err and "warnings.warn" not in err

@@ -90,10 +90,9 @@ def add_design_options(parser: argparse.ArgumentParser) -> None:
         parser.add_argument(f"--{flag}", default=None, metavar="Q1,Q2,...",
                             help=f"the {flag} rest pose (rad or m; default q = 0, or the middle "
                                  "of a range without 0)")  # fmt: skip
-    parser.add_argument("--collisions", action=argparse.BooleanOptionalAction, default=None,
+    parser.add_argument("--collisions", action=argparse.BooleanOptionalAction, default=True,
                         help="keep clear of the robot itself, the floor and the obstacles "
-                             "(default: when --obstacle, --floor, --clearance or --srdf is "
-                             "given); --no-collisions designs as excite 0.2 did")  # fmt: skip
+                             "(default); --no-collisions designs as excite 0.2 did")  # fmt: skip
     add_surroundings_options(parser, "0, the plane the base stands on", "0.02")
 
 
@@ -147,7 +146,7 @@ def design_keywords(args: argparse.Namespace) -> dict[str, Any]:
     if args.collisions is False and asked:
         raise UsageError("--no-collisions: keeps clear of nothing; drop it or --floor, "
                          "--obstacle, --clearance and --srdf")  # fmt: skip
-    collisions = asked if args.collisions is None else args.collisions
+    collisions = bool(args.collisions)
     rest = {flag: None if text is None else [number(v, f"--{flag}") for v in text.split(",")]
             for flag, text in (("start", args.start), ("end", args.end))}  # fmt: skip
     surroundings = surroundings_from(args)

@@ -389,7 +389,9 @@ def bench_design(criteria: tuple[str, ...] = ("frobenius", "noise")) -> None:
             started = time.perf_counter()
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", ConditionWarning)
-                traj = exciting_trajectory(robot, r, base=base, seed=0, criterion=criterion)
+                # the paper's method as 0.2 measured it: collisions are the safe benchmark's
+                traj = exciting_trajectory(robot, r, base=base, seed=0, criterion=criterion,
+                                           collisions=False)  # fmt: skip
             seconds = time.perf_counter() - started
             record = traj.excitation
             assert record is not None and traj.design_limits is not None

@@ -314,7 +314,7 @@ def check_pose(scene: Scene, q: np.ndarray, label: str) -> None:
         raise CollisionError(
             f"{scene.robot.name}: {label} is {mesh[k]:.4g} m from contact between {a} and {b}, "
             f"closer than the required {scene.required[k]:.4g} m; move it (start=, end=), "
-            "the floor (floor=) or the obstacle",
+            "the floor (floor=) or the obstacle, or leave collisions out (collisions=False)",
             pair=(a, b),
         )
 

@@ -116,8 +116,9 @@ def penalty(
             continue
         total += float(np.sum(short[active] ** 2))
         pin.computeJointJacobians(model, data, q)
-        for k in active:
-            result = results[int(k)]
+        for index in active:
+            k = int(index)
+            result = results[k]
             normal = np.asarray(result.normal)
             grad = np.zeros(model.nv)
             for joint, point, sign in ((joints[k][0], result.getNearestPoint1(), -1.0),

@@ -80,7 +80,7 @@ def _vertices(geometry: coal.CollisionGeometry) -> np.ndarray:
         return np.array([[0.0, 0.0, -h], [0.0, 0.0, h]])
     if isinstance(geometry, coal.ConvexBase):
         return np.asarray(geometry.points(), dtype=float)
-    return np.asarray(geometry.vertices(), dtype=float)  # type: ignore[attr-defined]
+    return np.asarray(geometry.vertices(), dtype=float)
 
 
 def _radius(geometry: coal.CollisionGeometry) -> float:

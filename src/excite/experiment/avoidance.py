@@ -74,27 +74,42 @@ class Avoidance:
     ) -> tuple[float, np.ndarray, np.ndarray]:
         """μ C for the chain (k, n) of points and velocities, with ∂/∂q and ∂/∂q̇ (zero
         on chords; ``limits``, of the penalty terms' signature, unused)."""
-        robot = self.scene.robot
-        k = len(q)
         g_q, g_qd = np.zeros_like(q), np.zeros_like(qd)
-        grid = np.array(self.shares, dtype=float)
-        segment = np.r_[np.arange(1, k - 1), np.repeat(np.arange(k - 1), len(grid))]
-        share = np.r_[np.zeros(k - 2), np.tile(grid, k - 1)]  # the points: s = 0
-        qa, qb = q[segment], q[segment + 1]
-        p5 = share**3 * (10 + share * (-15 + 6 * share))
-        poses = qa + (qb - qa) * p5[:, None]
-        if self.durations is not None:
-            duration = np.asarray(self.durations, dtype=float)[segment]
-            a = duration * share * (1 + share**2 * (-6 + share * (8 - 3 * share)))
-            b = duration * share**3 * (-4 + share * (7 - 3 * share))
-            poses = poses + qd[segment] * a[:, None] + qd[segment + 1] * b[:, None]
-        value, grad, _ = penalty(self.scene, robot.configuration(poses), self.targets, SCALE)
+        poses, segment, weights = self._poses(q, qd)
+        configurations = self.scene.robot.configuration(poses)
+        value, grad, _ = penalty(self.scene, configurations, self.targets, SCALE)
         if value == 0.0:
             return 0.0, g_q, g_qd
         grad = self.weight * grad
+        p5, a, b = weights
         np.add.at(g_q, segment, grad * (1 - p5)[:, None])
         np.add.at(g_q, segment + 1, grad * p5[:, None])
         if self.durations is not None:
             np.add.at(g_qd, segment, grad * a[:, None])
             np.add.at(g_qd, segment + 1, grad * b[:, None])
         return self.weight * value, g_q, g_qd
+
+    def poses(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        """The (N, n) poses penalised for the chain (k, n): its inner points, then each
+        segment's path at the shares."""
+        return self._poses(q, qd)[0]
+
+    def _poses(
+        self, q: np.ndarray, qd: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, tuple[np.ndarray, np.ndarray, np.ndarray]]:
+        """The poses, the segment each starts (a point: the segment it starts), and the
+        weights P5(s), u_f a(s), u_f b(s) of q_b - q_a, q̇_a and q̇_b in it."""
+        k = len(q)
+        grid = np.array(self.shares, dtype=float)
+        segment = np.r_[np.arange(1, k - 1), np.repeat(np.arange(k - 1), len(grid))]
+        share = np.r_[np.zeros(k - 2), np.tile(grid, k - 1)]  # the points: s = 0
+        qa, qb = q[segment], q[segment + 1]
+        p5 = share**3 * (10 + share * (-15 + 6 * share))
+        poses = qa + (qb - qa) * p5[:, None]
+        a = b = np.zeros_like(share)
+        if self.durations is not None:
+            duration = np.asarray(self.durations, dtype=float)[segment]
+            a = duration * share * (1 + share**2 * (-6 + share * (8 - 3 * share)))
+            b = duration * share**3 * (-4 + share * (7 - 3 * share))
+            poses = poses + qd[segment] * a[:, None] + qd[segment + 1] * b[:, None]
+        return poses, segment, (p5, a, b)

@@ -63,7 +63,7 @@ def exciting_trajectory(
     obstacles: Sequence[Obstacle] | None = None,
     floor: float | None = FLOOR,
     clearance: float = CLEARANCE,
-    collisions: bool | None = None,
+    collisions: bool = True,
     **optimize_options: Any,
 ) -> Trajectory:
     """Sections 4 and 5 together, with the retry loop of section 5.2.
@@ -127,41 +127,42 @@ def exciting_trajectory(
     still lasts longer (fewer rows are the other lever). The trade-off is
     excitation: a shorter design has a larger Cond (the ConditionWarning says when).
 
-    **Collisions.** The trajectory keeps at least ``clearance`` (m, default 0.02) from the
-    robot itself, from the floor (the plane z = ``floor`` of the base frame, default 0:
-    the plane the base stands on; None: no floor) and from each of ``obstacles``
-    (:class:`~excite.collision.obstacles.Box`, ``Sphere``, ``Cylinder``, in the base
-    frame), at every instant, on the robot's own collision meshes; pairs of bodies are
-    those of :attr:`Robot.collision_model <excite.model.robot.Robot>` (the base and the
-    first moving bodies may touch the floor). How (:mod:`excite.experiment.safety`): the
-    first optimisation penalises the hull distances of the points and of the chords
-    between them, from a start about the rest pose; the path is checked densely with a
-    bound that holds between the checks — between checks each body moves at most
-    δ = Σ_j reach_j (|Δq_j| + q̈_M,j h²/8), so two bodies may close by 2δ and a body and an
-    obstacle by δ, and a check must find at least clearance + 2δ (clearance + δ); tighter,
-    each pair counts only the joints that move one body relative to the other
-    (:mod:`excite.collision.clearance`); while it is not proven clear, the velocities at
-    the ends of the unsafe segments are halved, then stopped (the segment is then its
-    chord), and the record's Cond is that of the final points.
+    **Collisions** (``collisions=True``, the default). The trajectory keeps at least
+    ``clearance`` (m, default 0.02) from the robot itself, from the floor (the plane
+    z = ``floor`` of the base frame, default 0: the plane the base stands on; None: no
+    floor) and from each of ``obstacles`` (:class:`~excite.collision.obstacles.Box`,
+    ``Sphere``, ``Cylinder``, in the base frame), at every instant, on the robot's own
+    collision meshes; pairs of bodies are those of :attr:`Robot.collision_model
+    <excite.model.robot.Robot>` (the base and the first moving bodies may touch the
+    floor). How (:mod:`excite.experiment.safety`): the first optimisation penalises the
+    distances between convex hulls of the meshes at the points and along the chords
+    between them, from a start about the rest pose clear with its chords; the path is
+    checked densely with a bound that holds between the checks — between checks each body
+    moves at most δ = Σ_j reach_j (|Δq_j| + q̈_M,j h²/8), so two bodies may close by 2δ and
+    a body and an obstacle by δ, and a check must find at least clearance + 2δ
+    (clearance + δ); tighter, each pair counts only the joints that move one body
+    relative to the other (:mod:`excite.collision.clearance`); while it is not proven
+    clear, repair rounds penalise the quintics themselves (their durations held), and,
+    last, the velocities at the ends of the unsafe segments are halved, then stopped (the
+    segment is then its chord); the record's Cond is that of the final points.
     The record's ``collisions`` line says what was kept and the least clearance found;
     ``trajectory.environment`` keeps the environment. A robot without collision geometry
     (the paper robot) is designed without these constraints, as the record says (with an
     ExciteWarning when ``obstacles`` or a floor other than the default were asked for).
-    ``collisions``: True keeps clear, False designs as excite 0.2 did, None (default) keeps
-    clear when ``obstacles``, a ``floor`` or a ``clearance`` other than the defaults are
-    given. Not yet on by default, for its cost: measured on
-    this 2-core machine (seed 0, q̈ ≤ 10), Panda r = 60: 92.0 s and Cond 8.96 against
-    15.9 s and Cond 11.09 without (the floor kept at 2 cm); UR5 r = 36: the first
-    optimisation runs at about 2 iterations a second against 20 (24 chord poses a
-    segment); and the UR5's default rest pose (q = 0) holds its wrist below the plane its
-    base stands on, so a UR5 design needs ``start=``/``end=`` (e.g. upright,
-    (0, -π/2, 0, -π/2, 0, 0)).
+    ``collisions=False`` designs as excite 0.2 did (for comparison: nothing is kept
+    clear). The rest poses must be clear (a CollisionError names the pair): the UR5's and
+    UR10's default rest pose (q = 0) holds the wrist below the plane the base stands on,
+    so their designs need ``start=``/``end=`` (e.g. upright, (0, -π/2, 0, -π/2, 0, 0)).
+    The cost, measured on this 2-core machine (seed 0): UR5 r = 36 standing upright,
+    267 s and Cond 14.98 against 30.7 s and Cond 8.95 without (whose path swings the
+    wrist 0.86 m through the table); ``python -m excite.benchmarks safe`` measures more.
 
     Raises
     ------
     OptionError
         ``max_duration`` not a positive finite number; an obstacle, floor or clearance
-        that is not valid (excite.collision.obstacles.environment).
+        that is not valid (excite.collision.obstacles.environment), or given with
+        ``collisions=False``.
     LimitError
         Still overshooting after ``retries`` retries (the overshoot is named), or
         gravity alone exceeding a torque limit on the path.
@@ -190,11 +191,15 @@ def exciting_trajectory(
                 argument=keyword,
             )
     surroundings = environment(obstacles, floor, clearance)
-    if collisions is None:  # asked for by obstacles, a floor or a clearance of one's own
-        collisions = bool(surroundings.obstacles) or floor != FLOOR or clearance != CLEARANCE
     if not isinstance(collisions, bool):
-        raise OptionError(f"collisions: expected True, False or None, got {collisions!r}",
+        raise OptionError(f"collisions: expected True or False, got {collisions!r}",
                           argument="collisions")  # fmt: skip
+    if not collisions and (surroundings.obstacles or floor != FLOOR or clearance != CLEARANCE):
+        given = [name for name, value, default in (("obstacles", surroundings.obstacles, ()),
+                 ("floor", floor, FLOOR), ("clearance", clearance, CLEARANCE))
+                 if value != default]  # fmt: skip
+        raise OptionError(f"{', '.join(given)}: given with collisions=False, which keeps clear "
+                          "of nothing; drop one or the other", argument=given[0])  # fmt: skip
     limits = robot.limits
     middle = limits.middle
     position_factor = np.ones(robot.n)

@@ -47,6 +47,7 @@ from .interpolation import make_trajectory, orient_velocities, overshoot, segmen
 
 __all__ = [
     "FIRST_WEIGHT",
+    "PATH_SHARES",
     "SHARES",
     "TARGET_MARGIN",
     "check_trajectory",
@@ -64,9 +65,14 @@ __all__ = [
 #: short; 10 was measured too weak: the excitation pulled points across a sphere, double
 #: pendulum r = 12).
 FIRST_WEIGHT = 1000.0
-#: Shares of every segment where the first optimisation penalises the chord (24: a
-#: chord of 8 shares missed a 4 cm sphere between two of them, double pendulum, r = 12).
-SHARES = tuple(float(s) for s in np.linspace(0.0, 1.0, 26)[1:-1])
+#: Shares of every segment where the first optimisation penalises the chord (8: a chord
+#: crossing the table, as a UR5's between points on both sides of it, is long; one
+#: through a 4 cm sphere between two shares, as on the double pendulum at r = 12, is left
+#: to the repair rounds), and where the repair rounds penalise the quintic (24). The
+#: penalty's cost is about linear in the poses: 24 shares in the first optimisation
+#: measured ~2.5x the time of the cost alone per iteration, UR5 r = 36.
+SHARES = tuple(float(s) for s in np.linspace(0.0, 1.0, 10)[1:-1])
+PATH_SHARES = tuple(float(s) for s in np.linspace(0.0, 1.0, 26)[1:-1])
 #: The hull targets' margin beyond what the check must prove (m): 2 δ + 3 mm (13 mm) was
 #: measured too much, for a UR5 standing upright holds its upper arm 2.9 cm above the
 #: table (its hull), under the 3.3 cm target, so no start about the rest pose was clear.
@@ -192,14 +198,15 @@ def clear_path(
 
     1. Repair rounds (at most :data:`PATH_ROUNDS`): warm-started from the points, one
        L-BFGS run of f + μ C + μ_P P, C the collision penalty on the quintics themselves
-       at :data:`SHARES` of every segment, their durations held at those of the path
+       at :data:`PATH_SHARES` of every segment, their durations held at those of the path
        now and their velocities oriented as now (:class:`Avoidance` with
        ``durations``), P the overshoot of the position limits (as the design's penalty
        rounds); μ starts at :data:`FIRST_WEIGHT` and grows by :data:`CHORD_WEIGHT_STEP`
-       each round. The repaired points keep their velocities, so the excitation of the
-       kinetic energy: measured on the UR5 standing upright (r = 36), whose path swung its
-       wrist 0.59 m through the table while its chords were clear, stopping segments
-       instead gave Cond = inf (every point stopped).
+       each round, μ_P with it (from :data:`PENALTY_WEIGHT` f). The repaired points keep
+       their velocities, so the excitation of the kinetic energy: measured on the UR5
+       standing upright (r = 36), whose path swung its wrist 0.59 m through the table
+       while its chords were clear, stopping segments instead gave Cond = inf (every point
+       stopped).
     2. Then, while still not clear, the velocities at both ends of each unsafe segment
        are halved (:data:`HALVING_ROUNDS`), then stopped: a segment between points at
        rest is their chord, which the first optimisation kept clear; at the last of
@@ -209,7 +216,7 @@ def clear_path(
     halving of step 2), the chain (points, velocities, durations, coefficients), its
     clearance and the slowing rounds of step 2 run (0: the chain's velocities are the
     result's, oriented). Raises a CollisionError when the path is still not clear."""
-    path = make_trajectory(robot, *trajectory, None, None)
+    path = _path(robot, trajectory)
     clear = check_trajectory(scene, path)
     avoidance = result.problem.avoidance
     assert avoidance is not None
@@ -220,16 +227,17 @@ def clear_path(
         say(f"{robot.name}: {clear.summary()}; repairing the path (mu = {weight:g})")
         repaired = _along_path(robot, result, trajectory, start, end, weight)
         weight *= CHORD_WEIGHT_STEP
-        if repaired is None:  # it left the position limits
+        if repaired is None:
+            say(f"{robot.name}: the repaired path leaves the position limits")
             continue
-        candidate_path = make_trajectory(robot, *repaired[1], None, None)
+        candidate_path = _path(robot, repaired[1])
         candidate = check_trajectory(scene, candidate_path)
         if candidate.ok or _shortfall(candidate) < _shortfall(clear):
             (result, trajectory), clear = repaired, candidate
     p, v, durations, coefficients = trajectory
     factor = np.ones(len(p))
     rounds = 0
-    path = make_trajectory(robot, *trajectory, None, None)
+    path = _path(robot, trajectory)
     while not clear.ok and rounds < VELOCITY_ROUNDS:
         rounds += 1
         say(f"{robot.name}: {clear.summary()}; slowing the unsafe segments")
@@ -271,6 +279,12 @@ HALVING_ROUNDS = 3
 VELOCITY_ROUNDS = 8
 
 
+def _path(robot: Robot, chain: tuple[np.ndarray, ...]) -> Trajectory:
+    """The trajectory of a chain (points, velocities, durations, coefficients)."""
+    p, v, durations, coefficients = chain
+    return make_trajectory(robot, p, v, durations, coefficients, None, None)
+
+
 def _shortfall(clear: Clearance) -> float:
     """How far a clearance falls short of its pair's requirement (m)."""
     return clear.required - clear.distance
@@ -294,9 +308,11 @@ def _along_path(
     f = dataclasses.replace(problem, avoidance=None).cost(x0, w=result.W)
     repair = dataclasses.replace(
         problem,
-        avoidance=dataclasses.replace(avoidance, weight=weight, durations=trajectory[2]),
+        avoidance=dataclasses.replace(
+            avoidance, weight=weight, shares=PATH_SHARES, durations=trajectory[2]
+        ),
         signs=signs,
-        overshoot_weight=PENALTY_WEIGHT * f,
+        overshoot_weight=PENALTY_WEIGHT * f * weight / FIRST_WEIGHT,
         overshoot_limits=robot.limits,
         overshoot_band=PENALTY_BAND,
     )
@@ -308,8 +324,8 @@ def _along_path(
     return dataclasses.replace(repaired, problem=problem), (p, v, durations, coefficients)
 
 
-#: The overshoot penalty's weight in a repair round, relative to f (as the design's first
-#: penalty round).
+#: The overshoot penalty's weight in the first repair round, relative to f (as the
+#: design's first penalty round); it grows with μ, round after round.
 PENALTY_WEIGHT = 1e2
 
 

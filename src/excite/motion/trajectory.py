@@ -390,9 +390,11 @@ class Trajectory:
         if isinstance(floor, str) and floor != "kept":
             raise OptionError(f"floor: expected a height (m), None or 'kept', got {floor!r}",
                               argument="floor")  # fmt: skip
+        if isinstance(floor, str):  # "kept"
+            floor = kept.floor if kept is not None else FLOOR
         surroundings = environment(
             (kept.obstacles if kept is not None else ()) if obstacles is None else obstacles,
-            (kept.floor if kept is not None else FLOOR) if floor == "kept" else floor,
+            floor,
             (kept.clearance if kept is not None else CLEARANCE) if clearance is None else clearance,
         )
         scene = build_scene(robot, surroundings, self.q[[0, -1]])
