@@ -65,14 +65,13 @@ __all__ = [
 #: short; 10 was measured too weak: the excitation pulled points across a sphere, double
 #: pendulum r = 12).
 FIRST_WEIGHT = 1000.0
-#: Shares of every segment where the first optimisation penalises the chord (8: a chord
-#: crossing the table, as a UR5's between points on both sides of it, is long; one
-#: through a 4 cm sphere between two shares, as on the double pendulum at r = 12, is left
-#: to the repair rounds), and where the repair rounds penalise the quintic (24). The
-#: penalty's cost is about linear in the poses: 24 shares in the first optimisation
-#: measured ~2.5x the time of the cost alone per iteration, UR5 r = 36.
-SHARES = tuple(float(s) for s in np.linspace(0.0, 1.0, 10)[1:-1])
-PATH_SHARES = tuple(float(s) for s in np.linspace(0.0, 1.0, 26)[1:-1])
+#: Shares of every segment where the first optimisation penalises the chord, and where
+#: the repair rounds penalise the quintic (24: a chord of 8 shares missed a 4 cm sphere
+#: between two of them, double pendulum, r = 12, and let a 3-DOF UR5 put points on both
+#: sides of a 5 cm wall, r = 15, whose chords then crossed it). The penalty's cost is
+#: about linear in the poses.
+SHARES = tuple(float(s) for s in np.linspace(0.0, 1.0, 26)[1:-1])
+PATH_SHARES = SHARES
 #: The hull targets' margin beyond what the check must prove (m): 2 δ + 3 mm (13 mm) was
 #: measured too much, for a UR5 standing upright holds its upper arm 2.9 cm above the
 #: table (its hull), under the 3.3 cm target, so no start about the rest pose was clear.
@@ -197,16 +196,17 @@ def clear_path(
     """Check the design's path densely and repair it until it is proven clear.
 
     1. Repair rounds (at most :data:`PATH_ROUNDS`): warm-started from the points, one
-       L-BFGS run of f + μ C + μ_P P, C the collision penalty on the quintics themselves
-       at :data:`PATH_SHARES` of every segment, their durations held at those of the path
-       now and their velocities oriented as now (:class:`Avoidance` with
-       ``durations``), P the overshoot of the position limits (as the design's penalty
-       rounds); μ starts at :data:`FIRST_WEIGHT` and grows by :data:`CHORD_WEIGHT_STEP`
-       each round, μ_P with it (from :data:`PENALTY_WEIGHT` f). The repaired points keep
+       L-BFGS run of f + μ C + μ_P P each. C is the collision penalty on the quintics
+       themselves at :data:`PATH_SHARES` of every segment, with the durations and the
+       orientation of the path as it is (:class:`Avoidance` with ``durations``), aiming
+       :data:`PATH_MARGIN` beyond the targets; P is the overshoot of the position limits
+       (as in the design's penalty rounds). μ starts at :data:`FIRST_WEIGHT` and grows
+       by :data:`PATH_WEIGHT_STEP` each round, μ_P with it (from :data:`PENALTY_WEIGHT`
+       f). A round's path is kept when it falls short by less. The repaired points keep
        their velocities, so the excitation of the kinetic energy: measured on the UR5
        standing upright (r = 36), whose path swung its wrist 0.59 m through the table
-       while its chords were clear, stopping segments instead gave Cond = inf (every point
-       stopped).
+       while its chords were clear, stopping segments instead gave Cond = inf (every
+       point stopped).
     2. Then, while still not clear, the velocities at both ends of each unsafe segment
        are halved (:data:`HALVING_ROUNDS`), then stopped: a segment between points at
        rest is their chord, which the first optimisation kept clear; at the last of
@@ -226,7 +226,7 @@ def clear_path(
             break
         say(f"{robot.name}: {clear.summary()}; repairing the path (mu = {weight:g})")
         repaired = _along_path(robot, result, trajectory, start, end, weight)
-        weight *= CHORD_WEIGHT_STEP
+        weight *= PATH_WEIGHT_STEP
         if repaired is None:
             say(f"{robot.name}: the repaired path leaves the position limits")
             continue
@@ -271,10 +271,19 @@ def clear_path(
     return result, (p, v, durations, coefficients), clear, rounds
 
 
+#: The repair rounds' weight step: the check, not the penalty, proves the path (the
+#: targets keep TARGET_MARGIN beyond what it must prove), so μ need not grow until no
+#: shortfall is left; x100 a round was measured to spend the excitation (a 3-DOF UR5
+#: before a wall, r = 15: clear at μ = 1e7 with Cond 74).
+PATH_WEIGHT_STEP = 10.0
+#: What the repair rounds aim beyond the first optimisation's targets (m): the path is
+#: re-timed after them, its durations time-optimal again, and swings as much farther as
+#: they grow (measured short by 2 mm without it, a 3-DOF UR5 before a wall, r = 15).
+PATH_MARGIN = 0.01
 #: Repair rounds on the path itself; slowing rounds after them: the first HALVING_ROUNDS
 #: halve the velocities at the ends of unsafe segments, the next stop them (a stopped end
 #: changes its other segment too), the last stops every point.
-PATH_ROUNDS = 3
+PATH_ROUNDS = 4
 HALVING_ROUNDS = 3
 VELOCITY_ROUNDS = 8
 
@@ -309,7 +318,11 @@ def _along_path(
     repair = dataclasses.replace(
         problem,
         avoidance=dataclasses.replace(
-            avoidance, weight=weight, shares=PATH_SHARES, durations=trajectory[2]
+            avoidance,
+            weight=weight,
+            shares=PATH_SHARES,
+            durations=trajectory[2],
+            targets=avoidance.targets + PATH_MARGIN,
         ),
         signs=signs,
         overshoot_weight=PENALTY_WEIGHT * f * weight / FIRST_WEIGHT,
