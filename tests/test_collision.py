@@ -245,6 +245,41 @@ def test_a_design_keeps_clear_of_a_sphere_it_would_hit(pendulum):
     assert again.excitation.clearance == pytest.approx(safe.excitation.clearance)
 
 
+#: a wall in front of a UR5 standing upright (issue 18)
+WALL = excite.Box(center=(0.45, 0.0, 0.4), size=(0.05, 1.2, 0.8))
+
+
+@pytest.mark.filterwarnings("ignore::excite.ConditionWarning")  # little room: Cond 53
+def test_a_ur5_keeps_clear_of_a_wall_in_front_of_it():
+    """The UR5's shoulder (its other joints locked, so the suite stays quick): the design
+    without constraints swings the arm through the wall, the design keeps clear of it and
+    of the floor: densely by the design's own check, and independently on the meshes every
+    10 ms against the wall."""
+    locked = ["elbow_joint", "wrist_1_joint", "wrist_2_joint", "wrist_3_joint"]
+    robot = excite.load_robot("ur5", qdd_max=10.0, locked_joints=locked)
+    base = excite.base_parameters(robot)
+    up = UP[:2]
+    free = excite.exciting_trajectory(robot, base.count, base=base, seed=0, start=up, end=up,
+                                      collisions=False)  # fmt: skip
+    through = free.clearance(robot, obstacles=[WALL], floor=None)
+    assert not through.ok and "box 1" in through.pair
+    safe = excite.exciting_trajectory(robot, base.count, base=base, seed=0, start=up, end=up,
+                                      obstacles=[WALL])  # fmt: skip
+    model, geometry = robot.model, robot.collision_model.copy()
+    geometry.removeAllCollisionPairs()
+    index = geometry.addGeometryObject(pin.GeometryObject("wall", 0, 0, WALL.placement(),
+                                                          WALL.shape()))  # fmt: skip
+    for k in range(geometry.ngeoms - 1):
+        geometry.addCollisionPair(pin.CollisionPair(k, index))
+    data, geometry_data = model.createData(), geometry.createData()
+    least = np.inf
+    for q in safe.sample(np.arange(0.0, safe.duration, 0.01))[0]:
+        pin.computeDistances(model, data, geometry, geometry_data, robot.configuration(q))
+        least = min(least, min(r.min_distance for r in geometry_data.distanceResults))
+    assert least >= 0.02
+    assert safe.clearance(robot).ok  # the floor too
+
+
 def test_a_robot_without_collision_geometry_says_so(paper_robot, paper_base):
     traj = excite.exciting_trajectory(paper_robot, 15, base=paper_base, seed=0, maxiter=30,
                                       collisions=True)  # fmt: skip
