@@ -6,6 +6,7 @@ from __future__ import annotations
 import dataclasses
 import json
 
+import coal
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -14,7 +15,7 @@ import excite
 from excite.collision.clearance import check_path
 from excite.collision.distance import distances, mesh_distances, penalty
 from excite.collision.obstacles import environment, parse_obstacle
-from excite.collision.scene import build_scene
+from excite.collision.scene import FLAT_PAD, build_scene, convex_hull
 from excite.experiment.interpolation import make_trajectory
 from excite.experiment.safety import first_avoidance
 from excite.motion.quintic import coefficients as quintic_coefficients
@@ -110,6 +111,29 @@ def test_hulls_hold_their_meshes(ur5_scene, ur5):
     assert np.all(hull <= mesh + 1e-6)
     apart = mesh > 0  # coal's mesh distances are not signed: compare separated pairs
     assert np.mean(mesh[apart] - hull[apart]) < 0.002  # and fits them closely (m)
+
+
+@pytest.mark.parametrize(
+    ("corners", "apart"),
+    [([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], 1.0),  # a plate under the ball's centre
+     ([[0, 0, 0], [1, 0, 0], [2, 0, 0]], np.hypot(0.5, 1.0))],  # a line beside it
+    ids=["plate", "line"],
+)  # fmt: skip
+def test_a_flat_mesh_gets_a_hull_that_holds_it(corners, apart):
+    """qhull has no 3-D hull of a plate or a line (it ended the process): the hull is
+    padded by FLAT_PAD, so it holds the mesh and is as far from a ball, less the pad."""
+    mesh = coal.BVHModelOBBRSS()
+    mesh.beginModel(2, len(corners))
+    points = [np.array(c, dtype=float) for c in corners]
+    mesh.addTriangle(points[0], points[1], points[2])
+    if len(points) > 3:
+        mesh.addTriangle(points[0], points[2], points[3])
+    mesh.endModel()
+    hull = convex_hull(mesh)
+    ball, at = coal.Sphere(0.1), coal.Transform3s(np.eye(3), np.array([0.5, 0.5, 1.0]))
+    found = coal.distance(hull, coal.Transform3s(), ball, at, coal.DistanceRequest(),
+                          coal.DistanceResult())  # fmt: skip
+    assert apart - 0.1 - 2 * FLAT_PAD <= found <= apart - 0.1 + 1e-9
 
 
 def test_screened_distances_are_exact_near_and_bounds_far(ur5_scene, ur5):

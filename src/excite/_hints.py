@@ -89,7 +89,8 @@ def add_design_options(parser: argparse.ArgumentParser) -> None:
     for flag in ("start", "end"):
         parser.add_argument(f"--{flag}", default=None, metavar="Q1,Q2,...",
                             help=f"the {flag} rest pose (rad or m; default q = 0, or the middle "
-                                 "of a range without 0)")  # fmt: skip
+                                 "of a range without 0; it must be clear of the floor: a UR5's "
+                                 "or UR10's q = 0 is not)")  # fmt: skip
     parser.add_argument("--collisions", action=argparse.BooleanOptionalAction, default=True,
                         help="keep clear of the robot itself, the floor and the obstacles "
                              "(default); --no-collisions designs as excite 0.2 did")  # fmt: skip
@@ -225,6 +226,7 @@ _FLAGS = (
         re.compile(r"\bmove it \(start=, end=\), the floor \(floor=\)"),
         "move it (--start, --end), the floor (--floor)",
     ),
+    (re.compile(r"\bmove it \(start=, end=\) or"), "move it (--start, --end) or"),
     (re.compile(r"\(collisions=False\)"), "(--no-collisions)"),
 )
 

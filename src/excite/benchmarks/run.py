@@ -31,7 +31,8 @@ base
     same Δh matrix (the linear-algebra floor of the method).
 design
     ``exciting_trajectory`` on the paper robot (r = 30), UR5, UR10, xArm7 and Panda
-    (r = 2b), judged by what users get: time, criterion, Cond of the identification W,
+    (r = 2b), without collision constraints (the paper's method, as 0.2 measured it; with
+    them: ``safe``), judged by time, criterion, Cond of the identification W,
     duration, peak ratios, and the parameter error of least squares on simulated noisy
     logs (energy and dynamic models) beside random points with the same rows.
 safe

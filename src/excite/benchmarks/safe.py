@@ -60,8 +60,10 @@ def bench_safe(robots: tuple[str, ...] | None = None) -> None:
             try:
                 with warnings.catch_warnings():
                     warnings.simplefilter("ignore")
+                    # without collisions the obstacles are only checked, after
+                    kept = list(obstacles) if collisions else None
                     traj = exciting_trajectory(robot, rows, base=base, seed=0,
-                                               collisions=collisions, obstacles=list(obstacles),
+                                               collisions=collisions, obstacles=kept,
                                                **design)  # fmt: skip
             except ExciteError as exc:
                 print(f"{label:<11} {collisions!s:<10} {rows:>4} "

@@ -13,12 +13,11 @@ itself: between convex shapes they move continuously with it while the nearest f
 (vertex, edge, face) stay the same, and jump where two features are equally near (the
 distance is continuous there and the gradient one of theirs).
 
-Reading one distance back from Pinocchio costs about as much as coal's computing all of
-them (≈1 µs each, against a few µs each for coal's GJK on hulls), so poses are first screened by
-coal's collision test with each pair's margin as ``security_margin`` (pairs farther
-apart than their margin are not read): :func:`distances` with ``margins`` returns the
-exact distance of a pose with some pair within its margin, and the margins themselves (a
-lower bound) for the others.
+Poses are first screened by coal's collision test with each pair's margin as
+``security_margin``: :func:`distances` with ``margins`` returns every exact distance of a
+pose with some pair within its margin and the margins themselves (lower bounds) for the
+other poses; :func:`penalty` computes only the pairs the test flags (``computeDistance``),
+the others standing at their targets.
 """
 
 from __future__ import annotations
@@ -26,19 +25,13 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from .scene import Scene
+from .scene import TOLERANCE, Scene
 
 __all__ = ["distances", "mesh_distances", "penalty"]
 
 
 def _skew(p: np.ndarray) -> np.ndarray:
     return np.array([[0.0, -p[2], p[1]], [p[2], 0.0, -p[0]], [-p[1], p[0], 0.0]])
-
-
-#: GJK's and EPA's tolerance (m) on the hulls' distances: coal's default, 1e-6, left
-#: noise of that order in the distances, enough to spoil a finite-difference check of
-#: their gradients at h = 1e-6 (measured: -183.9 against an exact -149.9).
-TOLERANCE = 1e-9
 
 
 def _data(geometry: pin.GeometryModel, margins: np.ndarray | None = None) -> pin.GeometryData:

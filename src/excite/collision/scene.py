@@ -46,6 +46,10 @@ __all__ = ["HULL_SLACK", "Scene", "build_scene", "convex_hull"]
 #: then never read back, which was measured to make every pose of a UR5 read all its
 #: distances (about 2 iterations a second in the first optimisation at r = 36).
 HULL_SLACK = 0.015
+#: GJK's and EPA's tolerance (m) on the hulls' distances: coal's default, 1e-6, left
+#: noise of that order in the distances, enough to spoil a finite-difference check of
+#: their gradients at h = 1e-6 (measured: -183.9 against an exact -149.9).
+TOLERANCE = 1e-9
 #: A pair held at its rest distance may come this much nearer (m).
 HOLD_TOLERANCE = 1e-3
 
@@ -56,16 +60,34 @@ def convex_hull(geometry: coal.CollisionGeometry) -> coal.CollisionGeometry:
     capsules and convex shapes are convex already). The hull contains the mesh, so its
     distance to anything is a lower bound of the mesh's. The mesh is left as it is.
 
+    A flat mesh (a plate: its vertices in one plane, or on one line, or fewer than four)
+    has no 3-D hull, and qhull on it ends the process (measured: a segfault on four
+    coplanar points); its vertices are first copied :data:`FLAT_PAD` to both sides of
+    each missing direction, so the hull still contains it.
+
     The mesh's own ``buildConvexRepresentation`` is not used: it keeps the mesh's
     triangles, and GJK's support search over a non-convex mesh's neighbours stops at local
     maxima (measured on the UR5's upper arm: 0.296 m from a sphere whose mesh distance is
     0.240 m)."""
     if not isinstance(geometry, coal.BVHModelBase):
         return geometry
+    vertices = np.asarray(geometry.vertices(), dtype=float)
+    centred = vertices - vertices.mean(axis=0)
+    _, sizes, axes = np.linalg.svd(centred, full_matrices=True)
+    sizes = np.r_[sizes, np.zeros(3 - len(sizes))]
+    for size, axis in zip(sizes, axes, strict=True):
+        if size <= FLAT_TOLERANCE * max(float(sizes[0]), 1e-12) or len(vertices) < 4:
+            vertices = np.vstack([vertices + FLAT_PAD * axis, vertices - FLAT_PAD * axis])
     points = coal.StdVec_Vec3s()
-    for vertex in np.asarray(geometry.vertices(), dtype=float):
+    for vertex in vertices:
         points.append(vertex)
     return coal.ConvexBase.convexHull(points, True, "Qt")
+
+
+#: A mesh whose vertices spread less than this share of their widest extent in some
+#: direction is flat in it; its hull is padded by FLAT_PAD (m) on both sides there.
+FLAT_TOLERANCE = 1e-6
+FLAT_PAD = 1e-4
 
 
 def _vertices(geometry: coal.CollisionGeometry) -> np.ndarray:
@@ -209,7 +231,8 @@ def build_scene(
     if touching.any():
         near, far = pairs[int(np.argmax(touching))]
         raise CollisionError(f"{robot.name}: {near} and {far} are in contact at a rest "
-                             f"pose ({rest_meshes[touching].min():.4g} m); move it (start=, end=)",
+                             f"pose ({rest_meshes[touching].min():.4g} m); move it "
+                             "(start=, end=) or leave collisions out (collisions=False)",
                              pair=(near, far))  # fmt: skip
     # only the robot's own pairs are held: the floor and the obstacles keep the clearance
     hull_required = np.where(own_pairs, np.minimum(required, rest_hulls - HULL_SLACK), required)
@@ -238,6 +261,8 @@ def _joints_before(model: pin.Model, joint: int) -> set[int]:
 
 def _distances_at(model: pin.Model, geometry: pin.GeometryModel, q: np.ndarray) -> np.ndarray:
     data, geometry_data = model.createData(), geometry.createData()
+    for request in geometry_data.distanceRequests:
+        request.gjk_tolerance = request.epa_tolerance = TOLERANCE
     pin.computeDistances(model, data, geometry, geometry_data, q)
     return np.array([r.min_distance for r in geometry_data.distanceResults])
 

@@ -248,9 +248,14 @@ def exciting_trajectory(
         clear, slowed = None, 0
         if trajectory is not None and scene is not None:
             _stage(progress, f"{robot.name}: collisions along the path ({surroundings.describe()})")
-            result, trajectory, clear, slowed = clear_path(
+            result, trajectory, clear, repairs, slowed = clear_path(
                 robot, scene, result, trajectory, start, end, lambda text: _stage(progress, text)
             )
+            attempts += repairs
+            if max_duration is not None and trajectory[2].sum() > max_duration * (1 + LIMIT_RTOL):
+                warnings.warn(f"{robot.name}: the design lasts {trajectory[2].sum():.4g} s after "
+                              f"its collision repair, beyond max_duration = {max_duration:g} s",
+                              ExciteWarning, stacklevel=2)  # fmt: skip
         if trajectory is not None:
             p, v, durations, coefficients = trajectory
             record = result.record

@@ -192,47 +192,55 @@ def clear_path(
     start: ArrayLike | None,
     end: ArrayLike | None,
     say: Callable[[str], None],
-) -> tuple[ExcitationResult, tuple[np.ndarray, ...], Clearance, int]:
+) -> tuple[ExcitationResult, tuple[np.ndarray, ...], Clearance, int, int]:
     """Check the design's path densely and repair it until it is proven clear.
 
     1. Repair rounds (at most :data:`PATH_ROUNDS`): warm-started from the points, one
        L-BFGS run of f + μ C + μ_P P each. C is the collision penalty on the quintics
        themselves at :data:`PATH_SHARES` of every segment, with the durations and the
        orientation of the path as it is (:class:`Avoidance` with ``durations``), aiming
-       :data:`PATH_MARGIN` beyond the targets; P is the overshoot of the position limits
-       (as in the design's penalty rounds). μ starts at :data:`FIRST_WEIGHT` and grows
-       by :data:`PATH_WEIGHT_STEP` each round, μ_P with it (from :data:`PENALTY_WEIGHT`
-       f). A round's path is kept when it falls short by less. The repaired points keep
-       their velocities, so the excitation of the kinetic energy: measured on the UR5
-       standing upright (r = 36), whose path swung its wrist 0.59 m through the table
-       while its chords were clear, stopping segments instead gave Cond = inf (every
-       point stopped).
+       :data:`PATH_MARGIN` beyond the targets (no farther than the rest poses keep); P
+       is the overshoot of the position limits (as in the design's penalty rounds). μ
+       starts at :data:`FIRST_WEIGHT` and grows by :data:`PATH_WEIGHT_STEP` each round,
+       μ_P with it (from :data:`PENALTY_WEIGHT` f). The repaired points keep their
+       velocities, so the excitation of the kinetic energy: measured on the UR5 standing
+       upright (r = 36), whose path swung its wrist 0.59 m through the table while its
+       chords were clear, stopping segments instead gave Cond = inf (every point
+       stopped).
     2. Then, while still not clear, the velocities at both ends of each unsafe segment
        are halved (:data:`HALVING_ROUNDS`), then stopped: a segment between points at
        rest is their chord, which the first optimisation kept clear; at the last of
        :data:`VELOCITY_ROUNDS` every point is stopped.
 
+    A repaired path still not clear is kept only when it falls short by less and its
+    chords keep their targets (the first optimisation's penalty is zero), so that step 2
+    can still fall back on them.
+
     Returns the result whose points the path goes through (their velocities before the
     halving of step 2), the chain (points, velocities, durations, coefficients), its
-    clearance and the slowing rounds of step 2 run (0: the chain's velocities are the
-    result's, oriented). Raises a CollisionError when the path is still not clear."""
+    clearance, the repair rounds run and the slowing rounds of step 2 run (0: the
+    chain's velocities are the result's, oriented). Raises a CollisionError when the path
+    is still not clear."""
     path = _path(robot, trajectory)
     clear = check_trajectory(scene, path)
     avoidance = result.problem.avoidance
     assert avoidance is not None
     weight = FIRST_WEIGHT
+    repairs = 0
     for _ in range(PATH_ROUNDS):
         if clear.ok:
             break
         say(f"{robot.name}: {clear.summary()}; repairing the path (mu = {weight:g})")
-        repaired = _along_path(robot, result, trajectory, start, end, weight)
+        repaired = _along_path(robot, scene, result, trajectory, start, end, weight)
+        repairs += 1
         weight *= PATH_WEIGHT_STEP
         if repaired is None:
             say(f"{robot.name}: the repaired path leaves the position limits")
             continue
-        candidate_path = _path(robot, repaired[1])
-        candidate = check_trajectory(scene, candidate_path)
-        if candidate.ok or _shortfall(candidate) < _shortfall(clear):
+        candidate = check_trajectory(scene, _path(robot, repaired[1]))
+        chords = avoidance(*result.problem.with_rest(repaired[0].q, repaired[0].qd),
+                           robot.limits)[0]  # fmt: skip
+        if candidate.ok or (_shortfall(candidate) < _shortfall(clear) and chords == 0.0):
             (result, trajectory), clear = repaired, candidate
     p, v, durations, coefficients = trajectory
     factor = np.ones(len(p))
@@ -268,7 +276,7 @@ def clear_path(
             pair=clear.pair,
             time=clear.time,
         )
-    return result, (p, v, durations, coefficients), clear, rounds
+    return result, (p, v, durations, coefficients), clear, repairs, rounds
 
 
 #: The repair rounds' weight step: the check, not the penalty, proves the path (the
@@ -301,6 +309,7 @@ def _shortfall(clear: Clearance) -> float:
 
 def _along_path(
     robot: Robot,
+    scene: Scene,
     result: ExcitationResult,
     trajectory: tuple[np.ndarray, ...],
     start: ArrayLike | None,
@@ -322,7 +331,10 @@ def _along_path(
             weight=weight,
             shares=PATH_SHARES,
             durations=trajectory[2],
-            targets=avoidance.targets + PATH_MARGIN,
+            # beyond the targets, but no farther than the rest poses themselves keep
+            targets=np.minimum(
+                avoidance.targets + PATH_MARGIN, np.maximum(avoidance.targets, scene.rest_hulls)
+            ),
         ),
         signs=signs,
         overshoot_weight=PENALTY_WEIGHT * f * weight / FIRST_WEIGHT,
