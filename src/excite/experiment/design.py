@@ -153,9 +153,10 @@ def exciting_trajectory(
     clear). The rest poses must be clear (a CollisionError names the pair): the UR5's and
     UR10's default rest pose (q = 0) holds the wrist below the plane the base stands on,
     so their designs need ``start=``/``end=`` (e.g. upright, (0, -π/2, 0, -π/2, 0, 0)).
-    The cost, measured on this 2-core machine (seed 0): UR5 r = 36 standing upright,
-    267 s and Cond 14.98 against 30.7 s and Cond 8.95 without (whose path swings the
-    wrist 0.86 m through the table); ``python -m excite.benchmarks safe`` measures more.
+    The cost (``python -m excite.benchmarks safe``, this 2-core machine, seed 0, r = 2b,
+    q̈ ≤ 10): UR5 standing upright, 227.5 s and Cond 12.02 against 41.3 s and Cond 6.03
+    without (whose path swings the wrist 0.84 m through the table); UR10 970.9 s and
+    Cond 16.53 against 72.9 s and 11.84.
 
     Raises
     ------
