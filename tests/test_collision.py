@@ -239,6 +239,25 @@ def test_a_rest_pose_in_collision_is_refused_naming_the_pair(ur5):
     assert "floor" in caught.value.pair
 
 
+def sampled_mesh_distance(robot, traj, obstacle, step, *, own_pairs):
+    """Our own check, independent of excite's scene: the least distance on the URDF's
+    meshes every ``step`` s, between every geometry and ``obstacle`` (and the robot's own
+    pairs with ``own_pairs``)."""
+    model, geometry = robot.model, robot.collision_model.copy()
+    if not own_pairs:
+        geometry.removeAllCollisionPairs()
+    index = geometry.addGeometryObject(pin.GeometryObject("obstacle", 0, 0, obstacle.placement(),
+                                                          obstacle.shape()))  # fmt: skip
+    for k in range(geometry.ngeoms - 1):
+        geometry.addCollisionPair(pin.CollisionPair(k, index))
+    data, geometry_data = model.createData(), geometry.createData()
+    least = np.inf
+    for q in traj.sample(np.arange(0.0, traj.duration, step))[0]:
+        pin.computeDistances(model, data, geometry, geometry_data, robot.configuration(q))
+        least = min(least, min(r.min_distance for r in geometry_data.distanceResults))
+    return least
+
+
 def test_a_design_keeps_clear_of_a_sphere_it_would_hit(pendulum):
     free = excite.exciting_trajectory(pendulum, 12, seed=0, collisions=False)
     hit = free.clearance(pendulum, obstacles=[SPHERE], floor=None)
@@ -253,17 +272,7 @@ def test_a_design_keeps_clear_of_a_sphere_it_would_hit(pendulum):
     assert raised.pair[1] == "floor" and not raised.ok
     assert "sphere 1" not in safe.clearance(pendulum, obstacles=[]).pair  # the sphere left out
     # our own check, independent of the scene: the meshes every 2 ms
-    model, geometry = pendulum.model, pendulum.collision_model.copy()
-    index = geometry.addGeometryObject(pin.GeometryObject("sphere", 0, 0, SPHERE.placement(),
-                                                          SPHERE.shape()))  # fmt: skip
-    for k in range(geometry.ngeoms - 1):
-        geometry.addCollisionPair(pin.CollisionPair(k, index))
-    data, geometry_data = model.createData(), geometry.createData()
-    least = np.inf
-    for q in safe.sample(np.arange(0.0, safe.duration, 0.002))[0]:
-        pin.computeDistances(model, data, geometry, geometry_data, pendulum.configuration(q))
-        least = min(least, min(r.min_distance for r in geometry_data.distanceResults))
-    assert least >= 0.02
+    assert sampled_mesh_distance(pendulum, safe, SPHERE, 0.002, own_pairs=True) >= 0.02
     again = excite.Trajectory.from_json(safe.to_json())
     assert again.environment == safe.environment
     assert again.excitation.clearance == pytest.approx(safe.excitation.clearance)
@@ -289,18 +298,7 @@ def test_a_ur5_keeps_clear_of_a_wall_in_front_of_it():
     assert not through.ok and "box 1" in through.pair
     safe = excite.exciting_trajectory(robot, base.count, base=base, seed=0, start=up, end=up,
                                       obstacles=[WALL])  # fmt: skip
-    model, geometry = robot.model, robot.collision_model.copy()
-    geometry.removeAllCollisionPairs()
-    index = geometry.addGeometryObject(pin.GeometryObject("wall", 0, 0, WALL.placement(),
-                                                          WALL.shape()))  # fmt: skip
-    for k in range(geometry.ngeoms - 1):
-        geometry.addCollisionPair(pin.CollisionPair(k, index))
-    data, geometry_data = model.createData(), geometry.createData()
-    least = np.inf
-    for q in safe.sample(np.arange(0.0, safe.duration, 0.01))[0]:
-        pin.computeDistances(model, data, geometry, geometry_data, robot.configuration(q))
-        least = min(least, min(r.min_distance for r in geometry_data.distanceResults))
-    assert least >= 0.02
+    assert sampled_mesh_distance(robot, safe, WALL, 0.01, own_pairs=False) >= 0.02
     assert safe.clearance(robot).ok  # the floor too
 
 
