@@ -13,7 +13,7 @@ import pytest
 
 import excite
 from excite.collision.clearance import check_path
-from excite.collision.distance import distances, mesh_distances, penalty
+from excite.collision.distance import DistanceCache, distances, mesh_distances, penalty
 from excite.collision.obstacles import environment, parse_obstacle
 from excite.collision.scene import FLAT_PAD, build_scene, convex_hull
 from excite.experiment.interpolation import make_trajectory
@@ -151,7 +151,7 @@ def test_the_penalty_gradient_is_the_finite_difference(ur5_scene, ur5):
     rng = np.random.default_rng(2)
     q = rng.uniform(-2, 2, (6, ur5.n))
     targets = np.full(ur5_scene.n_pairs, 0.3)
-    value, gradient, _ = penalty(ur5_scene, ur5.configuration(q), targets, 0.01)
+    value, gradient, _ = penalty(ur5_scene, q, targets, 0.01)
     assert value > 0
     h = 1e-6
     numeric = np.zeros_like(gradient)
@@ -160,10 +160,37 @@ def test_the_penalty_gradient_is_the_finite_difference(ur5_scene, ur5):
             up, down = q.copy(), q.copy()
             up[i, j] += h
             down[i, j] -= h
-            above = penalty(ur5_scene, ur5.configuration(up), targets, 0.01)[0]
-            below = penalty(ur5_scene, ur5.configuration(down), targets, 0.01)[0]
+            above = penalty(ur5_scene, up, targets, 0.01)[0]
+            below = penalty(ur5_scene, down, targets, 0.01)[0]
             numeric[i, j] = (above - below) / (2 * h)
     np.testing.assert_allclose(gradient, numeric, rtol=1e-4, atol=1e-6 * np.abs(numeric).max())
+
+
+def test_the_distance_cache_skips_only_pairs_proven_beyond_their_targets(ur5_scene, ur5):
+    """Along a random walk (small steps, as an optimisation's iterations), the cached
+    penalty equals the penalty of a fresh cache, its skipped pairs are beyond their
+    targets on the exact distances, and most pairs are skipped after the first poses."""
+    rng = np.random.default_rng(4)
+    q = UP + rng.uniform(-1.0, 1.0, (40, ur5.n))
+    targets = np.full(ur5_scene.n_pairs, 0.05)
+    cache = DistanceCache()
+    needed = []
+    for step in range(6):
+        if step:
+            q = q + rng.normal(0.0, 0.01, q.shape)
+        skipped = ~cache.needed(ur5_scene.closing, q, targets)
+        value, gradient, lower = penalty(ur5_scene, q, targets, 0.01, cache)
+        fresh_value, fresh_gradient, _ = penalty(ur5_scene, q, targets, 0.01)
+        # to GJK's tolerance: its support search starts from where the last one ended
+        assert value == pytest.approx(fresh_value, rel=1e-9, abs=1e-12)
+        np.testing.assert_allclose(gradient, fresh_gradient, rtol=1e-9,
+                                   atol=1e-9 * np.abs(fresh_gradient).max())  # fmt: skip
+        exact = distances(ur5_scene, ur5.configuration(q))
+        assert np.all(exact[skipped] > targets[np.nonzero(skipped)[1]])
+        assert np.all(lower <= exact + 1e-9)
+        needed.append(1.0 - skipped.mean())
+    assert needed[0] == 1.0  # a fresh cache computes every pair
+    assert max(needed[1:]) < 0.5
 
 
 @pytest.mark.parametrize("held", [False, True], ids=["chords", "quintics"])

@@ -16,18 +16,35 @@ distance is continuous there and the gradient one of theirs).
 Poses are first screened by coal's collision test with each pair's margin as
 ``security_margin``: :func:`distances` with ``margins`` returns every exact distance of a
 pose with some pair within its margin and the margins themselves (lower bounds) for the
-other poses; :func:`penalty` computes only the pairs the test flags (``computeDistance``),
-the others standing at their targets.
+other poses.
+
+:func:`penalty` computes only the pairs that a :class:`DistanceCache` cannot prove beyond
+their targets (``computeDistance``), the others standing at their targets. Along the
+straight motion from a pose c to a pose q in joint coordinates pair k closes by at most
+Σ_j closing_kj |q_j - c_j| (:attr:`~excite.collision.scene.Scene.closing`, the bound
+of :mod:`excite.collision.clearance`), so
+
+    d_k(q) ≥ d_k(c) - Σ_j closing_kj |q_j - c_j|:
+
+the poses an optimisation penalises move a little per iteration, and a pair once found
+far from its target is not computed again until its pose has moved enough to close the
+gap. The bound only skips work: the penalty and its gradient are those of every pair
+computed exactly, to GJK's tolerance (:data:`~excite.collision.scene.TOLERANCE`): coal's
+solver carries its state from one call to the next, and one pair computed twice at one
+pose was measured to differ by up to 1.6e-9 m (UR5, 200 poses).
 """
 
 from __future__ import annotations
+
+import itertools
+import operator
 
 import numpy as np
 import pinocchio as pin
 
 from .scene import TOLERANCE, Scene
 
-__all__ = ["distances", "mesh_distances", "penalty"]
+__all__ = ["DistanceCache", "distances", "mesh_distances", "penalty"]
 
 
 def _skew(p: np.ndarray) -> np.ndarray:
@@ -81,37 +98,82 @@ def mesh_distances(scene: Scene, configurations: np.ndarray, which: np.ndarray) 
     return out
 
 
+class DistanceCache:
+    """The hull distances a scene's pairs had where they were last computed, which bound
+    them at new poses (see the module's docstring).
+
+    Slot i keeps, for each pair, the last pose i where that pair's distance was computed
+    and the distance; the poses of one penalty (its i-th pose, evaluation after
+    evaluation) share slot i. Its content decides which pairs are computed, not the
+    penalty (a pair is skipped only when proven beyond its target). Mutable, unlike the
+    results: one per optimisation; it starts over when the number of poses changes.
+    """
+
+    def __init__(self) -> None:
+        self._poses = np.empty((0, 0, 0))
+        self._distances = np.empty((0, 0))
+
+    def needed(
+        self, closing: np.ndarray, coordinates: np.ndarray, targets: np.ndarray
+    ) -> np.ndarray:
+        """(N, P) True where pair k at pose i of ``coordinates`` (N, n) may be within its
+        target: not proven beyond it by the distance kept (``closing`` (P, n))."""
+        shape = (len(coordinates), len(targets), coordinates.shape[1])
+        if self._poses.shape != shape:
+            self._poses = np.zeros(shape)
+            self._distances = np.full(shape[:2], -np.inf)
+        drift = np.einsum("ikj,kj->ik", np.abs(coordinates[:, None, :] - self._poses), closing)
+        return self._distances - drift <= targets
+
+    def keep(self, coordinates: np.ndarray, values: np.ndarray, computed: np.ndarray) -> None:
+        """Keep the ``values`` (N, P) computed (where ``computed``) at ``coordinates``."""
+        i, k = np.nonzero(computed)
+        self._poses[i, k] = coordinates[i]
+        self._distances[i, k] = values[i, k]
+
+
 def penalty(
-    scene: Scene, configurations: np.ndarray, targets: np.ndarray, scale: float
+    scene: Scene,
+    coordinates: np.ndarray,
+    targets: np.ndarray,
+    scale: float,
+    cache: DistanceCache | None = None,
 ) -> tuple[float, np.ndarray, np.ndarray]:
-    """C = Σᵢₖ max(0, (targetₖ - dᵢₖ) / scale)² over N configurations and the P pairs,
-    its gradient (N, nv) in the joint coordinates, and lower bounds of the distances
-    (N, P): exact where a pair is within its target, the targets elsewhere."""
+    """C = Σᵢₖ max(0, (targetₖ - dᵢₖ) / scale)² over N poses (N, n joint coordinates)
+    and the P pairs, its gradient (N, n), and lower bounds of the distances (N, P): exact
+    where computed, the targets elsewhere. Pairs ``cache`` proves beyond their targets
+    are not computed (a fresh cache without one: every pair is), and the others are kept
+    in it."""
     model, geometry = scene.robot.model, scene.hulls
-    data, geometry_data = model.createData(), _data(geometry, targets)
+    data, geometry_data = model.createData(), _data(geometry)
+    cache = DistanceCache() if cache is None else cache
+    coordinates = np.asarray(coordinates, dtype=float)
+    needed = cache.needed(scene.closing, coordinates, targets)
+    configurations = scene.robot.configuration(coordinates)
     objects = geometry.geometryObjects
     joints = [(objects[p.first].parentJoint, objects[p.second].parentJoint)
               for p in geometry.collisionPairs]  # fmt: skip
-    values = np.empty((len(configurations), scene.n_pairs))
-    gradient = np.zeros((len(configurations), model.nv))
+    values = np.tile(np.asarray(targets, dtype=float), (len(coordinates), 1))
+    gradient = np.zeros((len(coordinates), model.nv))
     total = 0.0
-    for i, q in enumerate(configurations):
-        values[i] = targets
-        if not pin.computeCollisions(model, data, geometry, geometry_data, q, False):
-            continue
-        near = [k for k, r in enumerate(geometry_data.collisionResults) if r.isCollision()]
-        results = {k: pin.computeDistance(geometry, geometry_data, k) for k in near}
-        for k, result in results.items():
+    wanted = [float(t) for t in targets]
+    rows, pairs = np.nonzero(needed)
+    for i, group in itertools.groupby(zip(rows.tolist(), pairs.tolist(), strict=True),
+                                      key=operator.itemgetter(0)):  # fmt: skip
+        q = configurations[i]
+        pin.updateGeometryPlacements(model, data, geometry, geometry_data, q)
+        active = []
+        for _, k in group:
+            result = pin.computeDistance(geometry, geometry_data, k)
             values[i, k] = result.min_distance
-        short = (targets - values[i]) / scale
-        active = np.flatnonzero(short > 0)
-        if not len(active):
+            short = (wanted[k] - result.min_distance) / scale
+            if short > 0:
+                active.append((k, result, short))
+        if not active:
             continue
-        total += float(np.sum(short[active] ** 2))
         pin.computeJointJacobians(model, data, q)
-        for index in active:
-            k = int(index)
-            result = results[k]
+        for k, result, short in active:
+            total += short**2
             normal = np.asarray(result.normal)
             grad = np.zeros(model.nv)
             for joint, point, sign in ((joints[k][0], result.getNearestPoint1(), -1.0),
@@ -121,5 +183,6 @@ def penalty(
                 jacobian = pin.getJointJacobian(model, data, joint, pin.WORLD)
                 linear = jacobian[:3] - _skew(np.asarray(point)) @ jacobian[3:]
                 grad += sign * (normal @ linear)
-            gradient[i] -= 2.0 * short[k] / scale * grad
+            gradient[i] -= 2.0 * short / scale * grad
+    cache.keep(coordinates, values, needed)
     return total, gradient, values

@@ -29,11 +29,11 @@ The chain's first and last points are the rest points: fixed, so left out.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..collision.distance import penalty
+from ..collision.distance import DistanceCache, penalty
 from ..collision.scene import Scene
 from ..model.limits import Limits
 
@@ -61,6 +61,10 @@ class Avoidance:
     durations
         (k-1,) the durations u_f (s) held for the chain's k-1 segments: the path is the
         quintic; None: its chord.
+    cache
+        The distances computed so far, which spare the pairs they prove beyond their
+        targets (:class:`~excite.collision.distance.DistanceCache`: work, not results;
+        shared by the copies ``dataclasses.replace`` makes).
     """
 
     scene: Scene
@@ -68,6 +72,7 @@ class Avoidance:
     weight: float
     shares: tuple[float, ...] = ()
     durations: np.ndarray | None = None
+    cache: DistanceCache = field(default_factory=DistanceCache, repr=False)
 
     def __call__(
         self, q: np.ndarray, qd: np.ndarray, limits: Limits
@@ -76,8 +81,7 @@ class Avoidance:
         on chords; ``limits``, of the penalty terms' signature, unused)."""
         g_q, g_qd = np.zeros_like(q), np.zeros_like(qd)
         poses, segment, weights = self._poses(q, qd)
-        configurations = self.scene.robot.configuration(poses)
-        value, grad, _ = penalty(self.scene, configurations, self.targets, SCALE)
+        value, grad, _ = penalty(self.scene, poses, self.targets, SCALE, self.cache)
         if value == 0.0:
             return 0.0, g_q, g_qd
         grad = self.weight * grad

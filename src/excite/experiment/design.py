@@ -27,6 +27,7 @@ from ..model.observation import observation_matrix
 from ..model.robot import Robot
 from ..motion.quintic import coefficients as quintic_coefficients
 from ..motion.trajectory import Trajectory
+from .effort import within_torques
 from .excitation import ExcitationResult, optimize_excitation, solve
 from .feasibility import PENALTY_BAND, TORQUE_RATE, TORQUE_ROUNDS, torque_factor
 from .interpolation import (
@@ -110,9 +111,16 @@ def exciting_trajectory(
     mode the record's criterion (``start_costs``) includes μ P.
 
     Finite torque limits are enforced along the path (sampled at ``TORQUE_RATE`` Hz
-    and at every point): when a peak exceeds ``tau_max``, the same path is run slower by
-    the smallest factor k that brings every sample within (velocities / k, durations
-    × k; the record's q̇, Cond and S are then those of the slower points).
+    and at every point). When a peak exceeds ``tau_max``, torque rounds first move the
+    points (:func:`~excite.experiment.effort.within_torques`: f + μ T, T the torques'
+    excess along the quintics with their durations held, exact gradient through
+    Pinocchio's RNEA derivatives; with collision constraints, their penalty on the same
+    path), each kept only when it stays within the position limits, clear, and excites
+    more than slowing alone; then the path is run slower by the smallest factor k that
+    brings every sample within (velocities / k, durations × k; the record's q̇, Cond and
+    S are then those of the slower points). Measured (paper robot, r = 20, seed 1,
+    ``tau_max`` 0.8 of the free design's peaks): Cond 15.66 against 32.01 by slowing
+    alone (14.14 free).
 
     With ``progress=True`` (passed on to :func:`~excite.experiment.excitation.optimize_excitation`,
     whose bars follow the iterations), each stage is announced on stderr as it starts:
@@ -257,12 +265,17 @@ def exciting_trajectory(
                 warnings.warn(f"{robot.name}: the design lasts {trajectory[2].sum():.4g} s after "
                               f"its collision repair, beyond max_duration = {max_duration:g} s",
                               ExciteWarning, stacklevel=2)  # fmt: skip
+        if trajectory is not None and np.isfinite(robot.limits.tau_max).any():
+            _stage(progress, f"{robot.name}: torques along the path at {TORQUE_RATE:g} Hz")
+            result, trajectory, clear, rounds = within_torques(
+                robot, scene, result, trajectory, clear, start, end,
+                lambda text: _stage(progress, text),
+            )  # fmt: skip
+            attempts += rounds
         if trajectory is not None:
             p, v, durations, coefficients = trajectory
             record = result.record
             factor = 1.0
-            if np.isfinite(robot.limits.tau_max).any():
-                _stage(progress, f"{robot.name}: torques along the path at {TORQUE_RATE:g} Hz")
             for _ in range(TORQUE_ROUNDS):  # the peak may lie between the samples: check again
                 k = torque_factor(robot, make_trajectory(robot, p, v, durations, coefficients,
                                                           None, None))  # fmt: skip

@@ -51,6 +51,10 @@ from ..model.robot import Robot
 from .avoidance import Avoidance
 from .feasibility import duration_penalty, overshoot_penalty
 from .precision import NoiseModel, expected_error, momentum, noise_model
+from .torques import TorqueLimit
+
+#: A penalty term on the chain of points: (q, q̇, limits) -> (value, ∂/∂q, ∂/∂q̇).
+_Term = Callable[[np.ndarray, np.ndarray, Limits], tuple[float, np.ndarray, np.ndarray]]
 
 __all__ = ["CRITERIA", "MARGIN_CAP", "ExcitationProblem", "build_problem", "inert_joints"]
 
@@ -125,9 +129,10 @@ class ExcitationProblem:
         With a positive weight ν, the cost also has ν D, D the squared relative excess of
         the path's time-optimal duration over ``max_duration``
         (:func:`~excite.experiment.feasibility.duration_penalty`).
-    avoidance
-        A collision penalty μ C on the points or the path
-        (:class:`~excite.experiment.avoidance.Avoidance`), or None.
+    avoidance, torques
+        Penalties on the points or the path, or None: μ C of collisions
+        (:class:`~excite.experiment.avoidance.Avoidance`), μ T of torques
+        (:class:`~excite.experiment.torques.TorqueLimit`).
     rest
         None (the paper's problem: W has r rows between the r+1 points), or the (2, n)
         positions of the rest points a trajectory starts and ends at (section 6.2),
@@ -156,6 +161,7 @@ class ExcitationProblem:
     max_duration: float | None = None
     noise: NoiseModel | None = None
     avoidance: Avoidance | None = None
+    torques: TorqueLimit | None = None
     _rest_rows: np.ndarray | None = field(init=False, repr=False, default=None)
     _beta: np.ndarray | None = field(init=False, repr=False, default=None)
 
@@ -294,22 +300,24 @@ class ExcitationProblem:
     @property
     def penalised(self) -> bool:
         """Whether the cost includes a penalty on the path of section 5."""
-        return bool(self.overshoot_weight or self.duration_weight or self.avoidance)
+        return bool(self.overshoot_weight or self.duration_weight or self.avoidance or self.torques)
 
     def penalties(self, x: ArrayLike) -> tuple[float, np.ndarray, np.ndarray]:
-        """μ P + ν D at x, with its gradient in the points' q and q̇, (r+1, n) each."""
+        """μ P + ν D (+ μ C, μ T) at x, with its gradient in the points' q and q̇ (r+1, n)."""
 
         def weighted(
             q: np.ndarray, qd: np.ndarray, limits: Limits
         ) -> tuple[float, np.ndarray, np.ndarray]:
             value, g_q, g_qd = 0.0, np.zeros_like(q), np.zeros_like(qd)
-            for weight, term in (
+            terms: tuple[tuple[float, _Term | None], ...] = (
                 (self.overshoot_weight, self._overshoot_term),
                 (self.duration_weight if self.max_duration is not None else 0.0,
                  self._duration_term),
-                (1.0 if self.avoidance is not None else 0.0, self._avoidance_term),
-            ):  # fmt: skip
-                if weight:
+                (1.0, self.avoidance),  # μ C and μ T carry their weights
+                (1.0, self.torques),
+            )  # fmt: skip
+            for weight, term in terms:
+                if weight and term is not None:
                     t, t_q, t_qd = term(q, qd, limits)
                     value, g_q, g_qd = value + weight * t, g_q + weight * t_q, g_qd + weight * t_qd
             return value, g_q, g_qd
@@ -325,12 +333,6 @@ class ExcitationProblem:
     ) -> tuple[float, np.ndarray, np.ndarray]:
         return overshoot_penalty(q, qd, limits, band=self.overshoot_band)
 
-    def _avoidance_term(
-        self, q: np.ndarray, qd: np.ndarray, limits: Limits
-    ) -> tuple[float, np.ndarray, np.ndarray]:
-        assert self.avoidance is not None
-        return self.avoidance(q, qd, limits)
-
     def _duration_term(
         self, q: np.ndarray, qd: np.ndarray, limits: Limits
     ) -> tuple[float, np.ndarray, np.ndarray]:
@@ -338,11 +340,7 @@ class ExcitationProblem:
         value, _, g_q, g_qd = duration_penalty(q, qd, limits, self.max_duration)
         return value, g_q, g_qd
 
-    def _on_path(
-        self,
-        x: ArrayLike,
-        term: Callable[[np.ndarray, np.ndarray, Limits], tuple[float, np.ndarray, np.ndarray]],
-    ) -> tuple[float, np.ndarray, np.ndarray]:
+    def _on_path(self, x: ArrayLike, term: _Term) -> tuple[float, np.ndarray, np.ndarray]:
         """A penalty on the chain the points will be interpolated as (oriented by
         ``signs``, rest points added), with its gradient brought back to the points."""
         q, qd = self.points(x)

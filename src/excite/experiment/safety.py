@@ -57,6 +57,7 @@ __all__ = [
     "first_avoidance",
     "instants_of",
     "near_rest",
+    "path_targets",
     "prepare",
     "seed_of",
 ]
@@ -92,6 +93,13 @@ def targets(scene: Scene) -> np.ndarray:
     held = scene.hull_required < scene.required
     aim = scene.hull_required + TARGET_MARGIN
     return np.where(held, np.minimum(aim, scene.rest_hulls), aim)
+
+
+def path_targets(scene: Scene) -> np.ndarray:
+    """The hull distance each pair aims at in the rounds on the path itself:
+    :data:`PATH_MARGIN` beyond :func:`targets`, but no farther than the rest poses keep."""
+    aim = targets(scene)
+    return np.minimum(aim + PATH_MARGIN, np.maximum(aim, scene.rest_hulls))
 
 
 def first_avoidance(scene: Scene) -> Avoidance:
@@ -331,10 +339,7 @@ def _along_path(
             weight=weight,
             shares=PATH_SHARES,
             durations=trajectory[2],
-            # beyond the targets, but no farther than the rest poses themselves keep
-            targets=np.minimum(
-                avoidance.targets + PATH_MARGIN, np.maximum(avoidance.targets, scene.rest_hulls)
-            ),
+            targets=path_targets(scene),
         ),
         signs=signs,
         overshoot_weight=PENALTY_WEIGHT * f * weight / FIRST_WEIGHT,
