@@ -7,6 +7,10 @@ on the robot's own collision meshes (:meth:`~excite.motion.trajectory.Trajectory
 the dense check with its bound between checks), with ``collisions=True`` (the floor at
 z = 0 and a 2 cm clearance) and with ``collisions=False`` in the same run; then a UR5 with
 a box wall in front of it. A design that is refused prints its error.
+
+``python -m excite.benchmarks penalty``: the collision penalty of a design's first
+optimisation with the :class:`~excite.collision.distance.DistanceCache` an optimisation
+keeps, against a fresh one (every pair computed), along random walks of its poses.
 """
 
 from __future__ import annotations
@@ -23,7 +27,7 @@ from ..experiment.design import exciting_trajectory
 from ..model.base import base_parameters
 from ..model.robot import load_robot
 
-__all__ = ["SAFE_ROBOTS", "bench_safe"]
+__all__ = ["SAFE_ROBOTS", "bench_penalty", "bench_safe"]
 
 #: The UR5 and UR10 rest upright: at q = 0 their wrists lie below the plane of the base.
 UPRIGHT = [0.0, -np.pi / 2, 0.0, -np.pi / 2, 0.0, 0.0]
@@ -76,3 +80,46 @@ def bench_safe(robots: tuple[str, ...] | None = None) -> None:
             print(f"{label:<11} {collisions!s:<10} {rows:>4} {seconds:>7.1f} "
                   f"{traj.duration:>7.1f} {traj.excitation.cond:>7.2f} {least.distance:>9.4f} "
                   f"{pair:<34} {'yes' if least.ok else 'NO'}", flush=True)  # fmt: skip
+
+
+def bench_penalty(evaluations: int = 30) -> None:
+    """The collision penalty on a UR5 standing upright, the floor at z = 0: 949 poses
+    (37 points and 24 shares of each chord, as at r = 36) about the upright pose (normal,
+    0.5 rad), moved by normal steps (an optimisation's iterations) ``evaluations`` times;
+    each evaluation with the cache kept from the last one, and with a fresh cache (C: the
+    median penalty, the same both ways to the printed relative difference)."""
+    from ..collision.distance import DistanceCache, penalty
+    from ..collision.obstacles import environment
+    from ..experiment.safety import first_avoidance, prepare
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        robot = load_robot("ur5", qdd_max=10.0)
+    rest = np.array([UPRIGHT, UPRIGHT])
+    scene = prepare(robot, environment(None, 0.0, 0.02), rest)
+    assert scene is not None
+    targets = first_avoidance(scene).targets
+    print(f"collision penalty, UR5 upright, {scene.n_pairs} pairs, 949 poses an evaluation, "
+          f"{evaluations} evaluations a walk (medians)")  # fmt: skip
+    print(f"{'step rad':>8} {'kept ms':>8} {'fresh ms':>9} {'ratio':>6} {'pairs computed':>15} "
+          f"{'max rel diff':>12} {'C':>9}")  # fmt: skip
+    for step in (0.001, 0.01, 0.05):
+        rng = np.random.default_rng(0)
+        poses = rest[0] + rng.normal(0.0, 0.5, (949, robot.n))
+        cache = DistanceCache()
+        penalty(scene, poses, targets, 0.01, cache)
+        kept, fresh, computed, diff, values = [], [], [], 0.0, []
+        for _ in range(evaluations):
+            poses = poses + rng.normal(0.0, step, poses.shape)
+            computed.append(float(cache.needed(scene.closing, poses, targets).mean()))
+            started = time.perf_counter()
+            value = penalty(scene, poses, targets, 0.01, cache)[0]
+            kept.append(time.perf_counter() - started)
+            started = time.perf_counter()
+            reference = penalty(scene, poses, targets, 0.01)[0]
+            fresh.append(time.perf_counter() - started)
+            diff = max(diff, abs(value - reference) / max(abs(reference), 1e-300))
+            values.append(reference)
+        a, b = float(np.median(kept)), float(np.median(fresh))
+        print(f"{step:>8g} {a * 1e3:>8.2f} {b * 1e3:>9.2f} {b / a:>6.2f} "
+              f"{np.median(computed):>15.3f} {diff:>12.1e} {np.median(values):>9.4g}")  # fmt: skip
