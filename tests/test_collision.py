@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import pickle
 
 import coal
 import numpy as np
@@ -169,7 +170,8 @@ def test_the_penalty_gradient_is_the_finite_difference(ur5_scene, ur5):
 def test_the_distance_cache_skips_only_pairs_proven_beyond_their_targets(ur5_scene, ur5):
     """Along a random walk (small steps, as an optimisation's iterations), the cached
     penalty equals the penalty of a fresh cache, its skipped pairs are beyond their
-    targets on the exact distances, and most pairs are skipped after the first poses."""
+    targets on the exact distances, and most pairs are skipped after the first poses; a
+    copy sent to another process starts empty."""
     rng = np.random.default_rng(4)
     q = UP + rng.uniform(-1.0, 1.0, (40, ur5.n))
     targets = np.full(ur5_scene.n_pairs, 0.05)
@@ -189,7 +191,8 @@ def test_the_distance_cache_skips_only_pairs_proven_beyond_their_targets(ur5_sce
         assert np.all(exact[skipped] > targets[np.nonzero(skipped)[1]])
         assert np.all(lower <= exact + 1e-9)
         needed.append(1.0 - skipped.mean())
-    assert needed[0] == 1.0  # a fresh cache computes every pair
+    assert cache.needed(ur5_scene.closing, q, targets).mean() < 0.5
+    assert pickle.loads(pickle.dumps(cache)).needed(ur5_scene.closing, q, targets).all()
     assert max(needed[1:]) < 0.5
 
 

@@ -226,7 +226,8 @@ def test_finite_torque_limits_are_enforced_along_the_path(paper_robot, paper_bas
     """Torque limits below the design's peaks. Slowing alone (no torque rounds): the same
     path, run slower, within them at every sample (1 kHz) and point, positions and
     points unchanged. With the torque rounds (the default): within them too, and no
-    worse conditioned than slowing alone (a round is kept only when it excites more)."""
+    better conditioned than slowing alone (a round is kept only when it excites more;
+    measured 15.66 against 32.01)."""
     import excite.experiment.effort as effort
     from excite.experiment.design import TORQUE_RATE
 
@@ -247,7 +248,7 @@ def test_finite_torque_limits_are_enforced_along_the_path(paper_robot, paper_bas
     w = excite.observation_matrix(tight, paper_base, slow.q, slow.qd)
     assert slow.excitation.cond == pytest.approx(excite.condition_number(w), rel=1e-9)
     assert moved.peak_torques(tight, rate=TORQUE_RATE).ratio.max() <= 1 + 1e-9
-    assert moved.excitation.cond <= slow.excitation.cond
+    assert moved.excitation.cond < slow.excitation.cond  # a round was kept: it excites more
     assert moved.excitation.attempts > slow.excitation.attempts  # the rounds are counted
     w = excite.observation_matrix(tight, paper_base, moved.q, moved.qd)
     assert moved.excitation.cond == pytest.approx(excite.condition_number(w), rel=1e-9)
@@ -310,31 +311,35 @@ def test_the_same_seed_gives_the_same_design(paper_robot, paper_base, criterion)
     assert not np.array_equal(first.q, other.q)
 
 
-def test_the_torque_penalty_samples_the_quintics_and_its_gradient_is_exact(ur5):
+@pytest.mark.parametrize("armature", [False, True], ids=["plain", "armature"])
+def test_the_torque_penalty_samples_the_quintics_and_its_gradient_is_exact(ur5, armature):
     """TorqueLimit's states are the sampled quintics of excite.motion (durations held),
-    its torques Robot.inverse_dynamics there, and its gradient in the points' q and q̇
-    the finite difference (the torque limits a third of the peaks, so most samples
-    exceed)."""
+    its torques Robot.inverse_dynamics there (rotor inertias too), and its gradient in
+    the points' q and q̇ the finite difference (the torque limits a third of the peaks,
+    so most samples exceed)."""
     from excite.experiment.interpolation import make_trajectory, segments
     from excite.experiment.torques import TorqueLimit
 
     rng = np.random.default_rng(5)
-    limits = ur5.limits
-    q = limits.middle + rng.uniform(-0.3, 0.3, (5, ur5.n)) * limits.q_range
-    qd = rng.uniform(-0.5, 0.5, (5, ur5.n)) * limits.qd_max
+    arm = (
+        dataclasses.replace(ur5, armature=dict.fromkeys(ur5.joint_names, 0.3)) if armature else ur5
+    )
+    limits = arm.limits
+    q = limits.middle + rng.uniform(-0.3, 0.3, (5, arm.n)) * limits.q_range
+    qd = rng.uniform(-0.5, 0.5, (5, arm.n)) * limits.qd_max
     qd[[0, -1]] = 0.0
-    durations, coefficients, _, _ = segments(ur5, q, qd)
+    durations, coefficients, _, _ = segments(arm, q, qd)
     shares = (0.0, 0.2, 0.45, 0.7, 0.9)
-    traj = make_trajectory(ur5, q, qd, durations, coefficients, None, None)
-    peak = np.abs(traj.peak_torques(ur5).peak)
-    robot = ur5.with_limits(tau_max=peak / 3)
+    traj = make_trajectory(arm, q, qd, durations, coefficients, None, None)
+    peak = np.abs(traj.peak_torques(arm).peak)
+    robot = arm.with_limits(tau_max=peak / 3)
     term = TorqueLimit(robot=robot, durations=durations, weight=2.0, shares=shares, band=0.01)
     tau, pos, vel, acc = term.samples(q, qd)
     times = (traj.times[:-1, None] + np.outer(durations, shares)).ravel()
     expected = traj.sample(times)
     for got, want in zip((pos, vel, acc), expected, strict=True):
         np.testing.assert_allclose(got, want, rtol=1e-10, atol=1e-10)
-    np.testing.assert_allclose(tau, ur5.inverse_dynamics(*expected), rtol=1e-10, atol=1e-9)
+    np.testing.assert_allclose(tau, arm.inverse_dynamics(*expected), rtol=1e-10, atol=1e-9)
     value, g_q, g_qd = term(q, qd, robot.limits)
     assert value > 0
     x = np.concatenate([q.ravel(), qd.ravel()])

@@ -38,6 +38,7 @@ from __future__ import annotations
 
 import itertools
 import operator
+import threading
 
 import numpy as np
 import pinocchio as pin
@@ -102,34 +103,47 @@ class DistanceCache:
     """The hull distances a scene's pairs had where they were last computed, which bound
     them at new poses (see the module's docstring).
 
-    Slot i keeps, for each pair, the last pose i where that pair's distance was computed
-    and the distance; the poses of one penalty (its i-th pose, evaluation after
-    evaluation) share slot i. Its content decides which pairs are computed, not the
-    penalty (a pair is skipped only when proven beyond its target). Mutable, unlike the
-    results: one per optimisation; it starts over when the number of poses changes.
+    For each number of poses N (a penalty's poses: the chords of the first optimisation,
+    the quintics of a repair round), slot i keeps, for each pair, the last pose i where
+    that pair's distance was computed and the distance; the poses of one penalty (its
+    i-th pose, evaluation after evaluation) share slot i. Its content decides which pairs
+    are computed, not the penalty: a pair is skipped only when proven beyond its target
+    (each slot holds a true distance at a true pose, whichever optimisation put it
+    there). Mutable, unlike the results, and safe to share between threads (a lock keeps
+    each pose and its distance together); a copy sent to another process starts empty.
     """
 
     def __init__(self) -> None:
-        self._poses = np.empty((0, 0, 0))
-        self._distances = np.empty((0, 0))
+        self._slots: dict[tuple[int, ...], tuple[np.ndarray, np.ndarray]] = {}
+        self._lock = threading.Lock()
+
+    def __getstate__(self) -> dict[str, object]:
+        return {}
+
+    def __setstate__(self, state: dict[str, object]) -> None:
+        self.__init__()  # type: ignore[misc]
 
     def needed(
         self, closing: np.ndarray, coordinates: np.ndarray, targets: np.ndarray
     ) -> np.ndarray:
         """(N, P) True where pair k at pose i of ``coordinates`` (N, n) may be within its
-        target: not proven beyond it by the distance kept (``closing`` (P, n))."""
+        target: not proven beyond it by the distance kept (``closing`` (P, n)); True
+        wherever the bound is not a number."""
         shape = (len(coordinates), len(targets), coordinates.shape[1])
-        if self._poses.shape != shape:
-            self._poses = np.zeros(shape)
-            self._distances = np.full(shape[:2], -np.inf)
-        drift = np.einsum("ikj,kj->ik", np.abs(coordinates[:, None, :] - self._poses), closing)
-        return self._distances - drift <= targets
+        with self._lock:
+            if shape not in self._slots:
+                self._slots[shape] = np.zeros(shape), np.full(shape[:2], -np.inf)
+            poses, distances = (array.copy() for array in self._slots[shape])
+        drift = np.einsum("ikj,kj->ik", np.abs(coordinates[:, None, :] - poses), closing)
+        return ~(distances - drift > targets)
 
     def keep(self, coordinates: np.ndarray, values: np.ndarray, computed: np.ndarray) -> None:
         """Keep the ``values`` (N, P) computed (where ``computed``) at ``coordinates``."""
         i, k = np.nonzero(computed)
-        self._poses[i, k] = coordinates[i]
-        self._distances[i, k] = values[i, k]
+        with self._lock:
+            poses, distances = self._slots[(*computed.shape, coordinates.shape[1])]
+            poses[i, k] = coordinates[i]
+            distances[i, k] = values[i, k]
 
 
 def penalty(
@@ -147,9 +161,9 @@ def penalty(
     model, geometry = scene.robot.model, scene.hulls
     data, geometry_data = model.createData(), _data(geometry)
     cache = DistanceCache() if cache is None else cache
+    configurations = scene.robot.configuration(coordinates)  # checks the coordinates
     coordinates = np.asarray(coordinates, dtype=float)
     needed = cache.needed(scene.closing, coordinates, targets)
-    configurations = scene.robot.configuration(coordinates)
     objects = geometry.geometryObjects
     joints = [(objects[p.first].parentJoint, objects[p.second].parentJoint)
               for p in geometry.collisionPairs]  # fmt: skip

@@ -275,7 +275,8 @@ def _reach(model: pin.Model, own: pin.GeometryModel, extents: np.ndarray) -> np.
         joint, length = item.parentJoint, extents[k]
         while joint > 0:
             index = model.joints[joint].idx_v
-            prismatic = model.joints[joint].shortname().startswith("JointModelP")
+            kind = model.joints[joint].shortname()
+            prismatic = kind.startswith("JointModelP") and kind != "JointModelPlanar"
             reach[index] = max(reach[index], 1.0 if prismatic else length)
             length += float(np.linalg.norm(model.jointPlacements[joint].translation))
             if prismatic:  # its stroke moves what lies beyond it away from the joints before

@@ -72,7 +72,7 @@ class Avoidance:
     weight: float
     shares: tuple[float, ...] = ()
     durations: np.ndarray | None = None
-    cache: DistanceCache = field(default_factory=DistanceCache, repr=False)
+    cache: DistanceCache = field(default_factory=DistanceCache, repr=False, compare=False)
 
     def __call__(
         self, q: np.ndarray, qd: np.ndarray, limits: Limits

@@ -14,8 +14,12 @@ collision penalty on the same quintics (as the repair rounds of
 :func:`~excite.experiment.safety.clear_path`). After each round the path is re-timed
 (time-optimal again) and checked: the round is kept when its path stays within the
 position limits and clear (the dense check), and when its identification W, slowed as far
-as its own torques still need (factor k), is better conditioned than the kept one's,
-slowed likewise: so the rounds never excite less than slowing alone. What is left over is
+as its own torques still need (factor k at the first check), is better conditioned than
+the kept one's, slowed likewise (Cond, the record's yardstick, whatever the criterion):
+so the rounds do not excite less than slowing alone, up to the further slowing the
+design's own checks may still add (a peak between samples). Each round starts from the
+chain as it is (its oriented velocities, after any collision slowing) and optimises the
+paper's f of the design's problem (no earlier stage's penalty) plus μ T. What is left over is
 slowed as before, so the torque limits hold at every sample by construction.
 
 Measured (paper robot, r = 20, seed 1, ``tau_max`` 0.8 of the unconstrained design's
@@ -45,7 +49,7 @@ from ..model.robot import Robot
 from ..motion.trajectory import Trajectory
 from .excitation import ExcitationResult, solve
 from .feasibility import PENALTY_BAND, torque_factor
-from .interpolation import make_trajectory, orient_velocities, overshoot, segments, with_rest_points
+from .interpolation import make_trajectory, overshoot, segments, with_rest_points
 from .safety import FIRST_WEIGHT, PATH_SHARES, check_trajectory, path_targets
 from .torques import TorqueLimit
 
@@ -95,33 +99,33 @@ def within_torques(
     """
     factor = torque_factor(robot, _path(robot, chain))
     rounds = 0
-    cond = _slowed_cond(robot, result.problem.base, chain, factor) if factor > 1 else 0.0
-    problem = result.problem
-    signs = orient_velocities(robot, result.q, result.qd, start=start, end=end)
+    original = result.problem
+    cond = _slowed_cond(robot, original.base, chain, factor) if factor > 1 else 0.0
+    # the paper's f alone (no penalty of an earlier stage), on the chain's own oriented
+    # velocities (W does not change with a point's sign; after a collision slowing they
+    # are no longer the result's)
+    problem = dataclasses.replace(original, overshoot_weight=0.0, duration_weight=0.0,
+                                  max_duration=None, avoidance=None, torques=None,
+                                  signs=None)  # fmt: skip
     for weight in TORQUE_WEIGHTS:
         if factor == 1.0:
             break
         say(f"{robot.name}: the torques need the path {factor:.4g}x slower; moving its points "
             f"(mu = {weight:g} f)")  # fmt: skip
         rounds += 1
-        x0 = problem.variables(result.q, result.qd)
-        f = dataclasses.replace(problem, avoidance=None, torques=None).cost(x0, w=result.W)
-        avoidance = problem.avoidance
-        if avoidance is not None and scene is not None:
+        x0 = problem.variables(chain[0][1:-1], chain[1][1:-1])
+        f = problem.cost(x0)
+        avoidance = None
+        if original.avoidance is not None and scene is not None:
             avoidance = dataclasses.replace(
-                avoidance, weight=FIRST_WEIGHT, shares=PATH_SHARES, durations=chain[2],
-                targets=path_targets(scene),
+                original.avoidance, weight=FIRST_WEIGHT, shares=PATH_SHARES,
+                durations=chain[2], targets=path_targets(scene),
             )  # fmt: skip
         torques = TorqueLimit(robot=robot, durations=chain[2], weight=weight * f,
                               shares=TORQUE_SHARES, band=PENALTY_BAND)  # fmt: skip
-        rounded = dataclasses.replace(
-            problem,
-            torques=torques,
-            avoidance=avoidance,
-            signs=signs,
-        )
+        rounded = dataclasses.replace(problem, torques=torques, avoidance=avoidance)
         candidate = solve(rounded, [x0], seed=result.seed, maxiter=TORQUE_ITERATIONS)
-        p, v = with_rest_points(robot, candidate.q, signs[:, None] * candidate.qd, start, end)
+        p, v = with_rest_points(robot, candidate.q, candidate.qd, start, end)
         durations, coefficients, q_lo, q_hi = segments(robot, p, v)
         if np.any(overshoot(robot.limits, q_lo, q_hi) > LIMIT_RTOL * robot.limits.q_range):
             say(f"{robot.name}: the torque round leaves the position limits")
@@ -129,7 +133,7 @@ def within_torques(
         moved = (p, v, durations, coefficients)
         path = _path(robot, moved)
         moved_factor = torque_factor(robot, path)
-        moved_cond = _slowed_cond(robot, problem.base, moved, moved_factor)
+        moved_cond = _slowed_cond(robot, original.base, moved, moved_factor)
         if moved_cond >= cond:
             say(f"{robot.name}: the torque round excites less (Cond {moved_cond:.4g} slowed "
                 f"{moved_factor:.4g}x, against {cond:.4g})")  # fmt: skip
@@ -138,7 +142,7 @@ def within_torques(
         if moved_clear is not None and not moved_clear.ok:
             say(f"{robot.name}: the torque round's path is not clear ({moved_clear.summary()})")
             continue
-        result = dataclasses.replace(candidate, problem=problem)
+        result = dataclasses.replace(candidate, problem=original)
         chain, clear, factor, cond = moved, moved_clear, moved_factor, moved_cond
     return result, chain, clear, rounds
 

@@ -58,7 +58,8 @@ class TorqueLimit:
     robot
         The robot whose ``tau_max`` is kept (its finite entries).
     durations
-        (k-1,) the durations u_f (s) held for the chain's k-1 segments.
+        (k-1,) the durations u_f (s) held for the chain's k-1 segments, positive (section
+        5 refuses two equal points at rest in a row).
     weight
         μ.
     shares
@@ -128,9 +129,8 @@ class TorqueLimit:
         self, q: np.ndarray, qd: np.ndarray
     ) -> tuple[np.ndarray, tuple[np.ndarray, ...], np.ndarray, tuple[np.ndarray, ...]]:
         grid = np.array(self.shares, dtype=float)
-        moving = np.flatnonzero(np.asarray(self.durations) > 0)  # a still segment: g(q) alone
-        segment = np.repeat(moving, len(grid))
-        weights = _basis(np.tile(grid, len(moving)))
+        segment = np.repeat(np.arange(len(q) - 1), len(grid))
+        weights = _basis(np.tile(grid, len(q) - 1))
         p5, p5_1, p5_2, a, a_1, a_2, b, b_1, b_2 = (w[:, None] for w in weights)
         u = np.asarray(self.durations, dtype=float)[segment][:, None]
         qa, qb, va, vb = q[segment], q[segment + 1], qd[segment], qd[segment + 1]
