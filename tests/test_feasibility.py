@@ -227,7 +227,7 @@ def test_finite_torque_limits_are_enforced_along_the_path(paper_robot, paper_bas
     path, run slower, within them at every sample (1 kHz) and point, positions and
     points unchanged. With the torque rounds (the default): within them too, and no
     better conditioned than slowing alone (a round is kept only when it excites more;
-    measured 15.66 against 32.01)."""
+    measured 16.91 against 32.01)."""
     import excite.experiment.effort as effort
     from excite.experiment.design import TORQUE_RATE
 

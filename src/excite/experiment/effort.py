@@ -24,10 +24,11 @@ slowed as before, so the torque limits hold at every sample by construction.
 
 Measured (paper robot, r = 20, seed 1, ``tau_max`` 0.8 of the unconstrained design's
 peaks; Cond of the identification W, duration, design seconds on this 2-core machine):
-slowing alone, Cond 32.01 and 50.7 s long; with the torque rounds, Cond 15.66 and 32.2 s
-long (unconstrained: 14.14, 33.9 s), in 13.0 s against 4.1 s. The overshoot penalty of
-the design's penalty rounds is left out of these rounds: with it, the same design took
-40.4 s (it solves the time-optimal durations at every evaluation); a round that leaves the
+slowing alone, Cond 32.01 and 50.7 s long; with the torque rounds, Cond 16.91 and 33.1 s
+long (unconstrained: 14.14, 33.9 s), in 17.8 s against 5.0 s (beside other work). The
+overshoot penalty of the design's penalty rounds is left out of these rounds: with it, an
+earlier version of the same design took 40.4 s against 13.0 s without (it solves the
+time-optimal durations at every evaluation) for the same Cond; a round that leaves the
 position limits is refused instead.
 """
 
