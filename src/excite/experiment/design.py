@@ -162,9 +162,11 @@ def exciting_trajectory(
     UR10's default rest pose (q = 0) holds the wrist below the plane the base stands on,
     so their designs need ``start=``/``end=`` (e.g. upright, (0, -π/2, 0, -π/2, 0, 0)).
     The cost (``python -m excite.benchmarks safe``, this 2-core machine, seed 0, r = 2b,
-    q̈ ≤ 10): UR5 standing upright, 227.5 s and Cond 12.02 against 41.3 s and Cond 6.03
-    without (whose path swings the wrist 0.84 m through the table); UR10 970.9 s and
-    Cond 16.53 against 72.9 s and 11.84.
+    q̈ ≤ 10): UR5 standing upright, 192.4 s and Cond 5.14 against 34.1 s and Cond 6.03
+    without (whose path swings the wrist 0.84 m through the table); UR10 527.8 s and
+    Cond 99.34 against 55.5 s and 11.84 (its first path swung the flange 0.75 m into the
+    floor between clear chords; the repair rounds left it 16 cm in, and the halving that
+    cleared it cost the excitation).
 
     Raises
     ------
