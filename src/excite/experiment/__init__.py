@@ -1,8 +1,9 @@
 """The design of the identification experiment (sections 4 and 5): the problem of
 section 4.2, its optimiser, the noise-aware criterion, the feasibility of the quintics,
-the interpolation of section 5 and ``exciting_trajectory``, both together. It designs for
-the identification, so it may read the identification's models (the noise criterion
-uses the log differentiator's constants)."""
+the collision and torque penalties on them (``avoidance``, ``safety``, ``torques``,
+``effort``), the interpolation of section 5 and ``exciting_trajectory``, both together.
+It designs for the identification, so it may read the identification's models (the
+noise criterion uses the log differentiator's constants)."""
 
 from .design import exciting_trajectory
 from .excitation import ExcitationResult, optimize_excitation, solve
