@@ -47,11 +47,10 @@ from ..model.base import BaseParameters
 from ..model.criteria import condition_number
 from ..model.observation import observation_matrix
 from ..model.robot import Robot
-from ..motion.trajectory import Trajectory
 from .excitation import ExcitationResult, solve
 from .feasibility import PENALTY_BAND, torque_factor
-from .interpolation import make_trajectory, overshoot, segments, with_rest_points
-from .safety import FIRST_WEIGHT, PATH_SHARES, check_trajectory, path_targets
+from .interpolation import overshoot, segments, with_rest_points
+from .safety import FIRST_WEIGHT, PATH_SHARES, chain_path, check_trajectory, path_targets
 from .torques import TorqueLimit
 
 __all__ = ["TORQUE_SHARES", "TORQUE_WEIGHTS", "within_torques"]
@@ -98,7 +97,7 @@ def within_torques(
     The result, chain and clearance kept (the given ones when no round is kept) and the
     rounds run.
     """
-    factor = torque_factor(robot, _path(robot, chain))
+    factor = torque_factor(robot, chain_path(robot, chain))
     rounds = 0
     original = result.problem
     cond = _slowed_cond(robot, original.base, chain, factor) if factor > 1 else 0.0
@@ -132,7 +131,7 @@ def within_torques(
             say(f"{robot.name}: the torque round leaves the position limits")
             continue
         moved = (p, v, durations, coefficients)
-        path = _path(robot, moved)
+        path = chain_path(robot, moved)
         moved_factor = torque_factor(robot, path)
         moved_cond = _slowed_cond(robot, original.base, moved, moved_factor)
         if moved_cond >= cond:
@@ -155,9 +154,3 @@ def _slowed_cond(
     Cond after the design's slowing)."""
     p, v = chain[0], chain[1]
     return float(condition_number(observation_matrix(robot, base, p, v / factor)))
-
-
-def _path(robot: Robot, chain: tuple[np.ndarray, ...]) -> Trajectory:
-    """The trajectory of a chain (points, velocities, durations, coefficients)."""
-    p, v, durations, coefficients = chain
-    return make_trajectory(robot, p, v, durations, coefficients, None, None)

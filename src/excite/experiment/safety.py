@@ -50,6 +50,7 @@ __all__ = [
     "PATH_SHARES",
     "SHARES",
     "TARGET_MARGIN",
+    "chain_path",
     "check_trajectory",
     "clear_path",
     "clearer",
@@ -229,7 +230,7 @@ def clear_path(
     clearance, the repair rounds run and the slowing rounds of step 2 run (0: the
     chain's velocities are the result's, oriented). Raises a CollisionError when the path
     is still not clear."""
-    path = _path(robot, trajectory)
+    path = chain_path(robot, trajectory)
     clear = check_trajectory(scene, path)
     avoidance = result.problem.avoidance
     assert avoidance is not None
@@ -245,7 +246,7 @@ def clear_path(
         if repaired is None:
             say(f"{robot.name}: the repaired path leaves the position limits")
             continue
-        candidate = check_trajectory(scene, _path(robot, repaired[1]))
+        candidate = check_trajectory(scene, chain_path(robot, repaired[1]))
         chords = avoidance(*result.problem.with_rest(repaired[0].q, repaired[0].qd),
                            robot.limits)[0]  # fmt: skip
         if candidate.ok or (_shortfall(candidate) < _shortfall(clear) and chords == 0.0):
@@ -253,7 +254,7 @@ def clear_path(
     p, v, durations, coefficients = trajectory
     factor = np.ones(len(p))
     rounds = 0
-    path = _path(robot, trajectory)
+    path = chain_path(robot, trajectory)
     while not clear.ok and rounds < VELOCITY_ROUNDS:
         rounds += 1
         say(f"{robot.name}: {clear.summary()}; slowing the unsafe segments")
@@ -274,7 +275,7 @@ def clear_path(
             factor[np.flatnonzero(over) + 1] = 0.0
             v = trajectory[1] * factor[:, None]
             durations, coefficients, q_lo, q_hi = segments(robot, p, v)
-        path = make_trajectory(robot, p, v, durations, coefficients, None, None)
+        path = chain_path(robot, (p, v, durations, coefficients))
         clear = check_trajectory(scene, path)
     if not clear.ok:
         raise CollisionError(
@@ -304,7 +305,7 @@ HALVING_ROUNDS = 3
 VELOCITY_ROUNDS = 8
 
 
-def _path(robot: Robot, chain: tuple[np.ndarray, ...]) -> Trajectory:
+def chain_path(robot: Robot, chain: tuple[np.ndarray, ...]) -> Trajectory:
     """The trajectory of a chain (points, velocities, durations, coefficients)."""
     p, v, durations, coefficients = chain
     return make_trajectory(robot, p, v, durations, coefficients, None, None)
