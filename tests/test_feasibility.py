@@ -350,3 +350,48 @@ def test_the_torque_penalty_samples_the_quintics_and_its_gradient_is_exact(ur5, 
     numeric = central(cost, x, 1e-6)
     exact = np.concatenate([g_q.ravel(), g_qd.ravel()])
     np.testing.assert_allclose(exact, numeric, rtol=1e-5, atol=1e-6 * np.abs(numeric).max())
+
+
+def test_the_held_limit_penalty_is_the_excess_of_the_sampled_quintics(ur5):
+    """PathLimits: its value is the squared excess of the quintics' own samples (durations
+    held) beyond each limit, recomputed here from Trajectory.sample; zero for a path well
+    within; and its gradient in the points' q and q̇ is the finite difference."""
+    from excite.experiment.held import PathLimits
+    from excite.experiment.interpolation import make_trajectory, segments
+
+    rng = np.random.default_rng(7)
+    limits = ur5.limits
+    q = limits.middle + rng.uniform(-0.3, 0.3, (5, ur5.n)) * limits.q_range
+    qd = rng.uniform(-0.6, 0.6, (5, ur5.n)) * limits.qd_max
+    qd[[0, -1]] = 0.0
+    durations, coefficients, _, _ = segments(ur5, q, qd)
+    traj = make_trajectory(ur5, q, qd, durations, coefficients, None, None)
+    shares, band = (0.15, 0.4, 0.65, 0.9), 0.01
+    # narrow limits about the path's middle, so positions, velocities and accelerations
+    # all exceed at some samples
+    narrow = limits.replace(q_min=limits.middle - 0.2 * limits.q_range,
+                            q_max=limits.middle + 0.2 * limits.q_range,
+                            qd_max=0.5 * limits.qd_max, qdd_max=0.1 * limits.qdd_max)  # fmt: skip
+    wide = limits.replace(q_min=limits.middle - 2 * limits.q_range,
+                          q_max=limits.middle + 2 * limits.q_range,
+                          qd_max=2 * limits.qd_max, qdd_max=2 * limits.qdd_max)  # fmt: skip
+    term = PathLimits(limits=narrow, durations=durations, weight=3.0, shares=shares, band=band)
+    times = (traj.times[:-1, None] + np.outer(durations, shares)).ravel()
+    pos, vel, acc = traj.sample(times)
+    expected = 0.0
+    for x, bound in ((pos - narrow.middle, 0.5 * narrow.q_range), (vel, narrow.qd_max),
+                     (acc, narrow.qdd_max)):  # fmt: skip
+        excess = np.maximum(np.abs(x) / bound - (1 - band), 0.0)
+        assert excess.any()
+        expected += float(np.sum(excess**2))
+    value, g_q, g_qd = term(q, qd, limits)
+    assert value == pytest.approx(3.0 * expected, rel=1e-10)
+    assert dataclasses.replace(term, limits=wide)(q, qd, limits)[0] == 0.0
+    x = np.concatenate([q.ravel(), qd.ravel()])
+
+    def cost(y):
+        return term(y[: q.size].reshape(q.shape), y[q.size :].reshape(qd.shape), limits)[0]
+
+    numeric = central(cost, x, 1e-6)
+    exact = np.concatenate([g_q.ravel(), g_qd.ravel()])
+    np.testing.assert_allclose(exact, numeric, rtol=1e-5, atol=1e-6 * np.abs(numeric).max())

@@ -256,7 +256,7 @@ def exciting_trajectory(
             result, trajectory, rounds = _shorter(robot, result, trajectory, start, end,
                                                   float(max_duration))  # fmt: skip
             attempts += rounds
-        clear, slowed = None, 0
+        clear, slowed = None, False
         if trajectory is not None and scene is not None:
             _stage(progress, f"{robot.name}: collisions along the path ({surroundings.describe()})")
             result, trajectory, clear, repairs, slowed = clear_path(

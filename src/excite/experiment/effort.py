@@ -105,7 +105,7 @@ def within_torques(
     # velocities (W does not change with a point's sign; after a collision slowing they
     # are no longer the result's)
     problem = dataclasses.replace(original, overshoot_weight=0.0, duration_weight=0.0,
-                                  max_duration=None, avoidance=None, torques=None,
+                                  max_duration=None, avoidance=None, held=(),
                                   signs=None)  # fmt: skip
     for weight in TORQUE_WEIGHTS:
         if factor == 1.0:
@@ -123,7 +123,7 @@ def within_torques(
             )  # fmt: skip
         torques = TorqueLimit(robot=robot, durations=chain[2], weight=weight * f,
                               shares=TORQUE_SHARES, band=PENALTY_BAND)  # fmt: skip
-        rounded = dataclasses.replace(problem, torques=torques, avoidance=avoidance)
+        rounded = dataclasses.replace(problem, held=(torques,), avoidance=avoidance)
         candidate = solve(rounded, [x0], seed=result.seed, maxiter=TORQUE_ITERATIONS)
         p, v = with_rest_points(robot, candidate.q, candidate.qd, start, end)
         durations, coefficients, q_lo, q_hi = segments(robot, p, v)

@@ -51,7 +51,6 @@ from ..model.robot import Robot
 from .avoidance import Avoidance
 from .feasibility import duration_penalty, overshoot_penalty
 from .precision import NoiseModel, expected_error, momentum, noise_model
-from .torques import TorqueLimit
 
 #: A penalty term on the chain of points: (q, q̇, limits) -> (value, ∂/∂q, ∂/∂q̇).
 _Term = Callable[[np.ndarray, np.ndarray, Limits], tuple[float, np.ndarray, np.ndarray]]
@@ -129,10 +128,11 @@ class ExcitationProblem:
         With a positive weight ν, the cost also has ν D, D the squared relative excess of
         the path's time-optimal duration over ``max_duration``
         (:func:`~excite.experiment.feasibility.duration_penalty`).
-    avoidance, torques
-        Penalties on the points or the path, or None: μ C of collisions
-        (:class:`~excite.experiment.avoidance.Avoidance`), μ T of torques
-        (:class:`~excite.experiment.torques.TorqueLimit`).
+    avoidance, held
+        Penalties on the points or the path: μ C of collisions
+        (:class:`~excite.experiment.avoidance.Avoidance`) or None; terms on the path with
+        its durations held, each with its weight (:class:`~excite.experiment.torques.TorqueLimit`,
+        :class:`~excite.experiment.held.PathLimits`).
     rest
         None (the paper's problem: W has r rows between the r+1 points), or the (2, n)
         positions of the rest points a trajectory starts and ends at (section 6.2),
@@ -161,7 +161,7 @@ class ExcitationProblem:
     max_duration: float | None = None
     noise: NoiseModel | None = None
     avoidance: Avoidance | None = None
-    torques: TorqueLimit | None = None
+    held: tuple[_Term, ...] = ()
     _rest_rows: np.ndarray | None = field(init=False, repr=False, default=None)
     _beta: np.ndarray | None = field(init=False, repr=False, default=None)
 
@@ -300,7 +300,7 @@ class ExcitationProblem:
     @property
     def penalised(self) -> bool:
         """Whether the cost includes a penalty on the path of section 5."""
-        return bool(self.overshoot_weight or self.duration_weight or self.avoidance or self.torques)
+        return bool(self.overshoot_weight or self.duration_weight or self.avoidance or self.held)
 
     def penalties(self, x: ArrayLike) -> tuple[float, np.ndarray, np.ndarray]:
         """μ P + ν D (+ μ C, μ T) at x, with its gradient in the points' q and q̇ (r+1, n)."""
@@ -313,8 +313,8 @@ class ExcitationProblem:
                 (self.overshoot_weight, self._overshoot_term),
                 (self.duration_weight if self.max_duration is not None else 0.0,
                  self._duration_term),
-                (1.0, self.avoidance),  # μ C and μ T carry their weights
-                (1.0, self.torques),
+                (1.0, self.avoidance),  # μ C and the held terms carry their weights
+                *((1.0, term) for term in self.held),
             )  # fmt: skip
             for weight, term in terms:
                 if weight and term is not None:

@@ -39,11 +39,14 @@ from ..collision.obstacles import Environment
 from ..collision.scene import Scene, build_scene
 from ..errors import CollisionError
 from ..model.robot import Robot
+from ..motion.quintic import coefficients as quintic_coefficients
+from ..motion.quintic import extrema
 from ..motion.trajectory import Trajectory
 from .avoidance import Avoidance
 from .excitation import ExcitationResult, solve
 from .feasibility import PENALTY_BAND
-from .interpolation import make_trajectory, orient_velocities, overshoot, segments, with_rest_points
+from .held import PathLimits
+from .interpolation import make_trajectory, overshoot, segments, with_rest_points
 
 __all__ = [
     "FIRST_WEIGHT",
@@ -201,45 +204,52 @@ def clear_path(
     start: ArrayLike | None,
     end: ArrayLike | None,
     say: Callable[[str], None],
-) -> tuple[ExcitationResult, tuple[np.ndarray, ...], Clearance, int, int]:
+) -> tuple[ExcitationResult, tuple[np.ndarray, ...], Clearance, int, bool]:
     """Check the design's path densely and repair it until it is proven clear.
 
     1. Repair rounds (at most :data:`PATH_ROUNDS`): warm-started from the points, one
-       L-BFGS run of f + μ C + μ_P P each. C is the collision penalty on the quintics
-       themselves at :data:`PATH_SHARES` of every segment, with the durations and the
-       orientation of the path as it is (:class:`Avoidance` with ``durations``), aiming
-       :data:`PATH_MARGIN` beyond the targets (no farther than the rest poses keep); P
-       is the overshoot of the position limits (as in the design's penalty rounds). μ
-       starts at :data:`FIRST_WEIGHT` and grows by :data:`PATH_WEIGHT_STEP` each round,
-       μ_P with it (from :data:`PENALTY_WEIGHT` f). The repaired points keep their
-       velocities, so the excitation of the kinetic energy: measured on the UR5 standing
-       upright (r = 36), whose path swung its wrist 0.59 m through the table while its
-       chords were clear, stopping segments instead gave Cond = inf (every point
-       stopped).
+       L-BFGS run of f + μ C + μ_L L each, on the path with the durations of the chain as
+       it is held, and kept held after the round: the path optimised is the path run, a
+       smooth function of the points (:mod:`excite.experiment.held`). C is the collision
+       penalty on these quintics at :data:`PATH_SHARES` of every segment
+       (:class:`Avoidance` with ``durations``), aiming :data:`PATH_MARGIN` beyond the
+       targets (no farther than the rest poses keep); L is their excess over the robot's
+       position, velocity and acceleration limits at the same shares
+       (:class:`~excite.experiment.held.PathLimits`). μ starts at :data:`FIRST_WEIGHT` and
+       grows by :data:`PATH_WEIGHT_STEP` each round, μ_L with it (from
+       :data:`PENALTY_WEIGHT` f). After the round the exact extrema are checked: a path
+       beyond the position limits is refused; one beyond the velocity or acceleration
+       limits is run slower by the smallest factor k that brings it within (velocities /
+       k, durations × k: the same poses, so the same clearance). The repaired points keep
+       their velocities, so the excitation of the kinetic energy. Re-timing the path after
+       the round instead (time-optimal again) was measured to swing it anew: UR5 standing
+       upright, r = 36, 4 rounds of 77 s, none clear, then Cond 27.7 by slowing; holding
+       the durations, one round of 57 s cleared a 0.42 m collision with the floor (Cond
+       5.87), and the UR10's 0.75 m (Cond 14.69 against 99.34).
     2. Then, while still not clear, the velocities at both ends of each unsafe segment
-       are halved (:data:`HALVING_ROUNDS`), then stopped: a segment between points at
-       rest is their chord, which the first optimisation kept clear; at the last of
-       :data:`VELOCITY_ROUNDS` every point is stopped.
+       are halved (:data:`HALVING_ROUNDS`), then stopped (the path re-timed): a segment
+       between points at rest is their chord, which the first optimisation kept clear;
+       at the last of :data:`VELOCITY_ROUNDS` every point is stopped.
 
     A repaired path still not clear is kept only when it falls short by less and its
     chords keep their targets (the first optimisation's penalty is zero), so that step 2
     can still fall back on them.
 
-    Returns the result whose points the path goes through (their velocities before the
-    halving of step 2), the chain (points, velocities, durations, coefficients), its
-    clearance, the repair rounds run and the slowing rounds of step 2 run (0: the
-    chain's velocities are the result's, oriented). Raises a CollisionError when the path
-    is still not clear."""
-    path = chain_path(robot, trajectory)
-    clear = check_trajectory(scene, path)
+    Returns the result whose points the path goes through, the chain (points, velocities,
+    durations, coefficients), its clearance, the
+    repair rounds run and whether the chain's velocities are no longer the result's
+    (oriented): slowed by step 1's k or step 2. Raises a CollisionError when the path is
+    still not clear."""
+    clear = check_trajectory(scene, chain_path(robot, trajectory))
     avoidance = result.problem.avoidance
     assert avoidance is not None
     weight = FIRST_WEIGHT
-    repairs = 0
+    repairs, slowed = 0, False
     for _ in range(PATH_ROUNDS):
         if clear.ok:
             break
-        say(f"{robot.name}: {clear.summary()}; repairing the path (mu = {weight:g})")
+        say(f"{robot.name}: {clear.summary()}; repairing the path, its durations held "
+            f"(mu = {weight:g})")  # fmt: skip
         repaired = _along_path(robot, scene, result, trajectory, start, end, weight)
         repairs += 1
         weight *= PATH_WEIGHT_STEP
@@ -250,13 +260,14 @@ def clear_path(
         chords = avoidance(*result.problem.with_rest(repaired[0].q, repaired[0].qd),
                            robot.limits)[0]  # fmt: skip
         if candidate.ok or (_shortfall(candidate) < _shortfall(clear) and chords == 0.0):
-            (result, trajectory), clear = repaired, candidate
+            (result, trajectory, slowed), clear = repaired, candidate
     p, v, durations, coefficients = trajectory
     factor = np.ones(len(p))
     rounds = 0
     path = chain_path(robot, trajectory)
     while not clear.ok and rounds < VELOCITY_ROUNDS:
         rounds += 1
+        slowed = True
         say(f"{robot.name}: {clear.summary()}; slowing the unsafe segments")
         unsafe = np.unique([i for i, _ in instants_of(path, clear.unsafe)]).astype(int)
         if not len(unsafe):  # found on the meshes only: the segment of the least clearance
@@ -285,7 +296,7 @@ def clear_path(
             pair=clear.pair,
             time=clear.time,
         )
-    return result, (p, v, durations, coefficients), clear, repairs, rounds
+    return result, (p, v, durations, coefficients), clear, repairs, slowed
 
 
 #: The repair rounds' weight step: the check, not the penalty, proves the path (the
@@ -324,39 +335,45 @@ def _along_path(
     start: ArrayLike | None,
     end: ArrayLike | None,
     weight: float,
-) -> tuple[ExcitationResult, tuple[np.ndarray, ...]] | None:
-    """One repair round of :func:`clear_path`: the repaired result and its chain (with
-    the same orientation), or None when it leaves the position limits."""
+) -> tuple[ExcitationResult, tuple[np.ndarray, ...], bool] | None:
+    """One repair round of :func:`clear_path`, from the chain's points and velocities (as
+    oriented: the problem's signs dropped, W does not change with a point's sign): the
+    repaired result, its chain (the durations held, slowed by k when its velocities or
+    accelerations need it) and whether it was slowed; None when it leaves the position
+    limits."""
     problem = result.problem
     avoidance = problem.avoidance
     assert avoidance is not None
-    signs = orient_velocities(robot, result.q, result.qd, start=start, end=end)
-    x0 = problem.variables(result.q, result.qd)
-    f = dataclasses.replace(problem, avoidance=None).cost(x0, w=result.W)
+    # from the chain as it is: its points and oriented (perhaps slowed) velocities
+    x0 = problem.variables(trajectory[0][1:-1], trajectory[1][1:-1])
+    f = dataclasses.replace(problem, avoidance=None).cost(x0)
+    held = trajectory[2]
     repair = dataclasses.replace(
         problem,
-        avoidance=dataclasses.replace(
-            avoidance,
-            weight=weight,
-            shares=PATH_SHARES,
-            durations=trajectory[2],
-            targets=path_targets(scene),
-        ),
-        signs=signs,
-        overshoot_weight=PENALTY_WEIGHT * f * weight / FIRST_WEIGHT,
-        overshoot_limits=robot.limits,
-        overshoot_band=PENALTY_BAND,
-    )
+        avoidance=dataclasses.replace(avoidance, weight=weight, shares=PATH_SHARES,
+                                      durations=held, targets=path_targets(scene)),
+        signs=None,
+        held=(PathLimits(limits=robot.limits, durations=held,
+                         weight=PENALTY_WEIGHT * f * weight / FIRST_WEIGHT,
+                         shares=PATH_SHARES, band=PENALTY_BAND),),
+    )  # fmt: skip
     repaired = solve(repair, [x0], seed=result.seed, maxiter=CHORD_ITERATIONS)
-    p, v = with_rest_points(robot, repaired.q, signs[:, None] * repaired.qd, start, end)
-    durations, coefficients, q_lo, q_hi = segments(robot, p, v)
+    p, v = with_rest_points(robot, repaired.q, repaired.qd, start, end)
+    coefficients = quintic_coefficients(p[:-1], p[1:], v[:-1], v[1:], held)
+    q_lo, q_hi = extrema(coefficients, held, 0)
     if np.any(overshoot(robot.limits, q_lo, q_hi) > LIMIT_RTOL * robot.limits.q_range):
         return None
-    return dataclasses.replace(repaired, problem=problem), (p, v, durations, coefficients)
+    # the same poses, slower, until the velocities and accelerations are within
+    ratios = chain_path(robot, (p, v, held, coefficients)).check_limits(robot.limits)
+    k = max(1.0, float(ratios.qd.max()), float(np.sqrt(ratios.qdd.max())))
+    if k > 1.0:
+        v, held = v / k, held * k
+        coefficients = quintic_coefficients(p[:-1], p[1:], v[:-1], v[1:], held)
+    return dataclasses.replace(repaired, problem=problem), (p, v, held, coefficients), k > 1.0
 
 
-#: The overshoot penalty's weight in the first repair round, relative to f (as the
-#: design's first penalty round); it grows with μ, round after round.
+#: The limit penalty's weight in the first repair round, relative to f (as the design's
+#: first penalty round); it grows with μ, round after round.
 PENALTY_WEIGHT = 1e2
 
 
