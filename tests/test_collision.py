@@ -332,6 +332,43 @@ def test_a_ur5_keeps_clear_of_a_wall_in_front_of_it():
     assert safe.clearance(robot).ok  # the floor too
 
 
+def test_the_repair_rounds_run_the_path_they_optimise():
+    """A UR5's shoulder (pan and lift) swings through the floor between clear chords; the
+    repair rounds move its points with the path's durations held and keep them: the path
+    returned is the time-optimal path's durations times one factor k >= 1 (the slowing
+    that brings velocities and accelerations within), within every limit and proven clear."""
+    from excite.experiment.excitation import optimize_excitation
+    from excite.experiment.interpolation import orient_velocities, segments, with_rest_points
+    from excite.experiment.safety import chain_path, clear_path, clearer, near_rest, prepare
+
+    robot = excite.load_robot("ur5", qdd_max=10.0, locked_joints=["elbow_joint", "wrist_1_joint",
+                              "wrist_2_joint", "wrist_3_joint"])  # fmt: skip
+    base = excite.base_parameters(robot)
+    rest = np.vstack([UP[:2], UP[:2]])
+    scene = prepare(robot, environment(None, 0.0, 0.02), rest)
+    avoidance = first_avoidance(scene)
+    starts = near_rest(robot, rest, 2 * base.count, 1, avoidance)
+    result = optimize_excitation(robot, 2 * base.count, base=base, rest=rest, seed=1,
+                                 avoidance=avoidance, initial=starts)  # fmt: skip
+    result, _ = clearer(result)
+    signs = orient_velocities(robot, result.q, result.qd, start=rest[0], end=rest[1])
+    p, v = with_rest_points(robot, result.q, signs[:, None] * result.qd, rest[0], rest[1])
+    durations, coefficients, _, _ = segments(robot, p, v)
+    chain = (p, v, durations, coefficients)
+    before = chain_path(robot, chain).clearance_in(scene)
+    assert not before.ok and before.pair[1] == "floor"
+    repaired, after, clear, repairs, slowed = clear_path(robot, scene, result, chain, rest[0],
+                                                         rest[1], lambda text: None)  # fmt: skip
+    assert repairs >= 1 and clear.ok
+    k = after[2] / durations
+    np.testing.assert_allclose(k, k[0], rtol=1e-12)  # held: the same durations, one factor
+    assert k[0] >= 1.0 and slowed == (k[0] > 1.0)
+    np.testing.assert_array_equal(after[0][1:-1], repaired.q)
+    path = chain_path(robot, after)
+    assert path.check_limits(robot.limits).ok
+    assert path.clearance_in(scene).ok
+
+
 def test_a_robot_without_collision_geometry_says_so(paper_robot, paper_base):
     traj = excite.exciting_trajectory(paper_robot, 15, base=paper_base, seed=0, maxiter=30,
                                       collisions=True)  # fmt: skip

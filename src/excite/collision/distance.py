@@ -4,7 +4,7 @@ Distances come from coal through Pinocchio (``computeDistances``): on the hulls 
 are signed (negative: the penetration depth) with the witness points p₁, p₂ and the
 normal n from the first body to the second. Their gradient in the joint coordinates is
 
-    ∂d/∂q = nᵀ (J(p₂) - J(p₁)),     J(p) = J_v - [p]× J_ω,
+    ∂d/∂q = nᵀ (J(p₂) - J(p₁)),     J(p) = J_v - [p]× J_ω,   nᵀ J(p) = [n, -(n × p)] J,
 
 J(p) the linear Jacobian of the point p fixed on its body, from the body's joint
 Jacobian in the world frame (``getJointJacobian(..., WORLD)``: linear part at the world
@@ -46,10 +46,6 @@ import pinocchio as pin
 from .scene import TOLERANCE, Scene
 
 __all__ = ["DistanceCache", "distances", "mesh_distances", "penalty"]
-
-
-def _skew(p: np.ndarray) -> np.ndarray:
-    return np.array([[0.0, -p[2], p[1]], [p[2], 0.0, -p[0]], [-p[1], p[0], 0.0]])
 
 
 def _data(geometry: pin.GeometryModel, margins: np.ndarray | None = None) -> pin.GeometryData:
@@ -130,12 +126,14 @@ class DistanceCache:
         target: not proven beyond it by the distance kept (``closing`` (P, n)); True
         wherever the bound is not a number."""
         shape = (len(coordinates), len(targets), coordinates.shape[1])
-        with self._lock:
+        with self._lock:  # read in place, under the lock (a copy cost 4x the bound)
             if shape not in self._slots:
                 self._slots[shape] = np.zeros(shape), np.full(shape[:2], -np.inf)
-            poses, distances = (array.copy() for array in self._slots[shape])
-        drift = np.einsum("ikj,kj->ik", np.abs(coordinates[:, None, :] - poses), closing)
-        return ~(distances - drift > targets)
+            poses, distances = self._slots[shape]
+            moved = coordinates[:, None, :] - poses
+            np.abs(moved, out=moved)
+            bound = distances - np.einsum("ikj,kj->ik", moved, closing)
+        return ~(bound > targets)
 
     def keep(self, coordinates: np.ndarray, values: np.ndarray, computed: np.ndarray) -> None:
         """Keep the ``values`` (N, P) computed (where ``computed``) at ``coordinates``."""
@@ -168,35 +166,46 @@ def penalty(
     joints = [(objects[p.first].parentJoint, objects[p.second].parentJoint)
               for p in geometry.collisionPairs]  # fmt: skip
     values = np.tile(np.asarray(targets, dtype=float), (len(coordinates), 1))
-    gradient = np.zeros((len(coordinates), model.nv))
-    total = 0.0
     wanted = [float(t) for t in targets]
+    zero = np.zeros((6, model.nv))  # an obstacle's (the universe's) Jacobian
+    # per pair short of its target: pose, shortfall, normal, witness points, Jacobians
+    pose, shorts, normals, points, jacobians = [], [], [], [], []
     rows, pairs = np.nonzero(needed)
     for i, group in itertools.groupby(zip(rows.tolist(), pairs.tolist(), strict=True),
                                       key=operator.itemgetter(0)):  # fmt: skip
         q = configurations[i]
         pin.updateGeometryPlacements(model, data, geometry, geometry_data, q)
-        active = []
+        computed = False
         for _, k in group:
             result = pin.computeDistance(geometry, geometry_data, k)
             values[i, k] = result.min_distance
             short = (wanted[k] - result.min_distance) / scale
-            if short > 0:
-                active.append((k, result, short))
-        if not active:
-            continue
-        pin.computeJointJacobians(model, data, q)
-        for k, result, short in active:
-            total += short**2
-            normal = np.asarray(result.normal)
-            grad = np.zeros(model.nv)
-            for joint, point, sign in ((joints[k][0], result.getNearestPoint1(), -1.0),
-                                       (joints[k][1], result.getNearestPoint2(), 1.0)):  # fmt: skip
-                if joint == 0:
-                    continue
-                jacobian = pin.getJointJacobian(model, data, joint, pin.WORLD)
-                linear = jacobian[:3] - _skew(np.asarray(point)) @ jacobian[3:]
-                grad += sign * (normal @ linear)
-            gradient[i] -= 2.0 * short / scale * grad
+            if short <= 0:
+                continue
+            if not computed:
+                pin.computeJointJacobians(model, data, q)
+                computed = True
+            pose.append(i)
+            shorts.append(short)
+            normals.append(np.array(result.normal))
+            points.append((np.array(result.getNearestPoint1()),
+                           np.array(result.getNearestPoint2())))  # fmt: skip
+            jacobians.append([zero if joint == 0 else pin.getJointJacobian(model, data, joint,
+                              pin.WORLD) for joint in joints[k]])  # fmt: skip
+    gradient = np.zeros((len(coordinates), model.nv))
+    if not pose:
+        cache.keep(coordinates, values, needed)
+        return 0.0, gradient, values
+    short_array = np.array(shorts)
+    normal = np.array(normals)
+    witness = np.array(points)  # (A, 2, 3)
+    jacobian = np.array(jacobians)  # (A, 2, 6, nv)
+    # nᵀ J(p) = [n, -(n × p)] J (the module's docstring), for both witness points
+    rows_6 = np.concatenate([np.broadcast_to(normal[:, None], witness.shape),
+                             -np.cross(normal[:, None], witness)], axis=2)  # fmt: skip
+    along = np.einsum("asc,ascv->asv", rows_6, jacobian)
+    np.add.at(gradient, np.array(pose), (-2.0 / scale * short_array)[:, None]
+              * (along[:, 1] - along[:, 0]))  # fmt: skip
+    total = float(short_array @ short_array)
     cache.keep(coordinates, values, needed)
     return total, gradient, values

@@ -22,7 +22,9 @@ exact gradient from the witness points), over poses of the chain of quintics of 
   exact gradient checked, C stalled at 1.9e6 after 167 iterations, UR5, r = 36), and
   durations held over a whole first optimisation moved by up to 17 s once recomputed
   (double pendulum, r = 12). The repair rounds of a design, which start from a path that
-  swings into something and move the points little, hold the durations of that path.
+  swings into something, hold the durations of that path and keep them afterwards, with
+  the limits penalised on the same path (:mod:`excite.experiment.held`): the path they
+  optimise is the path run.
 
 The chain's first and last points are the rest points: fixed, so left out.
 """

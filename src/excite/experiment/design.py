@@ -150,9 +150,12 @@ def exciting_trajectory(
     a body and an obstacle by δ, and a check must find at least clearance + 2δ
     (clearance + δ); tighter, each pair counts only the joints that move one body
     relative to the other (:mod:`excite.collision.clearance`); while it is not proven
-    clear, repair rounds penalise the quintics themselves (their durations held), and,
-    last, the velocities at the ends of the unsafe segments are halved, then stopped (the
-    segment is then its chord); the record's Cond is that of the final points.
+    clear, repair rounds move the points with the durations of the path held and kept,
+    penalising collisions and the position, velocity and acceleration limits on that very
+    path (:func:`~excite.experiment.safety.clear_path`; a uniform slowing brings what is
+    left of the velocities and accelerations within, the poses unchanged), and, last, the
+    velocities at the ends of the unsafe segments are halved, then stopped (the segment
+    is then its chord); the record's Cond is that of the final points.
     The record's ``collisions`` line says what was kept and the least clearance found;
     ``trajectory.environment`` keeps the environment. A robot without collision geometry
     (the paper robot) is designed without these constraints, as the record says (with an

@@ -177,8 +177,9 @@ def _solve_start(
     last: dict[str, np.ndarray] = {}
 
     def record(x: np.ndarray) -> None:
-        w = last["w"] if "x" in last and np.array_equal(last["x"], x) else problem.matrix(x)
-        cost = problem.cost(x, w=w)  # the stall rule sees the penalties too
+        seen = "x" in last and np.array_equal(last["x"], x)  # evaluated: reuse W and penalty
+        w = last["w"] if seen else problem.matrix(x)
+        cost = problem.cost(x, w=w, penalty=float(last["penalty"]) if seen else None)
         history.append((len(history), cost, condition_number(w, "svd")))
         if on_iteration is not None:
             on_iteration(history[-1][2])
@@ -188,8 +189,8 @@ def _solve_start(
                 raise StopIteration  # scipy ends the run and returns the current x
 
     def log_cost(x: np.ndarray) -> tuple[float, np.ndarray]:
-        value, grad, w = problem.cost_gradient_matrix(x)
-        last["x"], last["w"] = np.array(x), w
+        value, grad, w, penalty = problem.cost_gradient_matrix(x)
+        last["x"], last["w"], last["penalty"] = np.array(x), w, np.array(penalty)
         return float(np.log(value)), grad / value
 
     record(x0)

@@ -249,10 +249,11 @@ class ExcitationProblem:
         """W at the variables x: (r, b), or (r+2, b) with the rest rows."""
         return observation_matrix(self.robot, self.base, *self.with_rest(*self.points(x)))
 
-    def cost(self, x: ArrayLike, *, smooth: bool = False, w: np.ndarray | None = None) -> float:
+    def cost(self, x: ArrayLike, *, smooth: bool = False, w: np.ndarray | None = None,
+             penalty: float | None = None) -> float:  # fmt: skip
         """f = λ1 Cond(W) + λ2 S(W) (eq. 18; λ1 ε + λ2 S with ``"noise"``), plus the
-        weighted penalties on the path (overshoot, duration) when set; ``smooth`` uses
-        the smooth S_τ; ``w``, W at x when already computed."""
+        weighted penalties on the path when set; ``smooth`` uses the smooth S_τ; ``w``
+        and ``penalty``, W and the penalties at x when already computed."""
         w = self.matrix(x) if w is None else w
         l1, l2 = self.weights
         if self.criterion == "noise":
@@ -262,7 +263,7 @@ class ExcitationProblem:
         else:
             value = criteria.cost(w, self.criterion, self.weights, smooth=smooth)
         if self.penalised:
-            value += self.penalties(x)[0]
+            value += self.penalties(x)[0] if penalty is None else penalty
         return value
 
     def _expected_error(
@@ -353,11 +354,11 @@ class ExcitationProblem:
 
     def cost_and_gradient(self, x: ArrayLike) -> tuple[float, np.ndarray]:
         """f (with the smooth S_τ) and its exact gradient with respect to x."""
-        value, grad, _ = self.cost_gradient_matrix(x)
+        value, grad, _, _ = self.cost_gradient_matrix(x)
         return value, grad
 
-    def cost_gradient_matrix(self, x: ArrayLike) -> tuple[float, np.ndarray, np.ndarray]:
-        """f, its gradient with respect to x, and W (to reuse W without a second pass)."""
+    def cost_gradient_matrix(self, x: ArrayLike) -> tuple[float, np.ndarray, np.ndarray, float]:
+        """f, its gradient with respect to x, W and the penalties in f (to reuse them)."""
         q, qd = self.points(x)
         h, dh_dq, dh_dqd = self._rows_and_jacobians(q, qd)
         rows = (
@@ -383,6 +384,7 @@ class ExcitationProblem:
         g_h = g_rows[self._own]  # the rest points are fixed
         g_q = np.einsum("kb,kbj->kj", g_h, dh_dq) + extra_q
         g_qd = np.einsum("kb,kbj->kj", g_h, dh_dqd) + extra_qd
+        penalty = 0.0
         if self.penalised:
             penalty, p_q, p_qd = self.penalties(x)
             value += penalty
@@ -400,7 +402,7 @@ class ExcitationProblem:
         g_qd_total = g_qd + g_q * (dlo + (dhi - dlo) * s2)
         g_xqd = g_qd_total * limits.qd_max * np.cos(xqd)
         g_xq = g_q[:, free] * (hi - lo)[:, free] * np.sin(2.0 * xq)
-        return value, np.hstack([g_xq, g_xqd]).ravel(), w
+        return value, np.hstack([g_xq, g_xqd]).ravel(), w, penalty
 
     def _rows_and_jacobians(
         self, q: np.ndarray, qd: np.ndarray

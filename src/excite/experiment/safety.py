@@ -10,9 +10,9 @@ limits:
    (:class:`~excite.experiment.avoidance.Avoidance`, weight :data:`FIRST_WEIGHT`);
 3. the path of section 5 is checked densely (:func:`excite.collision.clearance.check_path`,
    with its bound between checks); while it is not proven clear, repair rounds penalise the
-   quintics themselves, their durations held (:func:`clear_path`), and the slowing of
-   unsafe segments down to their chords is the last resort; the record's Cond is that of
-   the final points;
+   quintics themselves and their limits, their durations held and kept (:func:`clear_path`),
+   and the slowing of unsafe segments down to their chords is the last resort; the
+   record's Cond is that of the final points;
 4. a design still not clear is refused (CollisionError naming the pair, the time and the
    distance).
 
