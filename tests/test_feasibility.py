@@ -227,7 +227,7 @@ def test_finite_torque_limits_are_enforced_along_the_path(paper_robot, paper_bas
     path, run slower, within them at every sample (1 kHz) and point, positions and
     points unchanged. With the torque rounds (the default): within them too, and no
     better conditioned than slowing alone (a round is kept only when it excites more;
-    measured 16.91 against 32.01)."""
+    measured 14.79 against 32.01)."""
     import excite.experiment.effort as effort
     from excite.experiment.design import TORQUE_RATE
 
@@ -395,3 +395,39 @@ def test_the_held_limit_penalty_is_the_excess_of_the_sampled_quintics(ur5):
     numeric = central(cost, x, 1e-6)
     exact = np.concatenate([g_q.ravel(), g_qd.ravel()])
     np.testing.assert_allclose(exact, numeric, rtol=1e-5, atol=1e-6 * np.abs(numeric).max())
+
+
+def test_a_held_chain_keeps_its_poses_and_is_slowed_only_as_far_as_needed(ur5):
+    """held_chain: durations too short for the limits are stretched by one factor k, the
+    smallest that brings velocities and accelerations within (the exact extrema then touch
+    a limit), and the poses stay those of the held path; beyond the position limits: None."""
+    from excite.experiment.interpolation import make_trajectory, segments
+    from excite.experiment.safety import chain_path, held_chain
+    from excite.motion.quintic import coefficients as quintic_coefficients
+
+    rng = np.random.default_rng(11)
+    limits = ur5.limits
+    q = limits.middle + rng.uniform(-0.2, 0.2, (6, ur5.n)) * limits.q_range
+    qd = rng.uniform(-0.5, 0.5, (6, ur5.n)) * limits.qd_max
+    qd[[0, -1]] = 0.0
+    durations = 0.7 * segments(ur5, q, qd)[0]  # too short: some limit exceeded
+    chain = held_chain(ur5, q, qd, durations)
+    assert chain is not None
+    p, v, stretched, _ = chain
+    k = stretched / durations
+    np.testing.assert_allclose(k, k[0], rtol=1e-12)
+    assert k[0] > 1
+    np.testing.assert_array_equal(p, q)
+    np.testing.assert_allclose(v, qd / k[0], rtol=1e-12)
+    ratios = chain_path(ur5, chain).check_limits(ur5.limits)
+    assert ratios.ok
+    assert max(ratios.qd.max(), np.sqrt(ratios.qdd.max())) == pytest.approx(1.0, rel=1e-9)
+    coefficients = quintic_coefficients(q[:-1], q[1:], qd[:-1], qd[1:], durations)
+    fast = make_trajectory(ur5, q, qd, durations, coefficients, None, None)
+    s = np.linspace(0.0, fast.duration, 97)
+    np.testing.assert_allclose(chain_path(ur5, chain).sample(s * k[0])[0], fast.sample(s)[0],
+                               rtol=1e-9, atol=1e-9)  # fmt: skip
+    # limits about the points only: the path swings past them between the points
+    tight = ur5.with_limits(q_min=q.min(axis=0) - 1e-3, q_max=q.max(axis=0) + 1e-3)
+    assert fast.check_limits(tight.limits).q.max() > 1 + 1e-3
+    assert held_chain(tight, q, qd, durations) is None

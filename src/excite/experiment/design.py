@@ -119,7 +119,7 @@ def exciting_trajectory(
     more than slowing alone; then the path is run slower by the smallest factor k that
     brings every sample within (velocities / k, durations × k; the record's q̇, Cond and
     S are then those of the slower points). Measured (paper robot, r = 20, seed 1,
-    ``tau_max`` 0.8 of the free design's peaks): Cond 16.91 against 32.01 by slowing
+    ``tau_max`` 0.8 of the free design's peaks): Cond 14.79 against 32.01 by slowing
     alone (14.14 free).
 
     With ``progress=True`` (passed on to :func:`~excite.experiment.excitation.optimize_excitation`,

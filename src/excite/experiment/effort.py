@@ -6,30 +6,34 @@ which costs excitation: the kinetic-energy rows of W scale as 1/k² (issue 10 me
 Cond 117 in its test). :func:`within_torques` first moves the points instead: warm-started
 L-BFGS rounds of
 
-    f + μ T (+ μ_C C),
+    f + μ T + μ L (+ μ_C C),
 
 T the torque penalty along the quintics with their durations held
-(:class:`~excite.experiment.torques.TorqueLimit`) and, with collision constraints, C the
-collision penalty on the same quintics (as the repair rounds of
-:func:`~excite.experiment.safety.clear_path`). After each round the path is re-timed
-(time-optimal again) and checked: the round is kept when its path stays within the
-position limits and clear (the dense check), and when its identification W, slowed as far
-as its own torques still need (factor k at the first check), is better conditioned than
-the kept one's, slowed likewise (Cond, the record's yardstick, whatever the criterion):
-so the rounds do not excite less than slowing alone, up to the further slowing the
-design's own checks may still add (a peak between samples). Each round starts from the
-chain as it is (its oriented velocities, after any collision slowing) and optimises the
-paper's f of the design's problem (no earlier stage's penalty) plus μ T. What is left over is
-slowed as before, so the torque limits hold at every sample by construction.
+(:class:`~excite.experiment.torques.TorqueLimit`), L their excess over the position,
+velocity and acceleration limits (:class:`~excite.experiment.held.PathLimits`) and, with
+collision constraints, C the collision penalty on the same quintics (as the repair rounds
+of :func:`~excite.experiment.safety.clear_path`). The durations stay held after the round
+(:func:`~excite.experiment.safety.held_chain`: the path optimised is the path run, slowed
+by one factor when its velocities or accelerations need it), and it is checked: the round
+is kept when its path stays within the position limits and clear (the dense check), and
+when its identification W, slowed as far as its own torques still need (factor k at the
+first check), is better conditioned than the kept one's, slowed likewise (Cond, the
+record's yardstick, whatever the criterion): so the rounds do not excite less than slowing
+alone, up to the further slowing the design's own checks may still add (a peak between
+samples). Each round starts from the chain as it is (its oriented velocities, after any
+collision slowing) and optimises the paper's f of the design's problem (no earlier
+stage's penalty) plus the penalties. What is left over is slowed as before, so the torque
+limits hold at every sample by construction.
 
 Measured (paper robot, r = 20, seed 1, ``tau_max`` 0.8 of the unconstrained design's
 peaks; Cond of the identification W, duration, design seconds on this 2-core machine):
-slowing alone, Cond 32.01 and 50.7 s long; with the torque rounds, Cond 16.91 and 33.1 s
-long (unconstrained: 14.14, 33.9 s), in 17.8 s against 5.0 s (beside other work). The
-overshoot penalty of the design's penalty rounds is left out of these rounds: with it, an
-earlier version of the same design took 40.4 s against 13.0 s without (it solves the
-time-optimal durations at every evaluation) for the same Cond; a round that leaves the
-position limits is refused instead.
+slowing alone, Cond 32.01 and 50.7 s long, in 2.8 s; with the torque rounds, Cond 14.79
+and 33.9 s long, in 4.0 s (unconstrained: 14.14, 33.9 s, 1.6 s). Re-timing the path after
+each round instead (time-optimal again) gave Cond 16.91 in 17.8 s, and 12.75, 11.72 and
+10.92 against 12.03, 9.54 and 11.03 held, on seeds 4, 5 and 6: the re-timed path is not
+the one whose torques were optimised. The overshoot penalty of the design's penalty rounds
+(which solves the time-optimal durations at every evaluation) is not needed: the held
+path's positions are penalised directly.
 """
 
 from __future__ import annotations
@@ -40,7 +44,6 @@ from collections.abc import Callable
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .._tolerances import LIMIT_RTOL
 from ..collision.clearance import Clearance
 from ..collision.scene import Scene
 from ..model.base import BaseParameters
@@ -49,8 +52,16 @@ from ..model.observation import observation_matrix
 from ..model.robot import Robot
 from .excitation import ExcitationResult, solve
 from .feasibility import PENALTY_BAND, torque_factor
-from .interpolation import overshoot, segments, with_rest_points
-from .safety import FIRST_WEIGHT, PATH_SHARES, chain_path, check_trajectory, path_targets
+from .held import PathLimits
+from .interpolation import with_rest_points
+from .safety import (
+    FIRST_WEIGHT,
+    PATH_SHARES,
+    chain_path,
+    check_trajectory,
+    held_chain,
+    path_targets,
+)
 from .torques import TorqueLimit
 
 __all__ = ["TORQUE_SHARES", "TORQUE_WEIGHTS", "within_torques"]
@@ -123,14 +134,15 @@ def within_torques(
             )  # fmt: skip
         torques = TorqueLimit(robot=robot, durations=chain[2], weight=weight * f,
                               shares=TORQUE_SHARES, band=PENALTY_BAND)  # fmt: skip
-        rounded = dataclasses.replace(problem, held=(torques,), avoidance=avoidance)
+        limits = PathLimits(limits=robot.limits, durations=chain[2], weight=weight * f,
+                            shares=PATH_SHARES, band=PENALTY_BAND)  # fmt: skip
+        rounded = dataclasses.replace(problem, held=(torques, limits), avoidance=avoidance)
         candidate = solve(rounded, [x0], seed=result.seed, maxiter=TORQUE_ITERATIONS)
         p, v = with_rest_points(robot, candidate.q, candidate.qd, start, end)
-        durations, coefficients, q_lo, q_hi = segments(robot, p, v)
-        if np.any(overshoot(robot.limits, q_lo, q_hi) > LIMIT_RTOL * robot.limits.q_range):
+        moved = held_chain(robot, p, v, chain[2])
+        if moved is None:
             say(f"{robot.name}: the torque round leaves the position limits")
             continue
-        moved = (p, v, durations, coefficients)
         path = chain_path(robot, moved)
         moved_factor = torque_factor(robot, path)
         moved_cond = _slowed_cond(robot, original.base, moved, moved_factor)

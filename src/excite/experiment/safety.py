@@ -59,6 +59,7 @@ __all__ = [
     "clearer",
     "collision_line",
     "first_avoidance",
+    "held_chain",
     "instants_of",
     "near_rest",
     "path_targets",
@@ -359,17 +360,29 @@ def _along_path(
     )  # fmt: skip
     repaired = solve(repair, [x0], seed=result.seed, maxiter=CHORD_ITERATIONS)
     p, v = with_rest_points(robot, repaired.q, repaired.qd, start, end)
-    coefficients = quintic_coefficients(p[:-1], p[1:], v[:-1], v[1:], held)
-    q_lo, q_hi = extrema(coefficients, held, 0)
+    chain = held_chain(robot, p, v, held)
+    if chain is None:
+        return None
+    return dataclasses.replace(repaired, problem=problem), chain, bool(chain[2][0] > held[0])
+
+
+def held_chain(
+    robot: Robot, p: np.ndarray, v: np.ndarray, durations: np.ndarray
+) -> tuple[np.ndarray, ...] | None:
+    """The chain (points, velocities, durations, coefficients) of the points (k, n) and
+    velocities with their ``durations`` held, run slower by the smallest factor k >= 1
+    that brings its velocities and accelerations within the robot's limits (velocities
+    / k, durations × k: the same poses); None when its positions leave the limits."""
+    coefficients = quintic_coefficients(p[:-1], p[1:], v[:-1], v[1:], durations)
+    q_lo, q_hi = extrema(coefficients, durations, 0)
     if np.any(overshoot(robot.limits, q_lo, q_hi) > LIMIT_RTOL * robot.limits.q_range):
         return None
-    # the same poses, slower, until the velocities and accelerations are within
-    ratios = chain_path(robot, (p, v, held, coefficients)).check_limits(robot.limits)
+    ratios = chain_path(robot, (p, v, durations, coefficients)).check_limits(robot.limits)
     k = max(1.0, float(ratios.qd.max()), float(np.sqrt(ratios.qdd.max())))
     if k > 1.0:
-        v, held = v / k, held * k
-        coefficients = quintic_coefficients(p[:-1], p[1:], v[:-1], v[1:], held)
-    return dataclasses.replace(repaired, problem=problem), (p, v, held, coefficients), k > 1.0
+        v, durations = v / k, durations * k
+        coefficients = quintic_coefficients(p[:-1], p[1:], v[:-1], v[1:], durations)
+    return p, v, durations, coefficients
 
 
 #: The limit penalty's weight in the first repair round, relative to f (as the design's
