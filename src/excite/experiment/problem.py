@@ -222,16 +222,19 @@ class ExcitationProblem:
         q[:, inert] = lo[:, inert] + (hi - lo)[:, inert] * self.inert_fraction
         return q, qd
 
-    def variables(self, q: ArrayLike, qd: ArrayLike) -> np.ndarray:
+    def variables(self, q: ArrayLike, qd: ArrayLike, inside: float = 0.0) -> np.ndarray:
         """Variables x that give these points (inverse of :meth:`points` on free joints;
-        velocities are clipped to ±q̇_M and positions into the margin-shrunk ranges)."""
+        velocities are clipped to ±q̇_M and positions into the margin-shrunk ranges);
+        ``inside`` (rad) keeps each variable that far from where sin or sin² is
+        stationary, so that a point at a bound can move (its gradient vanishes there)."""
         qd = np.asarray(qd, dtype=float)
         xqd = np.arcsin(np.clip(qd / self.robot.limits.qd_max, -1.0, 1.0))
         lo, hi, _, _ = self._bounds(self.robot.limits.qd_max * np.sin(xqd))
         free = list(self.free)
         fraction = (np.asarray(q, dtype=float)[:, free] - lo[:, free]) / (hi - lo)[:, free]
         xq = np.arcsin(np.sqrt(np.clip(fraction, 0.0, 1.0)))
-        return np.hstack([xq, xqd]).ravel()
+        edge = np.pi / 2 - inside
+        return np.hstack([np.clip(xq, inside, edge), np.clip(xqd, -edge, edge)]).ravel()
 
     def initial(self, rng: np.random.Generator) -> np.ndarray:
         """Normal random variables, as the paper initialises them (section 4.3)."""
@@ -361,11 +364,8 @@ class ExcitationProblem:
         """f, its gradient with respect to x, W and the penalties in f (to reuse them)."""
         q, qd = self.points(x)
         h, dh_dq, dh_dqd = self._rows_and_jacobians(q, qd)
-        rows = (
-            h
-            if self._rest_rows is None
-            else np.vstack([self._rest_rows[:1], h, self._rest_rows[1:]])
-        )
+        rest = self._rest_rows
+        rows = h if rest is None else np.vstack([rest[:1], h, rest[1:]])
         w = shared_differences(rows)
         extra_q: np.ndarray | float = 0.0
         extra_qd: np.ndarray | float = 0.0

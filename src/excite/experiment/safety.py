@@ -35,6 +35,7 @@ from numpy.typing import ArrayLike
 
 from .._tolerances import LIMIT_RTOL
 from ..collision.clearance import Clearance, check_pose
+from ..collision.distance import DistanceCache
 from ..collision.obstacles import Environment
 from ..collision.scene import Scene, build_scene
 from ..errors import CollisionError
@@ -46,7 +47,13 @@ from .avoidance import Avoidance
 from .excitation import ExcitationResult, solve
 from .feasibility import PENALTY_BAND
 from .held import PathLimits
-from .interpolation import make_trajectory, overshoot, segments, with_rest_points
+from .interpolation import (
+    make_trajectory,
+    orient_velocities,
+    overshoot,
+    segments,
+    with_rest_points,
+)
 
 __all__ = [
     "FIRST_WEIGHT",
@@ -217,8 +224,8 @@ def clear_path(
        targets (no farther than the rest poses keep); L is their excess over the robot's
        position, velocity and acceleration limits at the same shares
        (:class:`~excite.experiment.held.PathLimits`). μ starts at :data:`FIRST_WEIGHT` and
-       grows by :data:`PATH_WEIGHT_STEP` each round, μ_L with it (from
-       :data:`PENALTY_WEIGHT` f). After the round the exact extrema are checked: a path
+       grows by :data:`PATH_WEIGHT_STEP` each round, μ_L = :data:`LIMIT_WEIGHT` μ with
+       it. After the round the exact extrema are checked: a path
        beyond the position limits is refused; one beyond the velocity or acceleration
        limits is run slower by the smallest factor k that brings it within (velocities /
        k, durations × k: the same poses, so the same clearance). The repaired points keep
@@ -244,24 +251,26 @@ def clear_path(
     clear = check_trajectory(scene, chain_path(robot, trajectory))
     avoidance = result.problem.avoidance
     assert avoidance is not None
-    weight = FIRST_WEIGHT
     repairs, slowed = 0, False
-    for _ in range(PATH_ROUNDS):
-        if clear.ok:
-            break
-        say(f"{robot.name}: {clear.summary()}; repairing the path, its durations held "
-            f"(mu = {weight:g})")  # fmt: skip
-        repaired = _along_path(robot, scene, result, trajectory, start, end, weight)
-        repairs += 1
-        weight *= PATH_WEIGHT_STEP
-        if repaired is None:
-            say(f"{robot.name}: the repaired path leaves the position limits")
-            continue
-        candidate = check_trajectory(scene, chain_path(robot, repaired[1]))
-        chords = avoidance(*result.problem.with_rest(repaired[0].q, repaired[0].qd),
-                           robot.limits)[0]  # fmt: skip
-        if candidate.ok or (_shortfall(candidate) < _shortfall(clear) and chords == 0.0):
-            (result, trajectory, slowed), clear = repaired, candidate
+    for held in (True, False):  # re-timed rounds only when the held ones fall short
+        weight = FIRST_WEIGHT
+        for _ in range(PATH_ROUNDS):
+            if clear.ok:
+                break
+            how = "its durations held" if held else "re-timed after"
+            say(f"{robot.name}: {clear.summary()}; repairing the path, {how} (mu = {weight:g})")
+            round_ = _along_path if held else _retimed
+            repaired = round_(robot, scene, result, trajectory, start, end, weight)
+            repairs += 1
+            weight *= PATH_WEIGHT_STEP
+            if repaired is None:
+                say(f"{robot.name}: the repaired path leaves the position limits")
+                continue
+            candidate = check_trajectory(scene, chain_path(robot, repaired[1]))
+            chords = avoidance(*result.problem.with_rest(repaired[0].q, repaired[0].qd),
+                               robot.limits)[0]  # fmt: skip
+            if candidate.ok or (_shortfall(candidate) < _shortfall(clear) and chords == 0.0):
+                (result, trajectory, slowed), clear = repaired, candidate
     p, v, durations, coefficients = trajectory
     factor = np.ones(len(p))
     rounds = 0
@@ -345,9 +354,11 @@ def _along_path(
     problem = result.problem
     avoidance = problem.avoidance
     assert avoidance is not None
+    if problem.inert:  # W does not see them, the collisions do: every joint moves here
+        problem = dataclasses.replace(problem, free=tuple(range(robot.n)), inert=(),
+                                      inert_fraction=np.zeros((problem.n_points, 0)))  # fmt: skip
     # from the chain as it is: its points and oriented (perhaps slowed) velocities
-    x0 = problem.variables(trajectory[0][1:-1], trajectory[1][1:-1])
-    f = dataclasses.replace(problem, avoidance=None).cost(x0)
+    x0 = problem.variables(trajectory[0][1:-1], trajectory[1][1:-1], inside=INSIDE)
     held = trajectory[2]
     repair = dataclasses.replace(
         problem,
@@ -355,8 +366,11 @@ def _along_path(
                                       durations=held, targets=path_targets(scene)),
         signs=None,
         held=(PathLimits(limits=robot.limits, durations=held,
-                         weight=PENALTY_WEIGHT * f * weight / FIRST_WEIGHT,
-                         shares=PATH_SHARES, band=PENALTY_BAND),),
+                         weight=LIMIT_WEIGHT * weight,
+                         shares=PATH_SHARES, band=PENALTY_BAND),
+              # the chords too, as in the first optimisation (their own cache): the
+              # points stay in the free space's piece they are in, the fallback clear
+              dataclasses.replace(avoidance, weight=weight, cache=DistanceCache())),
     )  # fmt: skip
     repaired = solve(repair, [x0], seed=result.seed, maxiter=CHORD_ITERATIONS)
     p, v = with_rest_points(robot, repaired.q, repaired.qd, start, end)
@@ -364,6 +378,46 @@ def _along_path(
     if chain is None:
         return None
     return dataclasses.replace(repaired, problem=problem), chain, bool(chain[2][0] > held[0])
+
+
+def _retimed(
+    robot: Robot,
+    scene: Scene,
+    result: ExcitationResult,
+    trajectory: tuple[np.ndarray, ...],
+    start: ArrayLike | None,
+    end: ArrayLike | None,
+    weight: float,
+) -> tuple[ExcitationResult, tuple[np.ndarray, ...], bool] | None:
+    """A repair round whose path is re-timed after it (time-optimal again, the durations
+    held only within the round, the overshoot of the re-timed quintics penalised): the
+    repaired result, its chain (oriented as the result's points) and False (its velocities
+    are the result's); None when it leaves the position limits."""
+    problem = result.problem
+    avoidance = problem.avoidance
+    assert avoidance is not None
+    signs = orient_velocities(robot, result.q, result.qd, start=start, end=end)
+    x0 = problem.variables(result.q, result.qd)
+    f = dataclasses.replace(problem, avoidance=None, held=()).cost(x0)
+    repair = dataclasses.replace(
+        problem,
+        avoidance=dataclasses.replace(avoidance, weight=weight, shares=PATH_SHARES,
+                                      durations=trajectory[2], targets=path_targets(scene)),
+        signs=signs,
+        overshoot_weight=RETIMED_WEIGHT * f * weight / FIRST_WEIGHT,
+        overshoot_limits=robot.limits,
+        overshoot_band=PENALTY_BAND,
+    )  # fmt: skip
+    repaired = solve(repair, [x0], seed=result.seed, maxiter=CHORD_ITERATIONS)
+    p, v = with_rest_points(robot, repaired.q, signs[:, None] * repaired.qd, start, end)
+    durations, coefficients, q_lo, q_hi = segments(robot, p, v)
+    if np.any(overshoot(robot.limits, q_lo, q_hi) > LIMIT_RTOL * robot.limits.q_range):
+        return None
+    return dataclasses.replace(repaired, problem=problem), (p, v, durations, coefficients), False
+
+
+#: The overshoot penalty's weight in the first re-timed round, relative to f.
+RETIMED_WEIGHT = 1e2
 
 
 def held_chain(
@@ -385,9 +439,17 @@ def held_chain(
     return p, v, durations, coefficients
 
 
-#: The limit penalty's weight in the first repair round, relative to f (as the design's
-#: first penalty round); it grows with μ, round after round.
-PENALTY_WEIGHT = 1e2
+#: How far (rad) a repair round starts its variables from the stationary points of the
+#: parametrisation (problem.variables): the first optimisation leaves many points at a
+#: velocity or position bound, where the gradient vanishes, so they could not move; a UR5
+#: before a wall kept its forearm 11 cm in it at a point at full speed, μ up to 1e6.
+INSIDE = 0.1
+#: The limit penalty's weight relative to the collision penalty's: 1 % of a range (or of
+#: a velocity or acceleration limit) beyond it costs what 1 cm short of a target does.
+#: Relative to f instead (100 f), the collisions outweighed it and the points went past
+#: the limits to clear the floor: UR5 before a wall, 4 rounds refused for a wrist 0.36 rad
+#: beyond its limit, then refused as not clear (r = 36).
+LIMIT_WEIGHT = 1e4
 
 
 def collision_line(asked: bool, scene: Scene | None, clear: Clearance | None, factor: float) -> str:
