@@ -304,3 +304,26 @@ def test_rest_points_outside_the_limits_are_refused_before_any_work(paper_robot,
     with pytest.raises(excite.LimitError, match="the end rest point, joint 'joint3'") as error:
         excite.exciting_trajectory(paper_robot, 15, base=paper_base, end=[0, 0, 50.0])
     assert (error.value.joint, error.value.value) == ("joint3", 50.0)
+
+
+def test_variables_inside_keep_points_at_a_bound_movable(paper_robot, paper_base):
+    """Velocities at full speed sit where sin is stationary: the gradient in their
+    variables vanishes. ``inside`` starts each variable that far off, so it has one, and
+    moves the points by no more than that (there q̇ = q̇_M cos(inside))."""
+    problem = build_problem(paper_robot, 20, base=paper_base, seed=0)
+    rng = np.random.default_rng(3)
+    limits = paper_robot.limits
+    q = limits.middle + 0.3 * limits.q_range * rng.uniform(-1, 1, (21, paper_robot.n))
+    qd = limits.qd_max * rng.uniform(-0.8, 0.8, (21, paper_robot.n))
+    full = rng.random(qd.shape) < 0.3
+    qd[full] = (np.sign(qd) * limits.qd_max)[full]
+    at_bound, inside = problem.variables(q, qd), problem.variables(q, qd, inside=0.1)
+    assert np.abs(inside - at_bound).max() <= 0.1 + 1e-12
+    moved = np.abs(problem.points(inside)[1])
+    np.testing.assert_allclose(moved[full], (limits.qd_max * np.cos(0.1) + 0 * qd)[full],
+                               rtol=1e-12)  # fmt: skip
+    speed = slice(-paper_robot.n, None)  # each point's velocity variables, last in its row
+    stuck = problem.cost_and_gradient(at_bound)[1].reshape(21, -1)[:, speed][full]
+    freed = problem.cost_and_gradient(inside)[1].reshape(21, -1)[:, speed][full]
+    assert np.all(np.isfinite(freed)) and np.abs(stuck).max() < 1e-9 * np.abs(freed).max()
+    assert np.count_nonzero(np.abs(freed) > 1e-6 * np.abs(freed).max()) > freed.size // 2

@@ -223,9 +223,13 @@ def clear_path(
        (:class:`Avoidance` with ``durations``), aiming :data:`PATH_MARGIN` beyond the
        targets (no farther than the rest poses keep); L is their excess over the robot's
        position, velocity and acceleration limits at the same shares
-       (:class:`~excite.experiment.held.PathLimits`). μ starts at :data:`FIRST_WEIGHT` and
-       grows by :data:`PATH_WEIGHT_STEP` each round, μ_L = :data:`LIMIT_WEIGHT` μ with
-       it. After the round the exact extrema are checked: a path
+       (:class:`~excite.experiment.held.PathLimits`), and the first optimisation's chord
+       penalty is kept beside them (the points stay in their piece of the free space).
+       μ starts at :data:`FIRST_WEIGHT` and grows by :data:`PATH_WEIGHT_STEP` each round,
+       μ_L = :data:`LIMIT_WEIGHT` μ with it. Every joint moves, those W does not see
+       (:func:`~excite.experiment.problem.inert_joints`) included, and the variables start
+       :data:`INSIDE` off the parametrisation's stationary points (a point at a velocity
+       bound has no gradient). After the round the exact extrema are checked: a path
        beyond the position limits is refused; one beyond the velocity or acceleration
        limits is run slower by the smallest factor k that brings it within (velocities /
        k, durations × k: the same poses, so the same clearance). The repaired points keep
@@ -233,7 +237,9 @@ def clear_path(
        the round instead (time-optimal again) was measured to swing it anew: UR5 standing
        upright, r = 36, 4 rounds of 77 s, none clear, then Cond 27.7 by slowing; holding
        the durations, one round of 57 s cleared a 0.42 m collision with the floor (Cond
-       5.87), and the UR10's 0.75 m (Cond 14.69 against 99.34).
+       5.87), and the UR10's 0.75 m (Cond 14.69 against 99.34). When the held rounds fall
+       short, as many re-timed rounds follow (:func:`_retimed`, the former repair: the
+       overshoot of the re-timed quintics penalised, ``RETIMED_WEIGHT`` f).
     2. Then, while still not clear, the velocities at both ends of each unsafe segment
        are halved (:data:`HALVING_ROUNDS`), then stopped (the path re-timed): a segment
        between points at rest is their chord, which the first optimisation kept clear;
