@@ -223,13 +223,9 @@ def clear_path(
        (:class:`Avoidance` with ``durations``), aiming :data:`PATH_MARGIN` beyond the
        targets (no farther than the rest poses keep); L is their excess over the robot's
        position, velocity and acceleration limits at the same shares
-       (:class:`~excite.experiment.held.PathLimits`), and the first optimisation's chord
-       penalty is kept beside them (the points stay in their piece of the free space).
-       μ starts at :data:`FIRST_WEIGHT` and grows by :data:`PATH_WEIGHT_STEP` each round,
-       μ_L = :data:`LIMIT_WEIGHT` μ with it. Every joint moves, those W does not see
-       (:func:`~excite.experiment.problem.inert_joints`) included, and the variables start
-       :data:`INSIDE` off the parametrisation's stationary points (a point at a velocity
-       bound has no gradient). After the round the exact extrema are checked: a path
+       (:class:`~excite.experiment.held.PathLimits`). μ starts at :data:`FIRST_WEIGHT` and
+       grows by :data:`PATH_WEIGHT_STEP` each round, μ_L with it (from
+       :data:`PENALTY_WEIGHT` f). After the round the exact extrema are checked: a path
        beyond the position limits is refused; one beyond the velocity or acceleration
        limits is run slower by the smallest factor k that brings it within (velocities /
        k, durations × k: the same poses, so the same clearance). The repaired points keep
@@ -239,7 +235,10 @@ def clear_path(
        the durations, one round of 57 s cleared a 0.42 m collision with the floor (Cond
        5.87), and the UR10's 0.75 m (Cond 14.69 against 99.34). When the held rounds fall
        short, as many re-timed rounds follow (:func:`_retimed`, the former repair: the
-       overshoot of the re-timed quintics penalised, ``RETIMED_WEIGHT`` f).
+       overshoot of the re-timed quintics penalised, ``RETIMED_WEIGHT`` f); and when the
+       chords themselves are not clear on the dense check (they are penalised at SHARES
+       only), one round moves the points off them (:func:`_off_chords`), for step 2
+       falls back on them.
     2. Then, while still not clear, the velocities at both ends of each unsafe segment
        are halved (:data:`HALVING_ROUNDS`), then stopped (the path re-timed): a segment
        between points at rest is their chord, which the first optimisation kept clear;
@@ -277,6 +276,16 @@ def clear_path(
                                robot.limits)[0]  # fmt: skip
             if candidate.ok or (_shortfall(candidate) < _shortfall(clear) and chords == 0.0):
                 (result, trajectory, slowed), clear = repaired, candidate
+    if not clear.ok:  # step 2 falls back on the chords: they must be clear themselves
+        chords_clear = check_trajectory(scene, chain_path(robot, _stopped(robot, trajectory)))
+        if not chords_clear.ok:
+            say(f"{robot.name}: its chords are not clear either ({chords_clear.summary()}); "
+                "moving the points off")  # fmt: skip
+            moved = _off_chords(robot, scene, result, start, end)
+            repairs += 1
+            if moved is not None:
+                result, trajectory = moved
+                clear, slowed = check_trajectory(scene, chain_path(robot, trajectory)), False
     p, v, durations, coefficients = trajectory
     factor = np.ones(len(p))
     rounds = 0
@@ -360,11 +369,9 @@ def _along_path(
     problem = result.problem
     avoidance = problem.avoidance
     assert avoidance is not None
-    if problem.inert:  # W does not see them, the collisions do: every joint moves here
-        problem = dataclasses.replace(problem, free=tuple(range(robot.n)), inert=(),
-                                      inert_fraction=np.zeros((problem.n_points, 0)))  # fmt: skip
     # from the chain as it is: its points and oriented (perhaps slowed) velocities
-    x0 = problem.variables(trajectory[0][1:-1], trajectory[1][1:-1], inside=INSIDE)
+    x0 = problem.variables(trajectory[0][1:-1], trajectory[1][1:-1])
+    f = dataclasses.replace(problem, avoidance=None).cost(x0)
     held = trajectory[2]
     repair = dataclasses.replace(
         problem,
@@ -372,11 +379,8 @@ def _along_path(
                                       durations=held, targets=path_targets(scene)),
         signs=None,
         held=(PathLimits(limits=robot.limits, durations=held,
-                         weight=LIMIT_WEIGHT * weight,
-                         shares=PATH_SHARES, band=PENALTY_BAND),
-              # the chords too, as in the first optimisation (their own cache): the
-              # points stay in the free space's piece they are in, the fallback clear
-              dataclasses.replace(avoidance, weight=weight, cache=DistanceCache())),
+                         weight=PENALTY_WEIGHT * f * weight / FIRST_WEIGHT,
+                         shares=PATH_SHARES, band=PENALTY_BAND),),
     )  # fmt: skip
     repaired = solve(repair, [x0], seed=result.seed, maxiter=CHORD_ITERATIONS)
     p, v = with_rest_points(robot, repaired.q, repaired.qd, start, end)
@@ -384,6 +388,41 @@ def _along_path(
     if chain is None:
         return None
     return dataclasses.replace(repaired, problem=problem), chain, bool(chain[2][0] > held[0])
+
+
+def _stopped(robot: Robot, chain: tuple[np.ndarray, ...]) -> tuple[np.ndarray, ...]:
+    """The chain's points at rest: every segment its chord (time-optimal)."""
+    v = np.zeros_like(chain[1])
+    durations, coefficients, _, _ = segments(robot, chain[0], v)
+    return chain[0], v, durations, coefficients
+
+
+def _off_chords(
+    robot: Robot,
+    scene: Scene,
+    result: ExcitationResult,
+    start: ArrayLike | None,
+    end: ArrayLike | None,
+) -> tuple[ExcitationResult, tuple[np.ndarray, ...]] | None:
+    """When the chords themselves fall short on the dense check (the first optimisation
+    penalised them at SHARES only): one round of f + μ C on the chords, aiming at the
+    path targets (PATH_MARGIN farther), μ = FIRST_WEIGHT × CHORD_WEIGHT_STEP; the result
+    and its time-optimal chain (oriented), or None when that leaves the position limits."""
+    problem = result.problem
+    avoidance = problem.avoidance
+    assert avoidance is not None
+    chords = dataclasses.replace(avoidance, targets=path_targets(scene), durations=None,
+                                 shares=SHARES, weight=FIRST_WEIGHT * CHORD_WEIGHT_STEP,
+                                 cache=DistanceCache())  # fmt: skip
+    x0 = problem.variables(result.q, result.qd, inside=INSIDE)
+    moved = solve(dataclasses.replace(problem, avoidance=chords, held=()), [x0],
+                  seed=result.seed, maxiter=CHORD_ITERATIONS)  # fmt: skip
+    signs = orient_velocities(robot, moved.q, moved.qd, start=start, end=end)
+    p, v = with_rest_points(robot, moved.q, signs[:, None] * moved.qd, start, end)
+    durations, coefficients, q_lo, q_hi = segments(robot, p, v)
+    if np.any(overshoot(robot.limits, q_lo, q_hi) > LIMIT_RTOL * robot.limits.q_range):
+        return None
+    return dataclasses.replace(moved, problem=problem), (p, v, durations, coefficients)
 
 
 def _retimed(
@@ -445,17 +484,17 @@ def held_chain(
     return p, v, durations, coefficients
 
 
-#: How far (rad) a repair round starts its variables from the stationary points of the
-#: parametrisation (problem.variables): the first optimisation leaves many points at a
-#: velocity or position bound, where the gradient vanishes, so they could not move; a UR5
-#: before a wall kept its forearm 11 cm in it at a point at full speed, μ up to 1e6.
+#: How far (rad) :func:`_off_chords` starts its variables from the stationary points of
+#: the parametrisation (problem.variables): the first optimisation leaves many points at
+#: a velocity or position bound, where the gradient vanishes, so they could not move.
 INSIDE = 0.1
-#: The limit penalty's weight relative to the collision penalty's: 1 % of a range (or of
-#: a velocity or acceleration limit) beyond it costs what 1 cm short of a target does.
-#: Relative to f instead (100 f), the collisions outweighed it and the points went past
-#: the limits to clear the floor: UR5 before a wall, 4 rounds refused for a wrist 0.36 rad
-#: beyond its limit, then refused as not clear (r = 36).
-LIMIT_WEIGHT = 1e4
+#: The limit penalty's weight in the first held repair round, relative to f; it grows with
+#: μ, round after round. Weighed against the collision penalty's instead (1e4 μ: 1 % of a
+#: range costs 1 cm short), with the chords penalised beside, the inert joints moved and
+#: the variables started INSIDE, the UR5 was designed in 81.2 s with Cond 9.54 and the UR10
+#: in 182.4 s with 16.36, against 76.6 s, 5.93 and 76.5 s, 17.44 (r = 2b, seed 0), and the
+#: UR5 before a wall was not freed either.
+PENALTY_WEIGHT = 1e2
 
 
 def collision_line(asked: bool, scene: Scene | None, clear: Clearance | None, factor: float) -> str:
