@@ -369,6 +369,44 @@ def test_the_repair_rounds_run_the_path_they_optimise():
     assert path.clearance_in(scene).ok
 
 
+def test_points_whose_chords_cross_the_floor_are_moved_off_them():
+    """The last resort of a repair falls back on the chords: when they are not clear
+    themselves, one round of the chord penalty (aiming PATH_MARGIN farther) moves the
+    points off; the chain it returns is within the limits (segments that would leave them
+    stopped at their ends) and its chords fall short by far less."""
+    from excite.experiment.excitation import optimize_excitation
+    from excite.experiment.safety import _off_chords, _stopped, path_targets, prepare
+
+    robot = excite.load_robot("ur5", qdd_max=10.0, locked_joints=["elbow_joint", "wrist_1_joint",
+                              "wrist_2_joint", "wrist_3_joint"])  # fmt: skip
+    rest = np.vstack([UP[:2], UP[:2]])
+    scene = prepare(robot, environment(None, 0.0, 0.02), rest)
+    avoidance = first_avoidance(scene)
+    rng = np.random.default_rng(2)  # points about the rest pose, chords through the floor
+    limits = robot.limits
+    q = UP[:2] + 0.2 * limits.q_range * rng.uniform(-1, 1, (9, robot.n))
+    start = (q, 0.3 * limits.qd_max * rng.uniform(-1, 1, (9, robot.n)))
+    result = optimize_excitation(robot, 8, rest=rest, seed=0, avoidance=avoidance,
+                                 initial=start, maxiter=1)  # fmt: skip
+    far = dataclasses.replace(avoidance, targets=path_targets(scene))
+
+    def shortfall(points, velocities):
+        chain = (np.vstack([rest[0], points, rest[1]]), np.vstack([0 * rest[0], velocities,
+                 0 * rest[1]]))  # fmt: skip
+        return far(*chain, limits)[0], _stopped(robot, (*chain, None, None))
+
+    before, stopped = shortfall(result.q, result.qd)
+    assert before > 0 and not chain_clear(robot, scene, stopped)
+    moved = _off_chords(robot, scene, result, rest[0], rest[1])
+    after, _ = shortfall(moved[0].q, moved[0].qd)
+    assert after < 1e-6 * before
+    assert make_trajectory(robot, *moved[1], None, None).check_limits().ok
+
+
+def chain_clear(robot, scene, chain):
+    return make_trajectory(robot, *chain, None, None).clearance_in(scene).ok
+
+
 def test_a_robot_without_collision_geometry_says_so(paper_robot, paper_base):
     traj = excite.exciting_trajectory(paper_robot, 15, base=paper_base, seed=0, maxiter=30,
                                       collisions=True)  # fmt: skip

@@ -281,11 +281,9 @@ def clear_path(
         if not chords_clear.ok:
             say(f"{robot.name}: its chords are not clear either ({chords_clear.summary()}); "
                 "moving the points off")  # fmt: skip
-            moved = _off_chords(robot, scene, result, start, end)
+            result, trajectory, slowed = _off_chords(robot, scene, result, start, end)
             repairs += 1
-            if moved is not None:
-                result, trajectory = moved
-                clear, slowed = check_trajectory(scene, chain_path(robot, trajectory)), False
+            clear = check_trajectory(scene, chain_path(robot, trajectory))
     p, v, durations, coefficients = trajectory
     factor = np.ones(len(p))
     rounds = 0
@@ -403,11 +401,12 @@ def _off_chords(
     result: ExcitationResult,
     start: ArrayLike | None,
     end: ArrayLike | None,
-) -> tuple[ExcitationResult, tuple[np.ndarray, ...]] | None:
+) -> tuple[ExcitationResult, tuple[np.ndarray, ...], bool]:
     """When the chords themselves fall short on the dense check (the first optimisation
     penalised them at SHARES only): one round of f + μ C on the chords, aiming at the
-    path targets (PATH_MARGIN farther), μ = FIRST_WEIGHT × CHORD_WEIGHT_STEP; the result
-    and its time-optimal chain (oriented), or None when that leaves the position limits."""
+    path targets (PATH_MARGIN farther), μ = FIRST_WEIGHT × CHORD_WEIGHT_STEP. Returns the
+    result, its time-optimal chain (oriented; the ends of segments that leave the position
+    limits stopped) and whether any was stopped."""
     problem = result.problem
     avoidance = problem.avoidance
     assert avoidance is not None
@@ -419,10 +418,15 @@ def _off_chords(
                   seed=result.seed, maxiter=CHORD_ITERATIONS)  # fmt: skip
     signs = orient_velocities(robot, moved.q, moved.qd, start=start, end=end)
     p, v = with_rest_points(robot, moved.q, signs[:, None] * moved.qd, start, end)
-    durations, coefficients, q_lo, q_hi = segments(robot, p, v)
-    if np.any(overshoot(robot.limits, q_lo, q_hi) > LIMIT_RTOL * robot.limits.q_range):
-        return None
-    return dataclasses.replace(moved, problem=problem), (p, v, durations, coefficients)
+    stopped = False
+    while True:  # stop the ends of the segments that leave the limits (chords never do)
+        durations, coefficients, q_lo, q_hi = segments(robot, p, v)
+        beyond = overshoot(robot.limits, q_lo, q_hi) > LIMIT_RTOL * robot.limits.q_range
+        over = np.flatnonzero(beyond.any(axis=1))
+        if not len(over):
+            break
+        v[over], v[over + 1], stopped = 0.0, 0.0, True
+    return dataclasses.replace(moved, problem=problem), (p, v, durations, coefficients), stopped
 
 
 def _retimed(
