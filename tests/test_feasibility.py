@@ -401,8 +401,9 @@ def test_a_held_chain_keeps_its_poses_and_is_slowed_only_as_far_as_needed(ur5):
     """held_chain: durations too short for the limits are stretched by one factor k, the
     smallest that brings velocities and accelerations within (the exact extrema then touch
     a limit), and the poses stay those of the held path; beyond the position limits: None."""
+    from excite.experiment.held import held_chain
     from excite.experiment.interpolation import make_trajectory, segments
-    from excite.experiment.safety import chain_path, held_chain
+    from excite.experiment.safety import chain_path
     from excite.motion.quintic import coefficients as quintic_coefficients
 
     rng = np.random.default_rng(11)

@@ -1,9 +1,10 @@
 """The design of the identification experiment (sections 4 and 5): the problem of
 section 4.2, its optimiser, the noise-aware criterion, the feasibility of the quintics,
 the collision and torque penalties on them and the path with its durations held
-(``avoidance``, ``safety``, ``held``, ``torques``, ``effort``), the interpolation of section 5 and ``exciting_trajectory``, both together.
-It designs for the identification, so it may read the identification's models (the
-noise criterion uses the log differentiator's constants)."""
+(``avoidance``, ``safety``, ``held``, ``torques``, ``effort``), the interpolation of
+section 5 and ``exciting_trajectory``, both together. It designs for the identification,
+so it may read the identification's models (the noise criterion uses the log
+differentiator's constants)."""
 
 from .design import exciting_trajectory
 from .excitation import ExcitationResult, optimize_excitation, solve

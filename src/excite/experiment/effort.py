@@ -13,7 +13,7 @@ T the torque penalty along the quintics with their durations held
 velocity and acceleration limits (:class:`~excite.experiment.held.PathLimits`) and, with
 collision constraints, C the collision penalty on the same quintics (as the repair rounds
 of :func:`~excite.experiment.safety.clear_path`). The durations stay held after the round
-(:func:`~excite.experiment.safety.held_chain`: the path optimised is the path run, slowed
+(:func:`~excite.experiment.held.held_chain`: the path optimised is the path run, slowed
 by one factor when its velocities or accelerations need it), and it is checked: the round
 is kept when its path stays within the position limits and clear (the dense check), and
 when its identification W, slowed as far as its own torques still need (factor k at the
@@ -52,14 +52,13 @@ from ..model.observation import observation_matrix
 from ..model.robot import Robot
 from .excitation import ExcitationResult, solve
 from .feasibility import PENALTY_BAND, torque_factor
-from .held import PathLimits
+from .held import PathLimits, held_chain
 from .interpolation import with_rest_points
 from .safety import (
     FIRST_WEIGHT,
     PATH_SHARES,
     chain_path,
     check_trajectory,
-    held_chain,
     path_targets,
 )
 from .torques import TorqueLimit

@@ -31,9 +31,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._tolerances import LIMIT_RTOL
 from ..model.limits import Limits
+from ..model.robot import Robot
+from ..motion.quintic import coefficients as quintic_coefficients
+from ..motion.quintic import extrema
+from .interpolation import make_trajectory, overshoot
 
-__all__ = ["PathLimits", "held_states", "to_points"]
+__all__ = ["PathLimits", "held_chain", "held_states", "to_points"]
 
 
 def _basis(s: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -155,3 +160,23 @@ class PathLimits:
         g_pos, g_vel, g_acc = gradients
         g_q, g_qd = to_points(states, g_pos, g_vel, g_acc, len(q))
         return self.weight * value, self.weight * g_q, self.weight * g_qd
+
+
+def held_chain(
+    robot: Robot, p: np.ndarray, v: np.ndarray, durations: np.ndarray
+) -> tuple[np.ndarray, ...] | None:
+    """The chain (points, velocities, durations, coefficients) of the points (k, n) and
+    velocities with their ``durations`` held, run slower by the smallest factor k >= 1
+    that brings its velocities and accelerations within the robot's limits (velocities
+    / k, durations × k: the same poses); None when its positions leave the limits."""
+    coefficients = quintic_coefficients(p[:-1], p[1:], v[:-1], v[1:], durations)
+    q_lo, q_hi = extrema(coefficients, durations, 0)
+    if np.any(overshoot(robot.limits, q_lo, q_hi) > LIMIT_RTOL * robot.limits.q_range):
+        return None
+    path = make_trajectory(robot, p, v, durations, coefficients, None, None)
+    ratios = path.check_limits(robot.limits)
+    k = max(1.0, float(ratios.qd.max()), float(np.sqrt(ratios.qdd.max())))
+    if k > 1.0:
+        v, durations = v / k, durations * k
+        coefficients = quintic_coefficients(p[:-1], p[1:], v[:-1], v[1:], durations)
+    return p, v, durations, coefficients

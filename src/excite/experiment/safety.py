@@ -40,13 +40,11 @@ from ..collision.obstacles import Environment
 from ..collision.scene import Scene, build_scene
 from ..errors import CollisionError
 from ..model.robot import Robot
-from ..motion.quintic import coefficients as quintic_coefficients
-from ..motion.quintic import extrema
 from ..motion.trajectory import Trajectory
 from .avoidance import Avoidance
 from .excitation import ExcitationResult, solve
 from .feasibility import PENALTY_BAND
-from .held import PathLimits
+from .held import PathLimits, held_chain
 from .interpolation import (
     make_trajectory,
     orient_velocities,
@@ -66,7 +64,6 @@ __all__ = [
     "clearer",
     "collision_line",
     "first_avoidance",
-    "held_chain",
     "instants_of",
     "near_rest",
     "path_targets",
@@ -467,25 +464,6 @@ def _retimed(
 
 #: The overshoot penalty's weight in the first re-timed round, relative to f.
 RETIMED_WEIGHT = 1e2
-
-
-def held_chain(
-    robot: Robot, p: np.ndarray, v: np.ndarray, durations: np.ndarray
-) -> tuple[np.ndarray, ...] | None:
-    """The chain (points, velocities, durations, coefficients) of the points (k, n) and
-    velocities with their ``durations`` held, run slower by the smallest factor k >= 1
-    that brings its velocities and accelerations within the robot's limits (velocities
-    / k, durations × k: the same poses); None when its positions leave the limits."""
-    coefficients = quintic_coefficients(p[:-1], p[1:], v[:-1], v[1:], durations)
-    q_lo, q_hi = extrema(coefficients, durations, 0)
-    if np.any(overshoot(robot.limits, q_lo, q_hi) > LIMIT_RTOL * robot.limits.q_range):
-        return None
-    ratios = chain_path(robot, (p, v, durations, coefficients)).check_limits(robot.limits)
-    k = max(1.0, float(ratios.qd.max()), float(np.sqrt(ratios.qdd.max())))
-    if k > 1.0:
-        v, durations = v / k, durations * k
-        coefficients = quintic_coefficients(p[:-1], p[1:], v[:-1], v[1:], durations)
-    return p, v, durations, coefficients
 
 
 #: How far (rad) :func:`_off_chords` starts its variables from the stationary points of
