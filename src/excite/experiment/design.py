@@ -32,6 +32,7 @@ from .excitation import ExcitationResult, optimize_excitation, solve
 from .feasibility import PENALTY_BAND, TORQUE_RATE, TORQUE_ROUNDS, torque_factor
 from .interpolation import (
     check_positions,
+    leaving,
     make_trajectory,
     orient_velocities,
     overshoot,
@@ -361,7 +362,7 @@ def _within(
     result's points stays within the robot's limits, else None."""
     p, v, durations, coefficients, q_lo, q_hi = _segments(robot, result, start, end)
     limits = robot.limits
-    if np.any(overshoot(limits, q_lo, q_hi) > LIMIT_RTOL * limits.q_range):
+    if leaving(limits, q_lo, q_hi).any():
         return None
     return p, v, durations, coefficients
 

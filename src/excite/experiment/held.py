@@ -31,12 +31,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._tolerances import LIMIT_RTOL
 from ..model.limits import Limits
 from ..model.robot import Robot
 from ..motion.quintic import coefficients as quintic_coefficients
 from ..motion.quintic import extrema
-from .interpolation import make_trajectory, overshoot
+from .interpolation import leaving, make_trajectory
 
 __all__ = ["PathLimits", "held_chain", "held_states", "to_points"]
 
@@ -171,7 +170,7 @@ def held_chain(
     / k, durations × k: the same poses); None when its positions leave the limits."""
     coefficients = quintic_coefficients(p[:-1], p[1:], v[:-1], v[1:], durations)
     q_lo, q_hi = extrema(coefficients, durations, 0)
-    if np.any(overshoot(robot.limits, q_lo, q_hi) > LIMIT_RTOL * robot.limits.q_range):
+    if leaving(robot.limits, q_lo, q_hi).any():
         return None
     path = make_trajectory(robot, p, v, durations, coefficients, None, None)
     ratios = path.check_limits(robot.limits)

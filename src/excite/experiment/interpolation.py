@@ -93,6 +93,12 @@ def overshoot(limits: Limits, q_lo: np.ndarray, q_hi: np.ndarray) -> np.ndarray:
     return np.maximum(q_hi - limits.q_max, limits.q_min - q_lo)
 
 
+def leaving(limits: Limits, q_lo: np.ndarray, q_hi: np.ndarray) -> np.ndarray:
+    """(m,) whether each segment's positions go beyond the limits by more than
+    ``LIMIT_RTOL`` of the range (the slack of every position check)."""
+    return np.any(overshoot(limits, q_lo, q_hi) > LIMIT_RTOL * limits.q_range, axis=1)
+
+
 def check_positions(limits: Limits, q_lo: np.ndarray, q_hi: np.ndarray) -> None:
     """Raise the LimitError of the worst overshoot beyond ``LIMIT_RTOL`` of the range."""
     over = overshoot(limits, q_lo, q_hi)

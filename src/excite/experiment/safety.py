@@ -33,7 +33,6 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .._tolerances import LIMIT_RTOL
 from ..collision.clearance import Clearance, check_pose
 from ..collision.distance import DistanceCache
 from ..collision.obstacles import Environment
@@ -46,9 +45,9 @@ from .excitation import ExcitationResult, solve
 from .feasibility import PENALTY_BAND
 from .held import PathLimits, held_chain
 from .interpolation import (
+    leaving,
     make_trajectory,
     orient_velocities,
-    overshoot,
     segments,
     with_rest_points,
 )
@@ -297,15 +296,11 @@ def clear_path(
             unsafe = np.arange(len(p) - 1)
         factor[unsafe] *= step
         factor[unsafe + 1] *= step
-        v = trajectory[1] * factor[:, None]
-        durations, coefficients, q_lo, q_hi = segments(robot, p, v)
-        over = np.any(overshoot(robot.limits, q_lo, q_hi) > LIMIT_RTOL * robot.limits.q_range,
-                      axis=1)  # fmt: skip
-        if over.any():  # a slowed swing left the limits: stop those too (chords never do)
-            factor[np.flatnonzero(over)] = 0.0
-            factor[np.flatnonzero(over) + 1] = 0.0
-            v = trajectory[1] * factor[:, None]
-            durations, coefficients, q_lo, q_hi = segments(robot, p, v)
+        # a slowed swing that leaves the limits: stop those too (chords never do)
+        v, durations, coefficients, stopped = _stop_leaving(
+            robot, p, trajectory[1] * factor[:, None]
+        )
+        factor[stopped] = 0.0
         path = chain_path(robot, (p, v, durations, coefficients))
         clear = check_trajectory(scene, path)
     if not clear.ok:
@@ -415,15 +410,25 @@ def _off_chords(
                   seed=result.seed, maxiter=CHORD_ITERATIONS)  # fmt: skip
     signs = orient_velocities(robot, moved.q, moved.qd, start=start, end=end)
     p, v = with_rest_points(robot, moved.q, signs[:, None] * moved.qd, start, end)
-    stopped = False
-    while True:  # stop the ends of the segments that leave the limits (chords never do)
+    v, durations, coefficients, stopped = _stop_leaving(robot, p, v)
+    chain = (p, v, durations, coefficients)
+    return dataclasses.replace(moved, problem=problem), chain, bool(len(stopped))
+
+
+def _stop_leaving(
+    robot: Robot, p: np.ndarray, v: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The time-optimal segments through the points (k, n) with the velocities, the ends
+    of those that leave the position limits stopped, again while any does (a stopped end
+    changes its other segment too; chords never leave): the velocities, durations,
+    coefficients and the indices of the points stopped."""
+    v, stopped = v.copy(), np.zeros(len(p), dtype=bool)
+    while True:
         durations, coefficients, q_lo, q_hi = segments(robot, p, v)
-        beyond = overshoot(robot.limits, q_lo, q_hi) > LIMIT_RTOL * robot.limits.q_range
-        over = np.flatnonzero(beyond.any(axis=1))
+        over = np.flatnonzero(leaving(robot.limits, q_lo, q_hi))
         if not len(over):
-            break
-        v[over], v[over + 1], stopped = 0.0, 0.0, True
-    return dataclasses.replace(moved, problem=problem), (p, v, durations, coefficients), stopped
+            return v, durations, coefficients, np.flatnonzero(stopped)
+        v[over], v[over + 1], stopped[over], stopped[over + 1] = 0.0, 0.0, True, True
 
 
 def _retimed(
@@ -457,7 +462,7 @@ def _retimed(
     repaired = solve(repair, [x0], seed=result.seed, maxiter=CHORD_ITERATIONS)
     p, v = with_rest_points(robot, repaired.q, signs[:, None] * repaired.qd, start, end)
     durations, coefficients, q_lo, q_hi = segments(robot, p, v)
-    if np.any(overshoot(robot.limits, q_lo, q_hi) > LIMIT_RTOL * robot.limits.q_range):
+    if leaving(robot.limits, q_lo, q_hi).any():
         return None
     return dataclasses.replace(repaired, problem=problem), (p, v, durations, coefficients), False
 
