@@ -312,12 +312,13 @@ def test_a_design_keeps_clear_of_a_sphere_it_would_hit(pendulum):
 WALL = excite.Box(center=(0.45, 0.0, 0.4), size=(0.05, 1.2, 0.8))
 
 
-@pytest.mark.filterwarnings("ignore::excite.ConditionWarning")  # little room: Cond 53
 def test_a_ur5_keeps_clear_of_a_wall_in_front_of_it():
     """The UR5's shoulder (its other joints locked, so the suite stays quick): the design
     without constraints swings the arm through the wall, the design keeps clear of it and
     of the floor: densely by the design's own check, and independently on the meshes every
-    10 ms against the wall."""
+    10 ms against the wall. The shoulder pan, inert for W, is a variable that turns the arm
+    away from the wall, so W stays well conditioned (Cond 4.5-7.0 for seeds 0-2; 53 when
+    the pan was not a variable)."""
     locked = ["elbow_joint", "wrist_1_joint", "wrist_2_joint", "wrist_3_joint"]
     robot = excite.load_robot("ur5", qdd_max=10.0, locked_joints=locked)
     base = excite.base_parameters(robot)
@@ -330,6 +331,7 @@ def test_a_ur5_keeps_clear_of_a_wall_in_front_of_it():
                                       obstacles=[WALL])  # fmt: skip
     assert sampled_mesh_distance(robot, safe, WALL, 0.01, own_pairs=False) >= 0.02
     assert safe.clearance(robot).ok  # the floor too
+    assert safe.excitation.cond < 20.0  # no ConditionWarning either (raised as an error)
 
 
 def test_the_repair_rounds_run_the_path_they_optimise():

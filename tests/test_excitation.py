@@ -25,6 +25,24 @@ def test_paper_variable_count_and_inert_joint(problem):
     assert problem.n_d == 155
 
 
+def test_inert_joints_kept_as_variables_move_the_points_not_w(paper_robot, paper_base):
+    """``leave_inert=False`` (a design among obstacles): q1 is a variable, n_d = 186; it
+    moves the points, W stays the same and f's gradient in it is zero."""
+    kept = build_problem(paper_robot, 30, base=paper_base, leave_inert=False)
+    assert kept.inert == () and kept.free == (0, 1, 2) and kept.n_d == 31 * 6
+    x = kept.initial(np.random.default_rng(3))
+    moved = x.reshape(31, 6).copy()
+    moved[:, 0] += 0.4
+    q, _ = kept.points(x)
+    q_moved, _ = kept.points(moved.ravel())
+    assert np.abs(q_moved[:, 0] - q[:, 0]).min() > 1e-3
+    np.testing.assert_array_equal(q_moved[:, 1:], q[:, 1:])
+    np.testing.assert_allclose(kept.matrix(moved.ravel()), kept.matrix(x), rtol=1e-10,
+                               atol=1e-12 * np.abs(kept.matrix(x)).max())  # fmt: skip
+    _, grad = kept.cost_and_gradient(x)
+    assert np.abs(grad.reshape(31, 6)[:, 0]).max() <= 1e-9 * np.abs(grad).max()
+
+
 def test_inert_joints_of_a_ur5(ur5):
     base = excite.base_parameters(ur5)
     assert inert_joints(ur5, base) == (0,)  # shoulder_pan: vertical first axis

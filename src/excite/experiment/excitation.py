@@ -299,8 +299,9 @@ def optimize_excitation(
         (:func:`excite.experiment.precision.noise_model`; default: its defaults, 2 % of the peak
         torques, 1e-4 rad, 1 kHz).
     avoidance
-        A collision penalty added to f (:class:`~excite.experiment.avoidance.Avoidance`;
-        :func:`~excite.experiment.design.exciting_trajectory` builds it), or None.
+        A collision penalty added to f (:class:`~excite.experiment.avoidance.Avoidance`,
+        built by :func:`~excite.experiment.design.exciting_trajectory`), or None; with
+        it the inert joints are variables too: they move the robot among obstacles.
 
     Returns
     -------
@@ -325,7 +326,7 @@ def optimize_excitation(
         )
     problem = build_problem(
         robot, rows, base=base, criterion=criterion, weights=weights, margin=margin, seed=seed,
-        rest=rest, noise=noise,
+        rest=rest, noise=noise, leave_inert=avoidance is None,
     )  # fmt: skip
     if avoidance is not None:  # exciting_trajectory's collision penalty on the points
         problem = dataclasses.replace(problem, avoidance=avoidance)

@@ -22,7 +22,8 @@ position of the joints that affect W:
 Joints that have no effect on W (q1 of a robot whose first axis is vertical) are
 detected numerically (:func:`inert_joints`) and left out of the variables (eq. 23b);
 their positions are drawn uniformly within the (margin-shrunk) range, as in section
-6.2. For the paper robot at r = 30 this gives the paper's n_d = 155.
+6.2 (paper robot, r = 30: the paper's n_d = 155). ``build_problem(leave_inert=False)``
+keeps them in the variables: they do not change W but move the robot among obstacles.
 
 Gradient: dW/dx is assembled sparsely, each point moving only the two rows it belongs
 to; the per-point derivatives of h come from
@@ -428,6 +429,7 @@ def build_problem(
     seed: int = 0,
     rest: ArrayLike | None = None,
     noise: NoiseModel | None = None,
+    leave_inert: bool = True,
 ) -> ExcitationProblem:
     """Build the problem of section 4 (see
     :func:`~excite.experiment.excitation.optimize_excitation` for the arguments)."""
@@ -440,9 +442,8 @@ def build_problem(
             argument="rows",
         )
     if criterion not in CRITERIA:
-        raise OptionError(
-            f"criterion: unknown {criterion!r}; accepted: {CRITERIA}", argument="criterion"
-        )
+        raise OptionError(f"criterion: unknown {criterion!r}; accepted: {CRITERIA}",
+                          argument="criterion")  # fmt: skip
     if noise is not None and not isinstance(noise, NoiseModel):
         raise OptionError(
             f"noise: expected a NoiseModel (excite.experiment.precision.noise_model), got "
@@ -450,9 +451,8 @@ def build_problem(
             argument="noise",
         )
     if noise is not None and criterion != "noise":
-        raise OptionError(
-            f"noise: only the criterion 'noise' uses it, not {criterion!r}", argument="noise"
-        )
+        raise OptionError(f"noise: only the criterion 'noise' uses it, not {criterion!r}",
+                          argument="noise")  # fmt: skip
     if criterion == "noise" and noise is None:
         noise = noise_model(robot, seed=seed)
     if noise is not None and noise.torque.shape != (robot.n,):
@@ -480,7 +480,7 @@ def build_problem(
                 f"got {np.shape(rest)}",
                 argument="rest",
             )
-    inert = inert_joints(robot, base, seed=seed)
+    inert = inert_joints(robot, base, seed=seed) if leave_inert else ()
     free = tuple(j for j in range(robot.n) if j not in inert)
     rng = np.random.default_rng([seed, 1])
     fraction = rng.uniform(size=(int(rows) + 1, len(inert)))
