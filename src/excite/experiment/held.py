@@ -37,7 +37,7 @@ from ..motion.quintic import coefficients as quintic_coefficients
 from ..motion.quintic import extrema
 from .interpolation import leaving, make_trajectory
 
-__all__ = ["PathLimits", "held_chain", "held_states", "to_points"]
+__all__ = ["PathLimits", "held_chain", "held_states", "sampled_states", "states_at", "to_points"]
 
 
 def _basis(s: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -85,7 +85,29 @@ def held_states(
     held, at ``shares`` of every segment (the module's docstring)."""
     grid = np.array(shares, dtype=float)
     segment = np.repeat(np.arange(len(q) - 1), len(grid))
-    basis = tuple(w[:, None] for w in _basis(np.tile(grid, len(q) - 1)))
+    return states_at(q, qd, durations, segment, np.tile(grid, len(q) - 1))
+
+
+def sampled_states(
+    q: np.ndarray, qd: np.ndarray, durations: np.ndarray, rate: float
+) -> tuple[HeldStates, np.ndarray]:
+    """The held path sampled at about ``rate`` Hz by the midpoint rule, and the time
+    (N,) each sample stands for: segment f gets m_f = ⌈u_f · rate⌉ samples at shares
+    (i + ½) / m_f, each standing for u_f / m_f, so that Σ g(sample) Δt → ∫ g dt as the
+    rate rises."""
+    u = np.asarray(durations, dtype=float)
+    counts = np.maximum(np.ceil(u * rate).astype(int), 1)
+    segment = np.repeat(np.arange(len(u)), counts)
+    first = np.cumsum(counts) - counts
+    share = (np.arange(segment.size) - first[segment] + 0.5) / counts[segment]
+    return states_at(q, qd, u, segment, share), (u / counts)[segment]
+
+
+def states_at(
+    q: np.ndarray, qd: np.ndarray, durations: np.ndarray, segment: np.ndarray, share: np.ndarray
+) -> HeldStates:
+    """The held path at the given (N,) shares of the given (N,) segments."""
+    basis = tuple(w[:, None] for w in _basis(share))
     p5, p5_1, p5_2, a, a_1, a_2, b, b_1, b_2 = basis
     u = np.asarray(durations, dtype=float)[segment][:, None]
     qa, qb, va, vb = q[segment], q[segment + 1], qd[segment], qd[segment + 1]

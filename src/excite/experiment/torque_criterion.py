@@ -1,0 +1,201 @@
+"""The dynamic (torque) model's criterion along the path (issue 19): what a user who
+identifies with τ = Y(q, q̇, q̈) β gets from a design.
+
+The torque base regressor Y (:func:`~excite.model.regressor.torque_regressor`, the base
+columns) is stacked along the **continuous** path of the chain of quintics of section 5
+(eq. 28) with its durations held (:mod:`excite.experiment.held`), sampled at a design
+rate by the midpoint rule (:func:`~excite.experiment.held.sampled_states`). Each joint row
+is weighted by √Δt / σ_j, Δt the time a sample stands for and σ_j joint j's torque noise,
+so that
+
+    A = [√Δt_s Σ⁻¹ Y(s)]_s,    F = AᵀA → ∫ Yᵀ Σ⁻² Y dt
+
+is the information of a least squares at unit noise density as the rate rises: a longer
+experiment carries more information. Two criteria of A (``kind``):
+
+* ``"logdet"``: f = -(1/b) log det F, D-optimality, free of the parameters' units (a
+  scaling of the columns shifts it by a constant), and of the number of samples
+  (a constant too);
+* ``"cond"``: f = Cond(A D) (eq. 16), D = diag(1 / ‖A_k‖) the columns scaled to unit
+  norm: unscaled, the big proximal joints' columns dominate and the distal ones are left
+  poor.
+
+Gradient, exact. ∂f/∂A = G (N n, b) gives ∂f/∂Y(s) row by row, and a row's derivative in
+the state is that of a torque: Σ_k G_ik ∂Y_ik/∂q = ∂/∂q [Y(q, q̇, q̈) g_i]_i, the inverse
+dynamics of joint i for the inertial parameters g_i (the base columns scattered into the
+10n standard ones). Pinocchio's ``computeRNEADerivatives`` for those parameters gives it:
+n passes per sample, on a copy of the model whose inertias are set to g_i. Any g_i
+is accepted (τ is linear in the parameters): a mass of 2 kg is added at every joint
+frame's origin so that no mass is zero (an inertia is stored with its centre of mass),
+after g_i is scaled to at most 1 in size, and that point mass's derivatives (one pass) are
+subtracted. The chain rule through the held quintics (:func:`~excite.experiment.held.to_points`)
+brings the gradient to the points.
+
+Left for later: the gradient through the time-optimal durations (here they are held),
+friction and rotor-inertia columns, and the expected-error criterion of
+:mod:`excite.experiment.precision`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+import scipy.linalg
+
+from ..errors import OptionError
+from ..model.base import BaseParameters
+from ..model.limits import Limits
+from ..model.observation import in_base
+from ..model.regressor import torque_regressor
+from ..model.robot import PIN_TO_PAPER, Robot
+from .held import HeldStates, sampled_states, to_points
+
+__all__ = ["KINDS", "TorqueCriterion"]
+
+#: The criteria of the torque regressor (the module's docstring).
+KINDS = ("logdet", "cond")
+
+#: The mass (kg) added at every joint frame's origin while the gradient's parameters are
+#: set (they are first scaled to at most 1 in size, so every mass is at least 1 kg).
+_OFFSET_MASS = 2.0
+
+
+@dataclass(frozen=True, eq=False)
+class TorqueCriterion:
+    """The dynamic model's criterion on the held path (see the module's docstring).
+
+    A term of the signature of :class:`~excite.experiment.problem.ExcitationProblem`'s
+    ``held`` penalties: ``(q, q̇, limits) -> (weight × f, ∂/∂q, ∂/∂q̇)`` for the chain.
+
+    Attributes
+    ----------
+    robot, base
+        The robot and its base parameters (the columns of Y).
+    durations
+        (k-1,) the durations u_f (s) held for the chain's k-1 segments, positive.
+    rate
+        The design rate (Hz) the path is sampled at, positive.
+    noise
+        (n,) the torque noise σ_j of each joint (N m), positive.
+    kind
+        ``"logdet"`` or ``"cond"``.
+    weight
+        The factor on f.
+    """
+
+    robot: Robot
+    base: BaseParameters
+    durations: np.ndarray
+    rate: float
+    noise: np.ndarray
+    kind: str = "logdet"
+    weight: float = 1.0
+
+    def __post_init__(self) -> None:
+        if self.kind not in KINDS:
+            raise OptionError(f"kind: unknown {self.kind!r}; accepted: {KINDS}", argument="kind")
+        if not (np.isfinite(self.rate) and self.rate > 0):
+            raise OptionError(f"rate: expected a positive design rate (Hz), got {self.rate!r}",
+                              argument="rate")  # fmt: skip
+        noise = np.asarray(self.noise, dtype=float)
+        if noise.shape != (self.robot.n,) or not (np.isfinite(noise).all() and (noise > 0).all()):
+            raise OptionError(f"noise: expected {self.robot.n} positive torque noises (N m), "
+                              f"got {self.noise!r}", argument="noise")  # fmt: skip
+        object.__setattr__(self, "noise", noise)
+
+    def matrix(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        """A (N n, b): the weighted torque base regressor of the chain (k, n)."""
+        return self._matrix(q, qd)[0]
+
+    def __call__(
+        self, q: np.ndarray, qd: np.ndarray, limits: Limits | None = None
+    ) -> tuple[float, np.ndarray, np.ndarray]:
+        """weight × f for the chain (k, n) of points and velocities, with ∂/∂q and ∂/∂q̇
+        (``limits``, of the penalty terms' signature, unused)."""
+        a, states, scale = self._matrix(q, qd)
+        value, g_a = self._value_and_gradient(a)
+        g_y = (g_a * scale).reshape(len(states.q), self.robot.n, -1)  # ∂f/∂Y, per sample
+        g_pos, g_vel, g_acc = self._through_dynamics(states, g_y)
+        g_q, g_qd = to_points(states, g_pos, g_vel, g_acc, len(q))
+        return self.weight * value, self.weight * g_q, self.weight * g_qd
+
+    def _matrix(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, HeldStates, np.ndarray]:
+        states, dt = sampled_states(q, qd, self.durations, self.rate)
+        y = in_base(self.base, torque_regressor(self.robot, states.q, states.qd, states.qdd))
+        scale = (np.sqrt(dt)[:, None] / self.noise[None, :]).reshape(-1, 1)
+        return y * scale, states, scale
+
+    def _value_and_gradient(self, a: np.ndarray) -> tuple[float, np.ndarray]:
+        """f(A) and ∂f/∂A."""
+        b = a.shape[1]
+        if self.kind == "logdet":
+            r = scipy.linalg.qr(a, mode="r")[0][:b]
+            diagonal = np.abs(np.diag(r))
+            if diagonal.min() <= 0.0:
+                return np.inf, np.zeros_like(a)
+            value = -2.0 * float(np.sum(np.log(diagonal))) / b
+            # ∂(log det AᵀA)/∂A = 2 A (AᵀA)⁻¹ = 2 A R⁻¹ R⁻ᵀ
+            inverse = scipy.linalg.solve_triangular(r, np.eye(b))
+            return value, (-2.0 / b) * (a @ inverse) @ inverse.T
+        norms = np.linalg.norm(a, axis=0)
+        scaled = a / norms
+        u, sigma, vt = scipy.linalg.svd(scaled, full_matrices=False)
+        value = float(sigma[0] / sigma[-1])
+        # ∂Cond/∂B from dσ = uᵀ dB v; then through B = A D, D = diag(1/‖A_k‖)
+        g_b = np.outer(u[:, 0], vt[0]) / sigma[-1] - value * np.outer(u[:, -1], vt[-1]) / sigma[-1]
+        g_a = g_b / norms - a * (np.sum(g_b * a, axis=0) / norms**3)
+        return value, g_a
+
+    def _through_dynamics(
+        self, states: HeldStates, g_y: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Σ_ik ∂f/∂Y_ik ∂Y_ik/∂(q, q̇, q̈) at every sample: one inverse-dynamics
+        derivative per joint row, for the parameters of that row (the module's docstring)."""
+        n, model = self.robot.n, self.robot.model.copy()  # its inertias are set below
+        data = model.createData()
+        # where each base column sits among the 10n parameters in Pinocchio's order
+        where = 10 * (np.arange(10 * n) // 10) + PIN_TO_PAPER[np.arange(10 * n) % 10]
+        where = where[list(self.base.indices)]
+        offset = np.zeros(10 * n)
+        offset[::10] = _OFFSET_MASS
+        configurations = self.robot.configuration(states.q)
+        out = (np.zeros_like(states.q), np.zeros_like(states.q), np.zeros_like(states.q))
+        for s, (config, vel, acc) in enumerate(
+            zip(configurations, states.qd, states.qdd, strict=True)
+        ):
+            _set(model, offset)
+            reference = _derivatives(model, data, config, vel, acc)
+            for i in map(int, np.flatnonzero(np.abs(g_y[s]).max(axis=1) > 0.0)):
+                size = np.abs(g_y[s, i]).max()
+                parameters = offset.copy()
+                parameters[where] += g_y[s, i] / size
+                _set(model, parameters)
+                terms = _rows(_derivatives(model, data, config, vel, acc), i)
+                for total, term, point_mass in zip(out, terms, _rows(reference, i), strict=True):
+                    total[s] += size * (term - point_mass)
+        return out
+
+
+def _set(model: pin.Model, parameters: np.ndarray) -> None:
+    """The (copied) model's inertias from the 10n parameters in Pinocchio's order."""
+    for j in range(len(parameters) // 10):
+        block = parameters[10 * j : 10 * j + 10]
+        model.inertias[j + 1] = pin.Inertia.FromDynamicParameters(block)
+
+
+def _derivatives(
+    model: pin.Model, data: pin.Data, config: np.ndarray, vel: np.ndarray, acc: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """∂τ/∂q, ∂τ/∂q̇ and ∂τ/∂q̈ = M, copied (of M Pinocchio fills the upper triangle)."""
+    d_q, d_v, d_a = pin.computeRNEADerivatives(model, data, config, vel, acc)
+    return d_q.copy(), d_v.copy(), d_a.copy()
+
+
+def _rows(
+    terms: tuple[np.ndarray, np.ndarray, np.ndarray], i: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Row i of ∂τ/∂q, ∂τ/∂q̇ and M; M's from its upper triangle (M is symmetric)."""
+    d_q, d_v, d_a = terms
+    return d_q[i], d_v[i], np.concatenate((d_a[:i, i], d_a[i, i:]))

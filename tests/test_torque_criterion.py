@@ -1,0 +1,94 @@
+"""The dynamic model's criterion on the held path: its matrix, gradient and convergence."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import excite
+from excite.experiment.held import sampled_states
+from excite.experiment.torque_criterion import TorqueCriterion
+
+
+@pytest.fixture(scope="module")
+def chain(ur5):
+    """A chain of 6 points about the UR5's middle pose, at rest at both ends, and held
+    durations of 1-2 s."""
+    rng = np.random.default_rng(0)
+    limits = ur5.limits
+    q = limits.middle + 0.1 * limits.q_range * rng.uniform(-1, 1, (6, ur5.n))
+    qd = 0.3 * limits.qd_max * rng.uniform(-1, 1, (6, ur5.n))
+    qd[[0, -1]] = 0.0
+    return q, qd, rng.uniform(1.0, 2.0, 5)
+
+
+@pytest.fixture(scope="module")
+def ur5_base(ur5):
+    return excite.base_parameters(ur5)
+
+
+def test_the_matrix_times_the_base_values_is_the_weighted_torque(ur5, ur5_base, chain):
+    """A β = √Δt Σ⁻¹ τ at every sample: Y_b β_b = Pinocchio's inverse dynamics."""
+    q, qd, durations = chain
+    noise = np.linspace(0.2, 1.0, ur5.n)
+    criterion = TorqueCriterion(ur5, ur5_base, durations, 25.0, noise)
+    states, dt = sampled_states(q, qd, durations, 25.0)
+    assert dt.sum() == pytest.approx(durations.sum(), rel=1e-12)
+    tau = ur5.inverse_dynamics(states.q, states.qd, states.qdd) - ur5.rotor_inertias * states.qdd
+    expected = (np.sqrt(dt)[:, None] * tau / noise).ravel()
+    got = criterion.matrix(q, qd) @ ur5_base.values(ur5)
+    np.testing.assert_allclose(got, expected, rtol=0, atol=1e-9 * np.abs(expected).max())
+
+
+@pytest.mark.parametrize("kind", ["logdet", "cond"])
+def test_the_gradient_is_the_finite_difference(ur5, ur5_base, chain, kind):
+    """Exact gradient (n inverse-dynamics derivatives per sample, for each row's
+    parameters) against central differences in every point and velocity."""
+    q, qd, durations = chain
+    criterion = TorqueCriterion(ur5, ur5_base, durations, 10.0, np.full(ur5.n, 0.5), kind=kind,
+                                weight=3.0)  # fmt: skip
+    value, g_q, g_qd = criterion(q, qd)
+    assert np.isfinite(value)
+    step = 1e-6
+    for point, joint in [(0, 0), (1, 1), (2, 5), (4, 2), (5, 3)]:
+        e = np.zeros_like(q)
+        e[point, joint] = step
+        numeric_q = (criterion(q + e, qd)[0] - criterion(q - e, qd)[0]) / (2 * step)
+        numeric_qd = (criterion(q, qd + e)[0] - criterion(q, qd - e)[0]) / (2 * step)
+        scale = max(np.abs(g_q).max(), np.abs(g_qd).max())
+        assert g_q[point, joint] == pytest.approx(numeric_q, rel=1e-5, abs=1e-7 * scale)
+        assert g_qd[point, joint] == pytest.approx(numeric_qd, rel=1e-5, abs=1e-7 * scale)
+
+
+def test_the_information_converges_as_the_rate_rises(ur5, ur5_base, chain):
+    """AᵀA → ∫ Yᵀ Σ⁻² Y dt: the midpoint rule's error falls about 4x when the rate
+    doubles, and log det with it."""
+    q, qd, durations = chain
+    noise = np.full(ur5.n, 0.5)
+
+    def information(rate: float) -> np.ndarray:
+        a = TorqueCriterion(ur5, ur5_base, durations, rate, noise).matrix(q, qd)
+        return a.T @ a
+
+    reference = information(800.0)
+    errors = [np.abs(information(rate) - reference).max() for rate in (25.0, 50.0, 100.0)]
+    assert errors[0] > 2.5 * errors[1] > 2.5**2 * errors[2]
+    values = [TorqueCriterion(ur5, ur5_base, durations, rate, noise)(q, qd)[0]
+              for rate in (25.0, 100.0, 800.0)]  # fmt: skip
+    assert abs(values[1] - values[2]) < 0.25 * abs(values[0] - values[2])
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"kind": "trace"}, "kind: unknown 'trace'"),
+        ({"rate": 0.0}, "rate: expected a positive design rate"),
+        ({"rate": float("nan")}, "rate: expected a positive design rate"),
+        ({"noise": np.ones(3)}, "noise: expected 6 positive torque noises"),
+        ({"noise": np.zeros(6)}, "noise: expected 6 positive torque noises"),
+    ],
+)
+def test_bad_criterion_options_are_option_errors(ur5, ur5_base, chain, kwargs, match):
+    options = {"rate": 10.0, "noise": np.ones(6), **kwargs}
+    with pytest.raises(excite.OptionError, match=match):
+        TorqueCriterion(ur5, ur5_base, chain[2], **options)
