@@ -20,7 +20,9 @@ from numpy.typing import ArrayLike
 
 from .._checks import positive
 from .._tolerances import LIMIT_RTOL
+from ..collision.clearance import Clearance
 from ..collision.obstacles import CLEARANCE, FLOOR, Obstacle, environment
+from ..collision.scene import Scene
 from ..errors import ExciteWarning, OptionError
 from ..model.criteria import condition_number, poorly_conditioned, scaling
 from ..model.observation import observation_matrix
@@ -42,7 +44,6 @@ from .interpolation import (
 from .safety import (
     clear_path,
     clearer,
-    collision_line,
     first_avoidance,
     near_rest,
     prepare,
@@ -444,3 +445,14 @@ def _penalised(
         avoidance=problem.avoidance,
     )
     return solve(penalised, [x0], seed=result.seed, maxiter=PENALTY_ITERATIONS)
+
+
+def collision_line(asked: bool, scene: Scene | None, clear: Clearance | None, factor: float) -> str:
+    """What the record says about collisions."""
+    if not asked:
+        return "not checked (collisions=False)"
+    if scene is None or clear is None:
+        return "not checked: the robot has no collision geometry"
+    when = clear.time * factor  # a slower run of the same path: the same poses, later
+    return (f"kept {scene.environment.describe()}; least {clear.distance:.4g} m at "
+            f"t = {when:.3f} s ({clear.pair[0]} - {clear.pair[1]})")  # fmt: skip
