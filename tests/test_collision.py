@@ -466,3 +466,55 @@ def test_a_saved_environment_with_a_bad_obstacle_is_an_option_error():
         excite.collision.Environment.from_dict({"obstacles": [{"kind": "box", "centre": [0]}]})
     with pytest.raises(excite.OptionError, match="obstacle"):
         excite.collision.Environment.from_dict({"obstacles": [3]})
+
+
+@pytest.mark.parametrize("collisions", [True, False])
+def test_an_overshooting_optimum_gets_penalty_rounds_with_collisions(pendulum, monkeypatch,
+                                                                      collisions):  # fmt: skip
+    """By default (feasibility=None) an optimum whose quintics leave the limits is first
+    moved back by the penalty rounds when the design keeps clear of collisions (a retry
+    would start cold), by a shrinking retry without (the paper's section 5.2). The first
+    optimum is made to overshoot: the dispatch is tested, not one optimiser path."""
+    from excite.experiment import design
+
+    checks, penalised, runs = [], [], []
+    best_within, penalise = design._best_within, design._penalised
+    optimize = design.optimize_excitation
+
+    def overshooting(*args, **kwargs):
+        result, trajectory = best_within(*args, **kwargs)
+        checks.append(1)
+        return (result, None) if len(checks) == 1 else (result, trajectory)
+
+    monkeypatch.setattr(design, "_best_within", overshooting)
+    monkeypatch.setattr(
+        design, "_penalised", lambda *a, **k: penalised.append(1) or penalise(*a, **k)
+    )
+    monkeypatch.setattr(design, "optimize_excitation",
+                        lambda *a, **k: runs.append(1) or optimize(*a, **k))  # fmt: skip
+    kept = {"obstacles": [SPHERE], "floor": None} if collisions else {}
+    traj = excite.exciting_trajectory(pendulum, 12, seed=0, collisions=collisions, maxiter=60,
+                                      **kept)  # fmt: skip
+    assert traj.check_limits(pendulum.limits).ok
+    if collisions:
+        assert len(penalised) >= 1 and len(runs) == 1
+        assert traj.clearance(pendulum).ok
+    else:
+        assert penalised == [] and len(runs) == 2  # one retry
+
+
+def test_retry_starts_are_clear_within_the_shrunk_limits(ur5):
+    """A retry of a design with collisions starts from points about the rest pose drawn
+    within the shrunk limits (clipping the first ones into them was measured to put
+    chords through the floor: a 3-DOF UR5, r = b, seed 3, refused after its retry)."""
+    from excite.experiment.safety import near_rest, prepare
+
+    scene = prepare(ur5, environment(None, 0.0, 0.02), np.vstack([UP, UP]))
+    avoidance = first_avoidance(scene)
+    middle, half = ur5.limits.middle, 0.25 * ur5.limits.q_range
+    shrunk = ur5.with_limits(q_min=middle - half, q_max=middle + half)
+    q, qd = near_rest(shrunk, np.vstack([UP, UP]), 20, 0, avoidance)
+    assert (q >= shrunk.limits.q_min).all() and (q <= shrunk.limits.q_max).all()
+    zero = np.zeros((1, ur5.n))
+    chain = np.vstack([UP, q, UP])
+    assert avoidance(chain, np.vstack([zero, qd, zero]), ur5.limits)[0] == 0.0

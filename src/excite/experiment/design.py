@@ -61,7 +61,7 @@ def exciting_trajectory(
     retries: int = 10,
     start: ArrayLike | None = None,
     end: ArrayLike | None = None,
-    feasibility: str = "shrink",
+    feasibility: str | None = None,
     max_duration: float | None = None,
     obstacles: Sequence[Obstacle] | None = None,
     floor: float | None = FLOOR,
@@ -101,8 +101,16 @@ def exciting_trajectory(
     (``PENALTY_WEIGHTS``), P the squared overshoot of the quintics beyond the robot's own
     position limits with its exact gradient (:mod:`excite.experiment.feasibility`: envelope theorem
     for the extrema, implicit differentiation of the durations); each round is counted
-    in ``attempts``, and the shrinking retry remains the fallback. It is not the default
-    because it was measured slower and mostly worse (seed 0, r = 2b, this 2-core
+    in ``attempts``, and the shrinking retry remains the fallback. The default (None) is
+    ``"penalty"`` when the design keeps clear of collisions and ``"shrink"`` otherwise. With
+    collisions a retry is a cold first optimisation with the chord penalty, whose result
+    must be cleared again, where the penalty rounds start from a clear optimum and keep
+    its collision penalty. Measured (r = 2b, Cond and seconds, two designs side by side
+    on this 2-core machine): xArm7 seed 0 6.97 in 102 s against 40.49 in 219 s, seed 1
+    6.33 in 158 s against 58.01 in 164 s; Panda 8.03 in 126 s against 6.03 in 192 s;
+    Kinova seed 0 26.54 in 125 s against 17.94 in 107 s, seed 1 17.56 in 123 s against
+    12.08 in 87 s; the UR5, UR10 and the UR5 before a wall need neither. Without
+    collisions it was measured slower and mostly worse (seed 0, r = 2b, this 2-core
     machine; Cond of the identification W, total seconds): paper robot 9.57 in 11.4 s
     against 6.28 in 1.7 s, UR5 4.00 in 23.1 s against 6.37 in 13.5 s, Panda 7.94 in
     75.5 s (the penalty rounds failed, then the retry) against 4.18 in 24.3 s. Each
@@ -193,7 +201,8 @@ def exciting_trajectory(
         )
     if max_duration is not None:
         positive(max_duration, "max_duration", "a positive number of seconds or None")
-    if not isinstance(feasibility, str) or feasibility not in FEASIBILITY:
+    if feasibility is not None and (not isinstance(feasibility, str)
+                                    or feasibility not in FEASIBILITY):  # fmt: skip
         raise OptionError(
             f"feasibility: unknown {feasibility!r}; accepted: {FEASIBILITY}",
             argument="feasibility",
@@ -229,6 +238,8 @@ def exciting_trajectory(
     if collisions and scene is None and (surroundings.obstacles or floor != FLOOR):
         warnings.warn(f"{robot.name}: no collision geometry, so the floor and obstacles "
                       "asked for are not kept clear of", ExciteWarning, stacklevel=2)  # fmt: skip
+    if feasibility is None:  # see the docstring
+        feasibility = "shrink" if scene is None else "penalty"
     if scene is not None:
         avoidance = first_avoidance(scene)
         start_points = near_rest(robot, rest, rows, seed_of(optimize_options), avoidance)
@@ -242,6 +253,10 @@ def exciting_trajectory(
                       if f < 1]  # fmt: skip
             _stage(progress, f"{robot.name}: section 5.2, retry {retry}: optimising again "
                    f"within shrunk limits of {', '.join(shrunk)}")  # fmt: skip
+            if scene is not None:  # clear starts within the shrunk limits, not clipped ones
+                start_points = near_rest(design, rest, rows, seed_of(optimize_options),
+                                         optimize_options["avoidance"])  # fmt: skip
+                optimize_options = {**optimize_options, "initial": start_points}
         result = optimize_excitation(design, rows, rest=rest, **optimize_options)
         if scene is not None:
             result, rounds = clearer(result)
