@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
 import excite
 from excite.experiment.held import sampled_states
 from excite.experiment.torque_criterion import TorqueCriterion
+from excite.motion.quintic import segment_durations
 
 
 @pytest.fixture(scope="module")
@@ -58,6 +61,45 @@ def test_the_gradient_is_the_finite_difference(ur5, ur5_base, chain, kind):
         scale = max(np.abs(g_q).max(), np.abs(g_qd).max())
         assert g_q[point, joint] == pytest.approx(numeric_q, rel=1e-5, abs=1e-7 * scale)
         assert g_qd[point, joint] == pytest.approx(numeric_qd, rel=1e-5, abs=1e-7 * scale)
+
+
+@pytest.mark.parametrize("kind", ["logdet", "cond"])
+def test_the_duration_gradient_is_the_finite_difference(ur5, ur5_base, chain, kind):
+    """∂f/∂u_f at a held count of samples per segment, against central differences."""
+    q, qd, durations = chain
+    criterion = TorqueCriterion(ur5, ur5_base, durations, 10.0, np.full(ur5.n, 0.5), kind=kind)
+    g_u = criterion.evaluate(q, qd)[3]
+    step = 1e-6
+    for f in range(len(durations)):
+        e = step * np.eye(len(durations))[f]
+        plus = dataclasses.replace(criterion, durations=durations + e).evaluate(q, qd)[0]
+        minus = dataclasses.replace(criterion, durations=durations - e).evaluate(q, qd)[0]
+        numeric = (plus - minus) / (2 * step)
+        assert g_u[f] == pytest.approx(numeric, rel=1e-5, abs=1e-7 * np.abs(g_u).max())
+
+
+@pytest.mark.parametrize("kind", ["logdet", "cond"])
+def test_on_time_optimal_durations_the_gradient_goes_through_them(ur5, ur5_base, chain, kind):
+    """durations=None: the path of section 5's time-optimal durations, its gradient
+    through them (duration_gradient), against central differences of the whole."""
+    q, qd, _ = chain
+    criterion = TorqueCriterion(ur5, ur5_base, None, 10.0, np.full(ur5.n, 0.5), kind=kind)
+    timed = segment_durations(q[:-1], q[1:], qd[:-1], qd[1:], ur5.limits.qd_max,
+                              ur5.limits.qdd_max)  # fmt: skip
+    held = dataclasses.replace(criterion, durations=timed)
+    np.testing.assert_array_equal(criterion.matrix(q, qd), held.matrix(q, qd))
+    value, g_q, g_qd = criterion(q, qd, ur5.limits)
+    assert value == held(q, qd)[0]
+    assert np.abs(g_q - held(q, qd)[1]).max() > 1e-3 * np.abs(g_q).max()  # the durations move
+    step = 1e-6
+    scale = max(np.abs(g_q).max(), np.abs(g_qd).max())
+    for point, joint in [(1, 1), (2, 5), (3, 0), (4, 2)]:
+        e = np.zeros_like(q)
+        e[point, joint] = step
+        numeric_q = (criterion(q + e, qd)[0] - criterion(q - e, qd)[0]) / (2 * step)
+        numeric_qd = (criterion(q, qd + e)[0] - criterion(q, qd - e)[0]) / (2 * step)
+        assert g_q[point, joint] == pytest.approx(numeric_q, rel=1e-4, abs=1e-6 * scale)
+        assert g_qd[point, joint] == pytest.approx(numeric_qd, rel=1e-4, abs=1e-6 * scale)
 
 
 def test_the_information_converges_as_the_rate_rises(ur5, ur5_base, chain):

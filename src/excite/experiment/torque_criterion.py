@@ -31,13 +31,19 @@ after g_i is scaled to at most 1 in size, and that point mass's derivatives (one
 subtracted. The chain rule through the held quintics (:func:`~excite.experiment.held.to_points`)
 brings the gradient to the points.
 
-Left for later: the gradient through the time-optimal durations (here they are held),
-friction and rotor-inertia columns, and the expected-error criterion of
+With ``durations=None`` the path is that of the time-optimal durations of section 5,
+and the gradient goes through them too: ∂f/∂u_f (the states move with u_f at a fixed
+share, and √Δt with √u_f; the count of samples per segment is held) times the implicit
+derivatives of :func:`~excite.motion.quintic.duration_gradient`, exact on each smooth
+piece (the durations have cusps where the active limit switches).
+
+Left for later: friction and rotor-inertia columns, and the expected-error criterion of
 :mod:`excite.experiment.precision`.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -50,6 +56,7 @@ from ..model.limits import Limits
 from ..model.observation import in_base
 from ..model.regressor import torque_regressor
 from ..model.robot import PIN_TO_PAPER, Robot
+from ..motion.quintic import duration_gradient, segment_durations
 from .held import HeldStates, sampled_states, to_points
 
 __all__ = ["KINDS", "TorqueCriterion"]
@@ -74,7 +81,8 @@ class TorqueCriterion:
     robot, base
         The robot and its base parameters (the columns of Y).
     durations
-        (k-1,) the durations u_f (s) held for the chain's k-1 segments, positive.
+        (k-1,) the durations u_f (s) held for the chain's k-1 segments, positive; or None:
+        the time-optimal durations of section 5, differentiated through.
     rate
         The design rate (Hz) the path is sampled at, positive.
     noise
@@ -87,7 +95,7 @@ class TorqueCriterion:
 
     robot: Robot
     base: BaseParameters
-    durations: np.ndarray
+    durations: np.ndarray | None
     rate: float
     noise: np.ndarray
     kind: str = "logdet"
@@ -105,23 +113,63 @@ class TorqueCriterion:
                               f"got {self.noise!r}", argument="noise")  # fmt: skip
         object.__setattr__(self, "noise", noise)
 
-    def matrix(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
-        """A (N n, b): the weighted torque base regressor of the chain (k, n)."""
-        return self._matrix(q, qd)[0]
+    def matrix(self, q: np.ndarray, qd: np.ndarray, limits: Limits | None = None) -> np.ndarray:
+        """A (N n, b): the weighted torque base regressor of the chain (k, n) (time-optimal
+        within ``limits``, default the robot's, when ``durations`` is None)."""
+        durations = self._durations(q, qd, self.robot.limits if limits is None else limits)
+        return dataclasses.replace(self, durations=durations)._matrix(q, qd)[0]
+
+    def _durations(self, q: np.ndarray, qd: np.ndarray, limits: Limits) -> np.ndarray:
+        if self.durations is not None:
+            return self.durations
+        return segment_durations(q[:-1], q[1:], qd[:-1], qd[1:], limits.qd_max, limits.qdd_max)
 
     def __call__(
         self, q: np.ndarray, qd: np.ndarray, limits: Limits | None = None
     ) -> tuple[float, np.ndarray, np.ndarray]:
-        """weight × f for the chain (k, n) of points and velocities, with ∂/∂q and ∂/∂q̇
-        (``limits``, of the penalty terms' signature, unused)."""
+        """weight × f for the chain (k, n) of points and velocities, with ∂/∂q and ∂/∂q̇:
+        on the held durations, or (``durations`` None) on the time-optimal durations within
+        ``limits`` (section 5), differentiated through them
+        (:func:`~excite.motion.quintic.duration_gradient`)."""
+        if self.durations is not None:
+            value, g_q, g_qd, _ = self.evaluate(q, qd)
+            return value, g_q, g_qd
+        limits = self.robot.limits if limits is None else limits
+        qa, qb, va, vb = q[:-1], q[1:], qd[:-1], qd[1:]
+        durations = self._durations(q, qd, limits)
+        value, g_q, g_qd, g_u = dataclasses.replace(self, durations=durations).evaluate(q, qd)
+        d_qa, d_qb, d_va, d_vb = duration_gradient(qa, qb, va, vb, durations, limits.qd_max,
+                                                   limits.qdd_max)  # fmt: skip
+        g_q[:-1] += g_u[:, None] * d_qa
+        g_q[1:] += g_u[:, None] * d_qb
+        g_qd[:-1] += g_u[:, None] * d_va
+        g_qd[1:] += g_u[:, None] * d_vb
+        return value, g_q, g_qd
+
+    def evaluate(
+        self, q: np.ndarray, qd: np.ndarray
+    ) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
+        """weight × f on the held durations, with ∂/∂q, ∂/∂q̇ (k, n) and ∂/∂u_f (k-1,),
+        the samples' count per segment held (their shares and Δt = u_f / m_f follow u_f)."""
+        if self.durations is None:
+            raise OptionError("durations: evaluate needs held durations", argument="durations")
         a, states, scale = self._matrix(q, qd)
         value, g_a = self._value_and_gradient(a)
         g_y = (g_a * scale).reshape(len(states.q), self.robot.n, -1)  # ∂f/∂Y, per sample
         g_pos, g_vel, g_acc = self._through_dynamics(states, g_y)
         g_q, g_qd = to_points(states, g_pos, g_vel, g_acc, len(q))
-        return self.weight * value, self.weight * g_q, self.weight * g_qd
+        # u_f moves the states (eq. 28 at a fixed share) and the weights √Δt ∝ √u_f
+        _, p5_1, p5_2, a_, _, a_2, b_, _, b_2 = states.basis
+        u, segment = states.durations, states.segment
+        step, va, vb = q[segment + 1] - q[segment], qd[segment], qd[segment + 1]
+        moved = (g_pos * (va * a_ + vb * b_) - g_vel * step * p5_1 / u**2
+                 - g_acc * (2.0 * step * p5_2 / u**3 + (va * a_2 + vb * b_2) / u**2))  # fmt: skip
+        weights = (g_a * a).reshape(len(states.q), -1).sum(axis=1) * 0.5 / u[:, 0]
+        g_u = np.bincount(segment, moved.sum(axis=1) + weights, minlength=len(q) - 1)
+        return self.weight * value, self.weight * g_q, self.weight * g_qd, self.weight * g_u
 
     def _matrix(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, HeldStates, np.ndarray]:
+        assert self.durations is not None
         states, dt = sampled_states(q, qd, self.durations, self.rate)
         y = in_base(self.base, torque_regressor(self.robot, states.q, states.qd, states.qdd))
         scale = (np.sqrt(dt)[:, None] / self.noise[None, :]).reshape(-1, 1)
