@@ -43,7 +43,25 @@ def test_the_matrix_times_the_base_values_is_the_weighted_torque(ur5, ur5_base, 
     np.testing.assert_allclose(got, expected, rtol=0, atol=1e-9 * np.abs(expected).max())
 
 
-@pytest.mark.parametrize("kind", ["logdet", "cond"])
+def test_the_criteria_are_those_of_the_matrix(ur5, ur5_base, chain):
+    """log det, Cond with unit columns and the expected error, from A directly."""
+    q, qd, durations = chain
+    values = {}
+    for kind in ("logdet", "cond", "error"):
+        criterion = TorqueCriterion(ur5, ur5_base, durations, 10.0, np.full(ur5.n, 0.5),
+                                    kind=kind)  # fmt: skip
+        values[kind] = criterion(q, qd)[0]
+    a = criterion.matrix(q, qd)
+    information = a.T @ a
+    b = a.shape[1]
+    assert values["logdet"] == pytest.approx(-np.linalg.slogdet(information)[1] / b, rel=1e-10)
+    assert values["cond"] == pytest.approx(np.linalg.cond(a / np.linalg.norm(a, axis=0)),
+                                           rel=1e-10)  # fmt: skip
+    expected = np.sqrt(np.trace(np.linalg.inv(information))) / np.linalg.norm(ur5_base.values(ur5))
+    assert values["error"] == pytest.approx(expected, rel=1e-8)
+
+
+@pytest.mark.parametrize("kind", ["logdet", "cond", "error"])
 def test_the_gradient_is_the_finite_difference(ur5, ur5_base, chain, kind):
     """Exact gradient (n inverse-dynamics derivatives per sample, for each row's
     parameters) against central differences in every point and velocity."""
@@ -63,7 +81,7 @@ def test_the_gradient_is_the_finite_difference(ur5, ur5_base, chain, kind):
         assert g_qd[point, joint] == pytest.approx(numeric_qd, rel=1e-5, abs=1e-7 * scale)
 
 
-@pytest.mark.parametrize("kind", ["logdet", "cond"])
+@pytest.mark.parametrize("kind", ["logdet", "cond", "error"])
 def test_the_duration_gradient_is_the_finite_difference(ur5, ur5_base, chain, kind):
     """∂f/∂u_f at a held count of samples per segment, against central differences."""
     q, qd, durations = chain
@@ -78,7 +96,7 @@ def test_the_duration_gradient_is_the_finite_difference(ur5, ur5_base, chain, ki
         assert g_u[f] == pytest.approx(numeric, rel=1e-5, abs=1e-7 * np.abs(g_u).max())
 
 
-@pytest.mark.parametrize("kind", ["logdet", "cond"])
+@pytest.mark.parametrize("kind", ["logdet", "cond", "error"])
 def test_on_time_optimal_durations_the_gradient_goes_through_them(ur5, ur5_base, chain, kind):
     """durations=None: the path of section 5's time-optimal durations, its gradient
     through them (duration_gradient), against central differences of the whole."""

@@ -11,14 +11,17 @@ so that
     A = [√Δt_s Σ⁻¹ Y(s)]_s,    F = AᵀA → ∫ Yᵀ Σ⁻² Y dt
 
 is the information of a least squares at unit noise density as the rate rises: a longer
-experiment carries more information. Two criteria of A (``kind``):
+experiment carries more information. Three criteria of A (``kind``):
 
 * ``"logdet"``: f = -(1/b) log det F, D-optimality, free of the parameters' units (a
   scaling of the columns shifts it by a constant), and of the number of samples
   (a constant too);
 * ``"cond"``: f = Cond(A D) (eq. 16), D = diag(1 / ‖A_k‖) the columns scaled to unit
   norm: unscaled, the big proximal joints' columns dominate and the distal ones are left
-  poor.
+  poor;
+* ``"error"``: f = √tr(F⁻¹) / ‖β‖, β the robot's own base parameters (its URDF's, the
+  prior a design has): the expected relative error ‖β̂ - β‖ / ‖β‖ of the least squares on
+  torques with noise σ_j, logged at 1 Hz (at a rate ρ it is f / √ρ), A-optimality.
 
 Gradient, exact. ∂f/∂A = G (N n, b) gives ∂f/∂Y(s) row by row, and a row's derivative in
 the state is that of a torque: Σ_k G_ik ∂Y_ik/∂q = ∂/∂q [Y(q, q̇, q̈) g_i]_i, the inverse
@@ -62,7 +65,7 @@ from .held import HeldStates, sampled_states, to_points
 __all__ = ["KINDS", "TorqueCriterion"]
 
 #: The criteria of the torque regressor (the module's docstring).
-KINDS = ("logdet", "cond")
+KINDS = ("logdet", "cond", "error")
 
 #: The mass (kg) added at every joint frame's origin while the gradient's parameters are
 #: set (they are first scaled to at most 1 in size, so every mass is at least 1 kg).
@@ -88,7 +91,7 @@ class TorqueCriterion:
     noise
         (n,) the torque noise σ_j of each joint (N m), positive.
     kind
-        ``"logdet"`` or ``"cond"``.
+        ``"logdet"``, ``"cond"`` or ``"error"``.
     weight
         The factor on f.
     """
@@ -187,6 +190,16 @@ class TorqueCriterion:
             # ∂(log det AᵀA)/∂A = 2 A (AᵀA)⁻¹ = 2 A R⁻¹ R⁻ᵀ
             inverse = scipy.linalg.solve_triangular(r, np.eye(b))
             return value, (-2.0 / b) * (a @ inverse) @ inverse.T
+        if self.kind == "error":
+            r = scipy.linalg.qr(a, mode="r")[0][:b]
+            if np.abs(np.diag(r)).min() <= 0.0:
+                return np.inf, np.zeros_like(a)
+            inverse = scipy.linalg.solve_triangular(r, np.eye(b))
+            covariance = inverse @ inverse.T  # F⁻¹
+            size = float(np.linalg.norm(self.base.values(self.robot)))
+            root = float(np.sqrt(np.trace(covariance)))
+            # ∂tr(F⁻¹)/∂A = -2 A F⁻²
+            return root / size, -(a @ covariance @ covariance) / (root * size)
         norms = np.linalg.norm(a, axis=0)
         scaled = a / norms
         u, sigma, vt = scipy.linalg.svd(scaled, full_matrices=False)
