@@ -9,7 +9,7 @@ import pytest
 
 import excite
 from excite.experiment.held import sampled_states
-from excite.experiment.torque_criterion import TorqueCriterion
+from excite.experiment.torque_criterion import PEAK_POWER, TorqueCriterion
 from excite.motion.quintic import segment_durations
 
 
@@ -61,13 +61,35 @@ def test_the_criteria_are_those_of_the_matrix(ur5, ur5_base, chain):
     assert values["error"] == pytest.approx(expected, rel=1e-8)
 
 
-@pytest.mark.parametrize("kind", ["logdet", "cond", "error"])
-def test_the_gradient_is_the_finite_difference(ur5, ur5_base, chain, kind):
-    """Exact gradient (n inverse-dynamics derivatives per sample, for each row's
-    parameters) against central differences in every point and velocity."""
+def test_relative_noise_is_a_share_of_each_joints_smooth_peak(ur5, ur5_base, chain):
+    """relative=True: A β = √Δt τ / (noise P), P_j the p-mean of |τ_j| over the samples,
+    between half the peak and the peak."""
     q, qd, durations = chain
-    criterion = TorqueCriterion(ur5, ur5_base, durations, 10.0, np.full(ur5.n, 0.5), kind=kind,
-                                weight=3.0)  # fmt: skip
+    share = np.linspace(0.01, 0.03, ur5.n)
+    criterion = TorqueCriterion(ur5, ur5_base, durations, 25.0, share, relative=True)
+    states, dt = sampled_states(q, qd, durations, 25.0)
+    tau = ur5.inverse_dynamics(states.q, states.qd, states.qdd)
+    got = (criterion.matrix(q, qd) @ ur5_base.values(ur5)).reshape(tau.shape)
+    ratio = np.sqrt(dt)[:, None] * tau / (share * got)  # P_j at every sample
+    np.testing.assert_allclose(ratio, np.broadcast_to(ratio[0], ratio.shape), rtol=1e-9)
+    w = (dt / dt.sum())[:, None]
+    expected = np.sum(w * np.abs(tau) ** PEAK_POWER, axis=0) ** (1 / PEAK_POWER)
+    np.testing.assert_allclose(ratio[0], expected, rtol=1e-9)
+    peak = np.abs(tau).max(axis=0)
+    assert (ratio[0] <= peak).all() and (ratio[0] >= 0.5 * peak).all()
+
+
+@pytest.mark.parametrize(("kind", "relative"),
+                         [("logdet", False), ("cond", False), ("error", False), ("error", True),
+                          ("logdet", True)])  # fmt: skip
+def test_the_gradient_is_the_finite_difference(ur5, ur5_base, chain, kind, relative):
+    """Exact gradient (n inverse-dynamics derivatives per sample, for each row's
+    parameters; with relative noise, through the torques' smooth peaks too) against
+    central differences in every point and velocity."""
+    q, qd, durations = chain
+    noise = np.full(ur5.n, 0.02 if relative else 0.5)
+    criterion = TorqueCriterion(ur5, ur5_base, durations, 10.0, noise, kind=kind, weight=3.0,
+                                relative=relative)  # fmt: skip
     value, g_q, g_qd = criterion(q, qd)
     assert np.isfinite(value)
     step = 1e-6
@@ -81,11 +103,14 @@ def test_the_gradient_is_the_finite_difference(ur5, ur5_base, chain, kind):
         assert g_qd[point, joint] == pytest.approx(numeric_qd, rel=1e-5, abs=1e-7 * scale)
 
 
-@pytest.mark.parametrize("kind", ["logdet", "cond", "error"])
-def test_the_duration_gradient_is_the_finite_difference(ur5, ur5_base, chain, kind):
+@pytest.mark.parametrize(
+    ("kind", "relative"), [("logdet", False), ("cond", False), ("error", False), ("error", True)]
+)
+def test_the_duration_gradient_is_the_finite_difference(ur5, ur5_base, chain, kind, relative):
     """∂f/∂u_f at a held count of samples per segment, against central differences."""
     q, qd, durations = chain
-    criterion = TorqueCriterion(ur5, ur5_base, durations, 10.0, np.full(ur5.n, 0.5), kind=kind)
+    criterion = TorqueCriterion(ur5, ur5_base, durations, 10.0, np.full(ur5.n, 0.5), kind=kind,
+                                relative=relative)  # fmt: skip
     g_u = criterion.evaluate(q, qd)[3]
     step = 1e-6
     for f in range(len(durations)):

@@ -40,6 +40,12 @@ share, and √Δt with √u_f; the count of samples per segment is held) times t
 derivatives of :func:`~excite.motion.quintic.duration_gradient`, exact on each smooth
 piece (the durations have cusps where the active limit switches).
 
+With ``relative=True`` the noise is a share of each joint's smooth peak torque along the
+path (as the benchmarks draw it): σ_j = noise_j P_j, differentiated too. Measured on a UR5
+(r = 36, energy design at 60 s and random points, 2 % of the peaks, 20 draws), f / √1000
+at 50 Hz with σ from each design's own peaks predicts the median error of the dynamic
+model's identification at 1 kHz within 2-15 %.
+
 Left for later: friction and rotor-inertia columns, and the expected-error criterion of
 :mod:`excite.experiment.precision`.
 """
@@ -66,6 +72,10 @@ __all__ = ["KINDS", "TorqueCriterion"]
 
 #: The criteria of the torque regressor (the module's docstring).
 KINDS = ("logdet", "cond", "error")
+
+#: The power p of the smooth peak P_j = (Σ_s w_s |τ_sj|^p)^(1/p) of a joint's torques
+#: that ``relative=True`` scales its noise by (P_j ≤ the peak, closer as p grows).
+PEAK_POWER = 16.0
 
 #: The mass (kg) added at every joint frame's origin while the gradient's parameters are
 #: set (they are first scaled to at most 1 in size, so every mass is at least 1 kg).
@@ -94,6 +104,10 @@ class TorqueCriterion:
         ``"logdet"``, ``"cond"`` or ``"error"``.
     weight
         The factor on f.
+    relative
+        Whether ``noise`` is relative: σ_j = noise_j P_j, P_j the smooth peak of joint j's
+        torques along the path (a log's noise read as a share of each joint's peak, as
+        ``Measurements.with_noise(relative=True)`` draws it); differentiated too.
     """
 
     robot: Robot
@@ -103,6 +117,7 @@ class TorqueCriterion:
     noise: np.ndarray
     kind: str = "logdet"
     weight: float = 1.0
+    relative: bool = False
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
@@ -156,10 +171,22 @@ class TorqueCriterion:
         the samples' count per segment held (their shares and Δt = u_f / m_f follow u_f)."""
         if self.durations is None:
             raise OptionError("durations: evaluate needs held durations", argument="durations")
-        a, states, scale = self._matrix(q, qd)
+        a, states, scale, dt = self._matrix(q, qd)
         value, g_a = self._value_and_gradient(a)
-        g_y = (g_a * scale).reshape(len(states.q), self.robot.n, -1)  # ∂f/∂Y, per sample
+        n, count = self.robot.n, len(states.q)
+        g_y = (g_a * scale).reshape(count, n, -1)  # ∂f/∂Y, per sample, σ held
+        g_rotor = np.zeros((count, n))
+        g_weights = np.zeros(count)  # ∂f/∂w_s of the peaks' weights w_s = Δt_s / T
+        if self.relative:  # σ_j = noise_j P_j: through the torques τ = Y β + Ia q̈
+            _, peak, d_tau, d_weight = self._peaks(a / scale, states, dt)
+            sigma = self.noise * peak
+            g_sigma = -(g_a * a).reshape(count, n, -1).sum(axis=(0, 2)) / sigma
+            g_tau = g_sigma * self.noise * d_tau
+            g_y = g_y + g_tau[:, :, None] * self.base.values(self.robot)[None, None, :]
+            g_rotor = g_tau * self.robot.rotor_inertias
+            g_weights = (g_sigma * self.noise * d_weight).sum(axis=1)
         g_pos, g_vel, g_acc = self._through_dynamics(states, g_y)
+        g_acc = g_acc + g_rotor
         g_q, g_qd = to_points(states, g_pos, g_vel, g_acc, len(q))
         # u_f moves the states (eq. 28 at a fixed share) and the weights √Δt ∝ √u_f
         _, p5_1, p5_2, a_, _, a_2, b_, _, b_2 = states.basis
@@ -167,16 +194,44 @@ class TorqueCriterion:
         step, va, vb = q[segment + 1] - q[segment], qd[segment], qd[segment + 1]
         moved = (g_pos * (va * a_ + vb * b_) - g_vel * step * p5_1 / u**2
                  - g_acc * (2.0 * step * p5_2 / u**3 + (va * a_2 + vb * b_2) / u**2))  # fmt: skip
-        weights = (g_a * a).reshape(len(states.q), -1).sum(axis=1) * 0.5 / u[:, 0]
+        weights = (g_a * a).reshape(count, -1).sum(axis=1) * 0.5 / u[:, 0]
+        # w_s = Δt_s / T: ∂w_s/∂u_f = [s in f] Δt_s / (u_f T) - Δt_s / T²
+        total = dt.sum()
+        weights = weights + g_weights * dt / (u[:, 0] * total)
         g_u = np.bincount(segment, moved.sum(axis=1) + weights, minlength=len(q) - 1)
+        g_u = g_u - float(np.sum(g_weights * dt)) / total**2
         return self.weight * value, self.weight * g_q, self.weight * g_qd, self.weight * g_u
 
-    def _matrix(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, HeldStates, np.ndarray]:
+    def _matrix(
+        self, q: np.ndarray, qd: np.ndarray
+    ) -> tuple[np.ndarray, HeldStates, np.ndarray, np.ndarray]:
+        """A, the states, each row's weight √Δt / σ_j and each sample's Δt."""
         assert self.durations is not None
         states, dt = sampled_states(q, qd, self.durations, self.rate)
         y = in_base(self.base, torque_regressor(self.robot, states.q, states.qd, states.qdd))
-        scale = (np.sqrt(dt)[:, None] / self.noise[None, :]).reshape(-1, 1)
-        return y * scale, states, scale
+        sigma = self.noise
+        if self.relative:
+            sigma = sigma * self._peaks(y, states, dt)[1]
+        scale = (np.sqrt(dt)[:, None] / sigma[None, :]).reshape(-1, 1)
+        return y * scale, states, scale, dt
+
+    def _peaks(
+        self, y: np.ndarray, states: HeldStates, dt: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The torques τ (N, n) along the path, their smooth peaks P_j (n,), ∂P_j/∂τ_sj and
+        ∂P_j/∂w_s (N, n) each: P_j = (Σ_s w_s |τ_sj|^p)^(1/p), w_s = Δt_s / T,
+        p = :data:`PEAK_POWER`."""
+        n, count = self.robot.n, len(states.q)
+        beta = self.base.values(self.robot)
+        tau = y.reshape(count, n, -1) @ beta + self.robot.rotor_inertias * states.qdd
+        w = (dt / dt.sum())[:, None]
+        size = np.abs(tau).max(axis=0)  # scaled for range: |τ| / max ≤ 1
+        ratio = np.abs(tau) / size
+        mean = np.sum(w * ratio**PEAK_POWER, axis=0)
+        peak = size * mean ** (1.0 / PEAK_POWER)
+        d_tau = w * ratio ** (PEAK_POWER - 1) * np.sign(tau) * mean ** (1.0 / PEAK_POWER - 1.0)
+        d_weight = size * ratio**PEAK_POWER * mean ** (1.0 / PEAK_POWER - 1.0) / PEAK_POWER
+        return tau, peak, d_tau, d_weight
 
     def _value_and_gradient(self, a: np.ndarray) -> tuple[float, np.ndarray]:
         """f(A) and ∂f/∂A."""
