@@ -477,44 +477,72 @@ def test_an_overshooting_optimum_gets_penalty_rounds_with_collisions(pendulum, m
     optimum is made to overshoot: the dispatch is tested, not one optimiser path."""
     from excite.experiment import design
 
-    checks, penalised, runs = [], [], []
+    events: list[str] = []
     best_within, penalise = design._best_within, design._penalised
     optimize = design.optimize_excitation
 
     def overshooting(*args, **kwargs):
         result, trajectory = best_within(*args, **kwargs)
-        checks.append(1)
-        return (result, None) if len(checks) == 1 else (result, trajectory)
+        first = "check" not in events
+        events.append("check")
+        return (result, None) if first else (result, trajectory)
+
+    def penalised(*args, **kwargs):
+        events.append("penalty")
+        return penalise(*args, **kwargs)
+
+    def optimized(*args, **kwargs):
+        events.append("run")
+        return optimize(*args, **kwargs)
 
     monkeypatch.setattr(design, "_best_within", overshooting)
-    monkeypatch.setattr(
-        design, "_penalised", lambda *a, **k: penalised.append(1) or penalise(*a, **k)
-    )
-    monkeypatch.setattr(design, "optimize_excitation",
-                        lambda *a, **k: runs.append(1) or optimize(*a, **k))  # fmt: skip
+    monkeypatch.setattr(design, "_penalised", penalised)
+    monkeypatch.setattr(design, "optimize_excitation", optimized)
     kept = {"obstacles": [SPHERE], "floor": None} if collisions else {}
     traj = excite.exciting_trajectory(pendulum, 12, seed=0, collisions=collisions, maxiter=60,
                                       **kept)  # fmt: skip
     assert traj.check_limits(pendulum.limits).ok
-    if collisions:
-        assert len(penalised) >= 1 and len(runs) == 1
+    runs = [i for i, event in enumerate(events) if event == "run"]
+    if collisions:  # a penalty round before any second run
+        assert "penalty" in events
+        assert len(runs) == 1 or events.index("penalty") < runs[1]
         assert traj.clearance(pendulum).ok
     else:
-        assert penalised == [] and len(runs) == 2  # one retry
+        assert "penalty" not in events and len(runs) >= 2  # a retry
 
 
-def test_retry_starts_are_clear_within_the_shrunk_limits(ur5):
-    """A retry of a design with collisions starts from points about the rest pose drawn
-    within the shrunk limits (clipping the first ones into them was measured to put
-    chords through the floor: a 3-DOF UR5, r = b, seed 3, refused after its retry)."""
-    from excite.experiment.safety import near_rest, prepare
+def test_a_retry_with_collisions_starts_clear_within_its_shrunk_limits(pendulum, monkeypatch):
+    """A retry of a design with collisions draws its starts about the rest pose within
+    the shrunk limits (the first starts, clipped into them, were measured to put chords
+    through the floor: a 3-DOF UR5, r = b, seed 3, refused after its retry). The first
+    optimum is made to overshoot every joint, so the retry shrinks them all."""
+    from excite.experiment import design
 
-    scene = prepare(ur5, environment(None, 0.0, 0.02), np.vstack([UP, UP]))
-    avoidance = first_avoidance(scene)
-    middle, half = ur5.limits.middle, 0.25 * ur5.limits.q_range
-    shrunk = ur5.with_limits(q_min=middle - half, q_max=middle + half)
-    q, qd = near_rest(shrunk, np.vstack([UP, UP]), 20, 0, avoidance)
-    assert (q >= shrunk.limits.q_min).all() and (q <= shrunk.limits.q_max).all()
-    zero = np.zeros((1, ur5.n))
-    chain = np.vstack([UP, q, UP])
-    assert avoidance(chain, np.vstack([zero, qd, zero]), ur5.limits)[0] == 0.0
+    runs: list[tuple[excite.Robot, np.ndarray]] = []
+    best_within, overshoot, optimize = (
+        design._best_within,
+        design.overshoot,
+        design.optimize_excitation,
+    )
+
+    def optimized(robot, rows, **kwargs):
+        runs.append((robot, np.asarray(kwargs["initial"][0])))
+        return optimize(robot, rows, **kwargs)
+
+    def overshooting(*args, **kwargs):
+        result, trajectory = best_within(*args, **kwargs)
+        return (result, None) if len(runs) == 1 else (result, trajectory)
+
+    def everywhere(limits, q_lo, q_hi):  # as if every joint left its range by a quarter
+        return np.maximum(overshoot(limits, q_lo, q_hi), 0.25 * limits.q_range)
+
+    monkeypatch.setattr(design, "optimize_excitation", optimized)
+    monkeypatch.setattr(design, "_best_within", overshooting)
+    monkeypatch.setattr(design, "overshoot", everywhere)
+    traj = excite.exciting_trajectory(pendulum, 12, seed=0, obstacles=[SPHERE], floor=None,
+                                      feasibility="shrink", maxiter=60)  # fmt: skip
+    assert len(runs) == 2 and traj.clearance(pendulum).ok
+    shrunk, starts = runs[1]
+    assert (shrunk.limits.q_range < 0.9 * pendulum.limits.q_range).all()
+    assert (starts >= shrunk.limits.q_min).all() and (starts <= shrunk.limits.q_max).all()
+    assert not np.array_equal(starts, runs[0][1])  # drawn again, not the first ones

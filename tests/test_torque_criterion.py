@@ -177,3 +177,28 @@ def test_bad_criterion_options_are_option_errors(ur5, ur5_base, chain, kwargs, m
     options = {"rate": 10.0, "noise": np.ones(6), **kwargs}
     with pytest.raises(excite.OptionError, match=match):
         TorqueCriterion(ur5, ur5_base, chain[2], **options)
+
+
+@pytest.mark.parametrize(
+    "durations",
+    [np.ones(3), np.array([1.0, 0.0, 1.0, 1.0, 1.0]), np.array([1.0, -1.0, 1.0, 1.0, 1.0]),
+     np.array([1.0, np.inf, 1.0, 1.0, 1.0])],
+)  # fmt: skip
+def test_held_durations_that_do_not_fit_the_chain_are_option_errors(ur5, ur5_base, chain,
+                                                                     durations):  # fmt: skip
+    q, qd, _ = chain
+    criterion = TorqueCriterion(ur5, ur5_base, durations, 10.0, np.ones(6))
+    with pytest.raises(excite.OptionError, match="durations: expected 5 positive, finite"):
+        criterion(q, qd)
+
+
+def test_relative_noise_needs_torque_on_every_joint(ur5, ur5_base):
+    """A UR5 held still, stretched out: its shoulder pan (vertical axis) and its wrists
+    carry no torque, so no noise relative to it."""
+    still = np.zeros((3, ur5.n))  # arm stretched out horizontally
+    criterion = TorqueCriterion(ur5, ur5_base, np.ones(2), 10.0, np.full(ur5.n, 0.02),
+                                relative=True)  # fmt: skip
+    with pytest.raises(
+        excite.OptionError, match=r"relative: joints \[.*'shoulder_pan_joint'.*\] have no"
+    ):
+        criterion(still, np.zeros_like(still))

@@ -27,7 +27,7 @@ Gradient, exact. ∂f/∂A = G (N n, b) gives ∂f/∂Y(s) row by row, and a row
 the state is that of a torque: Σ_k G_ik ∂Y_ik/∂q = ∂/∂q [Y(q, q̇, q̈) g_i]_i, the inverse
 dynamics of joint i for the inertial parameters g_i (the base columns scattered into the
 10n standard ones). Pinocchio's ``computeRNEADerivatives`` for those parameters gives it:
-n passes per sample, on a copy of the model whose inertias are set to g_i. Any g_i
+n + 1 passes per sample, on a copy of the model whose inertias are set to g_i. Any g_i
 is accepted (τ is linear in the parameters): a mass of 2 kg is added at every joint
 frame's origin so that no mass is zero (an inertia is stored with its centre of mass),
 after g_i is scaled to at most 1 in size, and that point mass's derivatives (one pass) are
@@ -76,6 +76,10 @@ KINDS = ("logdet", "cond", "error")
 #: The power p of the smooth peak P_j = (Σ_s w_s |τ_sj|^p)^(1/p) of a joint's torques
 #: that ``relative=True`` scales its noise by (P_j ≤ the peak, closer as p grows).
 PEAK_POWER = 16.0
+
+#: A joint whose peak torque is below this share of the largest joint's has none (its
+#: noise cannot be relative to it).
+_IDLE = 1e-9
 
 #: The mass (kg) added at every joint frame's origin while the gradient's parameters are
 #: set (they are first scaled to at most 1 in size, so every mass is at least 1 kg).
@@ -207,7 +211,13 @@ class TorqueCriterion:
     ) -> tuple[np.ndarray, HeldStates, np.ndarray, np.ndarray]:
         """A, the states, each row's weight √Δt / σ_j and each sample's Δt."""
         assert self.durations is not None
-        states, dt = sampled_states(q, qd, self.durations, self.rate)
+        durations = np.asarray(self.durations, dtype=float)
+        if durations.shape != (len(q) - 1,) or not (np.isfinite(durations).all()
+                                                    and (durations > 0).all()):  # fmt: skip
+            raise OptionError(f"durations: expected {len(q) - 1} positive, finite segment "
+                              f"durations (s) for a chain of {len(q)} points, got "
+                              f"{self.durations!r}", argument="durations")  # fmt: skip
+        states, dt = sampled_states(q, qd, durations, self.rate)
         y = in_base(self.base, torque_regressor(self.robot, states.q, states.qd, states.qdd))
         sigma = self.noise
         if self.relative:
@@ -226,6 +236,12 @@ class TorqueCriterion:
         tau = y.reshape(count, n, -1) @ beta + self.robot.rotor_inertias * states.qdd
         w = (dt / dt.sum())[:, None]
         size = np.abs(tau).max(axis=0)  # scaled for range: |τ| / max ≤ 1
+        idle = ~(size > _IDLE * size.max())
+        if idle.any():
+            still = [self.robot.joint_names[j] for j in np.flatnonzero(idle)]
+            raise OptionError(f"relative: joints {still} have no torque along the path, so "
+                              "no noise relative to it; give absolute noise (relative=False)",
+                              argument="relative")  # fmt: skip
         ratio = np.abs(tau) / size
         mean = np.sum(w * ratio**PEAK_POWER, axis=0)
         peak = size * mean ** (1.0 / PEAK_POWER)
