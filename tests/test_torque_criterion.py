@@ -54,7 +54,8 @@ def test_the_criteria_are_those_of_the_matrix(ur5, ur5_base, chain):
     a = criterion.matrix(q, qd)
     information = a.T @ a
     b = a.shape[1]
-    assert values["logdet"] == pytest.approx(-np.linalg.slogdet(information)[1] / b, rel=1e-10)
+    assert values["logdet"] == pytest.approx(np.exp(-np.linalg.slogdet(information)[1] / b),
+                                             rel=1e-10)  # fmt: skip
     assert values["cond"] == pytest.approx(np.linalg.cond(a / np.linalg.norm(a, axis=0)),
                                            rel=1e-10)  # fmt: skip
     expected = np.sqrt(np.trace(np.linalg.inv(information))) / np.linalg.norm(ur5_base.values(ur5))
@@ -202,3 +203,41 @@ def test_relative_noise_needs_torque_on_every_joint(ur5, ur5_base):
         excite.OptionError, match=r"relative: joints \[.*'shoulder_pan_joint'.*\] have no"
     ):
         criterion(still, np.zeros_like(still))
+
+
+def test_a_design_for_the_dynamic_model_runs_the_path_it_optimised(paper_robot, paper_base):
+    """optimize_excitation(model="dynamic"): the energy criterion dropped, the expected
+    error of the torque model on the time-optimal path of the points (with the rest
+    points); interpolating the optimum gives that very path: the criterion on it is the
+    optimiser's cost (no overshoot left). The inert joint is a variable."""
+    rest = np.zeros((2, 3))
+    result = excite.optimize_excitation(paper_robot, paper_base.count, base=paper_base, seed=0,
+                                        rest=rest, model="dynamic", maxiter=80)  # fmt: skip
+    assert result.criterion == "dynamic noise" and result.inert_joints == ()
+    assert min(result.start_costs) < 1e-3 * result.history[0, 1]
+    traj = excite.interpolate(paper_robot, result.q, result.qd, start=rest[0], end=rest[1])
+    criterion = result.problem.held[0]
+    assert criterion.durations is None and criterion.relative
+    value = criterion(traj.q, traj.qd, paper_robot.limits)[0]
+    assert value == pytest.approx(min(result.start_costs), rel=1e-9)
+    np.testing.assert_allclose(np.diff(traj.times), segment_durations(
+        traj.q[:-1], traj.q[1:], traj.qd[:-1], traj.qd[1:], paper_robot.limits.qd_max,
+        paper_robot.limits.qdd_max), rtol=1e-12)  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"model": "torque"}, "model: unknown 'torque'"),
+        ({"model": "dynamic", "design_rate": 0.0}, "design_rate: expected a positive rate"),
+        (
+            {"model": "dynamic", "criterion": "frobenius"},
+            "'frobenius' is not a criterion of the dyn",
+        ),
+        ({"criterion": "logdet"}, "criterion: unknown 'logdet'"),
+    ],
+)
+def test_bad_dynamic_design_options_are_option_errors(paper_robot, paper_base, kwargs, match):
+    with pytest.raises(excite.OptionError, match=match):
+        excite.optimize_excitation(paper_robot, paper_base.count, base=paper_base, maxiter=1,
+                                   **kwargs)  # fmt: skip

@@ -6,6 +6,7 @@ Each helper turns user input into a float array of a known shape, or raises the
 
 from __future__ import annotations
 
+import concurrent.futures
 from collections.abc import Mapping, Sequence
 
 import numpy as np
@@ -212,3 +213,27 @@ def positive(value: object, name: str, what: str = "a positive number") -> float
     if not (np.isfinite(value) and value > 0):
         raise OptionError(f"{name}: expected {what}, got {shown(value)}", argument=name)
     return float(value)
+
+
+def as_executor(executor: object) -> concurrent.futures.Executor | None:
+    """A ``concurrent.futures.Executor``: the one given, or a Dask client's
+    (``dask.distributed.Client.get_executor()``, for starts on a cluster); None stays
+    None (serial).
+
+    Raises
+    ------
+    OptionError
+        Anything else.
+    """
+    if executor is None or isinstance(executor, concurrent.futures.Executor):
+        return executor
+    get_executor = getattr(executor, "get_executor", None)
+    if callable(get_executor):
+        converted = get_executor()
+        if isinstance(converted, concurrent.futures.Executor):
+            return converted
+    raise OptionError(
+        "executor: expected a concurrent.futures.Executor or a dask.distributed.Client, got "
+        f"{type(executor).__name__}",
+        argument="executor",
+    )

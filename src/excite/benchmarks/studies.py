@@ -15,9 +15,10 @@ from typing import Any
 
 import numpy as np
 
+from .._checks import as_executor
 from .._tolerances import NEGLIGIBLE_RTOL
 from ..errors import OptionError
-from ..experiment.excitation import ExcitationResult, as_executor, optimize_excitation
+from ..experiment.excitation import ExcitationResult, optimize_excitation
 from ..identification._lstsq import solve
 from ..model import paper as published
 from ..model._sampling import random_states

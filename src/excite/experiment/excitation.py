@@ -36,7 +36,7 @@ import numpy as np
 import scipy.optimize
 from numpy.typing import ArrayLike
 
-from .._checks import as_points, shown
+from .._checks import as_executor, as_points, positive, shown
 from .._moved import forward
 from ..errors import OptionError
 from ..model.base import BaseParameters
@@ -46,6 +46,7 @@ from ..motion.record import ExcitationRecord
 from .avoidance import Avoidance
 from .precision import NoiseModel
 from .problem import ExcitationProblem, build_problem
+from .torque_criterion import DESIGN_RATE, MODELS, dynamic_problem
 
 __all__ = [
     "METHODS",
@@ -227,7 +228,7 @@ def optimize_excitation(
     rows: int,
     *,
     base: BaseParameters | None = None,
-    criterion: str = "frobenius",
+    criterion: str | None = None,
     weights: Sequence[float] = (1.0, 0.0),
     method: str = "lbfgs",
     seed: int = 0,
@@ -240,6 +241,8 @@ def optimize_excitation(
     rest: ArrayLike | None = None,
     noise: NoiseModel | None = None,
     avoidance: Avoidance | None = None,
+    model: str = "energy",
+    design_rate: float = DESIGN_RATE,
 ) -> ExcitationResult:
     """Optimise r+1 exciting points (section 4).
 
@@ -254,12 +257,12 @@ def optimize_excitation(
     base
         The base parameters; computed when None.
     criterion
-        ``"frobenius"`` (default; the paper's fastest-converging measure, eq. 21),
-        ``"svd"`` (eq. 16), ``"qr"`` (derivative-free methods only), or ``"noise"``:
-        ε, the expected relative error of the energy model's least squares under the
-        log's noise (:mod:`excite.experiment.precision`; exact gradient). Not the default: on the
-        design benchmark it halves the error under position noise but not under torque
-        noise, and leaves the small parameters poorly conditioned (README).
+        Energy model: ``"frobenius"`` (default; the paper's fastest-converging measure, eq.
+        21), ``"svd"`` (eq. 16), ``"qr"`` (derivative-free methods only), or ``"noise"``: ε,
+        the expected relative error of the least squares under the log's noise
+        (:mod:`excite.experiment.precision`; it halves the design benchmark's error under
+        position noise only, README). Dynamic model: ``"noise"`` (default), ``"svd"`` or
+        ``"logdet"`` (:mod:`excite.experiment.torque_criterion`).
     weights
         (λ1, λ2) of eq. (18): condition and scaling weights.
     method
@@ -302,6 +305,11 @@ def optimize_excitation(
         A collision penalty added to f (:class:`~excite.experiment.avoidance.Avoidance`,
         built by :func:`~excite.experiment.design.exciting_trajectory`), or None; with
         it the inert joints are variables too: they move the robot among obstacles.
+    model, design_rate
+        ``"energy"`` (the paper's W) or ``"dynamic"``: the torque regressor along the
+        time-optimal path of the points, at ``design_rate`` Hz (:func:`~excite.
+        experiment.torque_criterion.dynamic_problem`; the inert joints are variables, for
+        they move the path; the result's W and cond stay the energy model's).
 
     Returns
     -------
@@ -324,9 +332,15 @@ def optimize_excitation(
             "'bfgs-fd' with it, or criterion='frobenius' or 'svd'",
             argument="criterion",
         )
+    if model not in MODELS:
+        raise OptionError(f"model: unknown {model!r}; accepted: {MODELS}", argument="model")
+    positive(design_rate, "design_rate", "a positive rate (Hz)")
+    dynamic = model == "dynamic"
+    energy_criterion = "frobenius" if dynamic or criterion is None else criterion
     problem = build_problem(
-        robot, rows, base=base, criterion=criterion, weights=weights, margin=margin, seed=seed,
-        rest=rest, noise=noise, leave_inert=avoidance is None,
+        robot, rows, base=base, criterion=energy_criterion, weights=weights, margin=margin,
+        seed=seed, rest=rest, noise=None if dynamic else noise,
+        leave_inert=avoidance is None and not dynamic,
     )  # fmt: skip
     if avoidance is not None:  # exciting_trajectory's collision penalty on the points
         problem = dataclasses.replace(problem, avoidance=avoidance)
@@ -341,31 +355,14 @@ def optimize_excitation(
                 argument="initial",
             )
         x0[0] = problem.variables(q0, qd0)
-    return solve(problem, x0, method=method, seed=seed, maxiter=maxiter, executor=executor,
-                 progress=progress)  # fmt: skip
-
-
-def as_executor(executor: object) -> concurrent.futures.Executor | None:
-    """A ``concurrent.futures.Executor``: the one given, or a Dask client's
-    (``dask.distributed.Client.get_executor()``, for starts on a cluster); None stays
-    None (serial).
-
-    Raises
-    ------
-    OptionError
-        Anything else.
-    """
-    if executor is None or isinstance(executor, concurrent.futures.Executor):
-        return executor
-    get_executor = getattr(executor, "get_executor", None)
-    if callable(get_executor):
-        converted = get_executor()
-        if isinstance(converted, concurrent.futures.Executor):
-            return converted
-    raise OptionError(
-        "executor: expected a concurrent.futures.Executor or a dask.distributed.Client, got "
-        f"{type(executor).__name__}",
-        argument="executor",
+    if dynamic:
+        problem = dynamic_problem(problem, x0[0], criterion or "noise", design_rate, noise)
+    result = solve(problem, x0, method=method, seed=seed, maxiter=maxiter, executor=executor,
+                   progress=progress)  # fmt: skip
+    return (
+        dataclasses.replace(result, criterion=f"dynamic {criterion or 'noise'}")
+        if dynamic
+        else result
     )
 
 

@@ -13,9 +13,9 @@ so that
 is the information of a least squares at unit noise density as the rate rises: a longer
 experiment carries more information. Three criteria of A (``kind``):
 
-* ``"logdet"``: f = -(1/b) log det F, D-optimality, free of the parameters' units (a
-  scaling of the columns shifts it by a constant), and of the number of samples
-  (a constant too);
+* ``"logdet"``: f = det(F)^(-1/b), the inverse geometric mean of F's eigenvalues:
+  D-optimality, free of the parameters' units (a scaling of the columns multiplies it by
+  a constant) and positive, as the optimiser's log f needs;
 * ``"cond"``: f = Cond(A D) (eq. 16), D = diag(1 / ‖A_k‖) the columns scaled to unit
   norm: unscaled, the big proximal joints' columns dominate and the distal ones are left
   poor;
@@ -67,11 +67,27 @@ from ..model.regressor import torque_regressor
 from ..model.robot import PIN_TO_PAPER, Robot
 from ..motion.quintic import duration_gradient, segment_durations
 from .held import HeldStates, sampled_states, to_points
+from .precision import TORQUE_SHARE, NoiseModel
+from .problem import ExcitationProblem
 
-__all__ = ["KINDS", "TorqueCriterion"]
+__all__ = ["DESIGN_RATE", "KINDS", "MODELS", "TorqueCriterion", "dynamic_problem"]
 
 #: The criteria of the torque regressor (the module's docstring).
 KINDS = ("logdet", "cond", "error")
+
+#: The identification models a design can be made for.
+MODELS = ("energy", "dynamic")
+#: ``optimize_excitation``'s criterion names for the dynamic model: the 2-norm condition
+#: (as eq. 16), log det (D-optimal) and the expected error (as the energy model's
+#: ``"noise"``).
+DYNAMIC_CRITERIA = {"svd": "cond", "logdet": "logdet", "noise": "error"}
+#: The default design rate (Hz). On energy designs of a UR5 (140 s) and an xArm7 (146 s),
+#: 5 Hz puts log det within 3.4e-5 and 3.1e-5 of its value at 200 Hz, and Cond within
+#: 2.5e-4 and 6.1e-4 (2 Hz: 8.8e-5 and 1.4e-2).
+DESIGN_RATE = 5.0
+#: The overshoot penalty's weight relative to |f| at the first start, and the share of
+#: each range it starts inside the limits (as the penalty rounds of the energy design).
+OVERSHOOT_WEIGHT, OVERSHOOT_BAND = 1e4, 0.01
 
 #: The power p of the smooth peak P_j = (Σ_s w_s |τ_sj|^p)^(1/p) of a joint's torques
 #: that ``relative=True`` scales its noise by (P_j ≤ the peak, closer as p grows).
@@ -257,10 +273,10 @@ class TorqueCriterion:
             diagonal = np.abs(np.diag(r))
             if diagonal.min() <= 0.0:
                 return np.inf, np.zeros_like(a)
-            value = -2.0 * float(np.sum(np.log(diagonal))) / b
-            # ∂(log det AᵀA)/∂A = 2 A (AᵀA)⁻¹ = 2 A R⁻¹ R⁻ᵀ
+            value = float(np.exp(-2.0 * np.sum(np.log(diagonal)) / b))  # det(F)^(-1/b)
+            # ∂(log det AᵀA)/∂A = 2 A (AᵀA)⁻¹ = 2 A R⁻¹ R⁻ᵀ, and ∂f = -f/b ∂(log det)
             inverse = scipy.linalg.solve_triangular(r, np.eye(b))
-            return value, (-2.0 / b) * (a @ inverse) @ inverse.T
+            return value, (-2.0 * value / b) * (a @ inverse) @ inverse.T
         if self.kind == "error":
             r = scipy.linalg.qr(a, mode="r")[0][:b]
             if np.abs(np.diag(r)).min() <= 0.0:
@@ -331,3 +347,37 @@ def _rows(
     """Row i of ∂τ/∂q, ∂τ/∂q̇ and M; M's from its upper triangle (M is symmetric)."""
     d_q, d_v, d_a = terms
     return d_q[i], d_v[i], np.concatenate((d_a[:i, i], d_a[i, i:]))
+
+
+def dynamic_problem(
+    problem: ExcitationProblem,
+    x0: np.ndarray,
+    criterion: str,
+    rate: float = DESIGN_RATE,
+    noise: NoiseModel | None = None,
+) -> ExcitationProblem:
+    """The problem of section 4 made for the dynamic model: the energy criterion dropped
+    (λ1 = λ2 = 0), the torque criterion on the time-optimal path of the points (their
+    velocities as they are: the path optimised is the one ``interpolate`` joins them by)
+    and the overshoot penalty beyond the position limits, weighted
+    :data:`OVERSHOOT_WEIGHT` |f| at ``x0``.
+
+    ``criterion``: a key of :data:`DYNAMIC_CRITERIA`. ``noise``: its absolute torque noise,
+    or (None) 2 % of each joint's smooth peak along the path (``relative=True``), as the
+    benchmarks draw a log's noise.
+    """
+    if criterion not in DYNAMIC_CRITERIA:
+        raise OptionError(f"criterion: {criterion!r} is not a criterion of the dynamic "
+                          f"model; accepted: {tuple(DYNAMIC_CRITERIA)}",
+                          argument="criterion")  # fmt: skip
+    robot = problem.robot
+    share = np.full(robot.n, TORQUE_SHARE) if noise is None else noise.torque
+    term = TorqueCriterion(robot, problem.base, None, rate, share,
+                           kind=DYNAMIC_CRITERIA[criterion], relative=noise is None)  # fmt: skip
+    dynamic = dataclasses.replace(
+        problem, weights=(0.0, 0.0), criterion="svd", noise=None, held=(term,),
+        signs=np.ones(problem.n_points), overshoot_limits=robot.limits,
+        overshoot_band=OVERSHOOT_BAND,
+    )  # fmt: skip
+    scale = abs(dynamic.cost(x0))
+    return dataclasses.replace(dynamic, overshoot_weight=OVERSHOOT_WEIGHT * max(scale, 1e-12))
