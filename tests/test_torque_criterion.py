@@ -241,3 +241,10 @@ def test_bad_dynamic_design_options_are_option_errors(paper_robot, paper_base, k
     with pytest.raises(excite.OptionError, match=match):
         excite.optimize_excitation(paper_robot, paper_base.count, base=paper_base, maxiter=1,
                                    **kwargs)  # fmt: skip
+
+
+def test_exciting_trajectory_refuses_the_dynamic_model_for_now(paper_robot, paper_base):
+    """Its section 5 re-orients the velocities and its rounds weigh the energy criterion:
+    the path would not be the one optimised."""
+    with pytest.raises(excite.OptionError, match="model: exciting_trajectory designs for the"):
+        excite.exciting_trajectory(paper_robot, paper_base.count, model="dynamic")

@@ -209,6 +209,10 @@ def exciting_trajectory(
         )
     if isinstance(retries, bool) or not isinstance(retries, int) or retries < 0:
         raise OptionError(f"retries: expected an integer >= 0, got {retries!r}", argument="retries")
+    if optimize_options.get("model", "energy") != "energy":  # its section 5 re-orients
+        raise OptionError("model: exciting_trajectory designs for the energy model only so "
+                          "far; optimize_excitation(model='dynamic') and interpolate(...) "
+                          "design for the dynamic model", argument="model")  # fmt: skip
     for keyword in ("initial", "rest"):
         if keyword in optimize_options:
             raise OptionError(
