@@ -209,7 +209,8 @@ def test_a_design_for_the_dynamic_model_runs_the_path_it_optimised(paper_robot, 
     """optimize_excitation(model="dynamic"): the energy criterion dropped, the expected
     error of the torque model on the time-optimal path of the points (with the rest
     points); interpolating the optimum gives that very path: the criterion on it is the
-    optimiser's cost (no overshoot left). The inert joint is a variable."""
+    one the optimiser saw at its optimum, its cost but for the overshoot penalty's
+    remainder. The inert joint is a variable."""
     rest = np.zeros((2, 3))
     result = excite.optimize_excitation(paper_robot, paper_base.count, base=paper_base, seed=0,
                                         rest=rest, model="dynamic", maxiter=80)  # fmt: skip
@@ -219,7 +220,10 @@ def test_a_design_for_the_dynamic_model_runs_the_path_it_optimised(paper_robot, 
     criterion = result.problem.held[0]
     assert criterion.durations is None and criterion.relative
     value = criterion(traj.q, traj.qd, paper_robot.limits)[0]
-    assert value == pytest.approx(min(result.start_costs), rel=1e-9)
+    seen = criterion(*result.problem.with_rest(result.q, result.qd), paper_robot.limits)[0]
+    assert value == pytest.approx(seen, rel=1e-12)  # the path run is the path optimised
+    cost = min(result.start_costs)  # the criterion and what is left of the overshoot penalty
+    assert value <= cost * (1 + 1e-12) and value == pytest.approx(cost, rel=1e-4)
     np.testing.assert_allclose(np.diff(traj.times), segment_durations(
         traj.q[:-1], traj.q[1:], traj.qd[:-1], traj.qd[1:], paper_robot.limits.qd_max,
         paper_robot.limits.qdd_max), rtol=1e-12)  # fmt: skip
