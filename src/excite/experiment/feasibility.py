@@ -40,6 +40,7 @@ __all__ = [
     "PENALTY_BAND",
     "TORQUE_RATE",
     "TORQUE_ROUNDS",
+    "add_through_durations",
     "duration_penalty",
     "overshoot_penalty",
     "torque_factor",
@@ -86,14 +87,30 @@ def overshoot_penalty(
         g_qd[:-1] += weight * t * a_s
         g_qd[1:] += weight * t * b_s
         g_t += np.sum(weight * (va * a_s + vb * b_s), axis=1)
+    add_through_durations(g_q, g_qd, g_t, q, qd, durations, limits)
+    return value, g_q, g_qd
+
+
+def add_through_durations(
+    g_q: np.ndarray,
+    g_qd: np.ndarray,
+    g_u: np.ndarray,
+    q: np.ndarray,
+    qd: np.ndarray,
+    durations: np.ndarray,
+    limits: Limits,
+) -> None:
+    """Add to g_q, g_qd (k, n), in place, a gradient g_u (k-1,) in the chain's time-optimal
+    durations brought to its points: g_u ∂u/∂(q, q̇)
+    (:func:`excite.motion.quintic.duration_gradient`)."""
+    qa, qb, va, vb = q[:-1], q[1:], qd[:-1], qd[1:]
     d_qa, d_qb, d_va, d_vb = duration_gradient(
         qa, qb, va, vb, durations, limits.qd_max, limits.qdd_max
     )
-    g_q[:-1] += g_t[:, None] * d_qa
-    g_q[1:] += g_t[:, None] * d_qb
-    g_qd[:-1] += g_t[:, None] * d_va
-    g_qd[1:] += g_t[:, None] * d_vb
-    return value, g_q, g_qd
+    g_q[:-1] += g_u[:, None] * d_qa
+    g_q[1:] += g_u[:, None] * d_qb
+    g_qd[:-1] += g_u[:, None] * d_va
+    g_qd[1:] += g_u[:, None] * d_vb
 
 
 def duration_penalty(
@@ -110,14 +127,8 @@ def duration_penalty(
     g_qd = np.zeros_like(qd)
     if excess == 0.0:
         return 0.0, total, g_q, g_qd
-    d_qa, d_qb, d_va, d_vb = duration_gradient(
-        qa, qb, va, vb, durations, limits.qd_max, limits.qdd_max
-    )
     weight = 2 * excess / max_duration
-    g_q[:-1] += weight * d_qa
-    g_q[1:] += weight * d_qb
-    g_qd[:-1] += weight * d_va
-    g_qd[1:] += weight * d_vb
+    add_through_durations(g_q, g_qd, np.full(len(durations), weight), q, qd, durations, limits)
     return excess**2, total, g_q, g_qd
 
 

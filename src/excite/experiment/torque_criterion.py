@@ -65,7 +65,8 @@ from ..model.limits import Limits
 from ..model.observation import in_base
 from ..model.regressor import torque_regressor
 from ..model.robot import PIN_TO_PAPER, Robot
-from ..motion.quintic import duration_gradient, segment_durations
+from ..motion.quintic import segment_durations
+from .feasibility import add_through_durations
 from .held import HeldStates, sampled_states, to_points
 from .precision import TORQUE_SHARE, NoiseModel
 from .problem import ExcitationProblem
@@ -173,15 +174,9 @@ class TorqueCriterion:
             value, g_q, g_qd, _ = self.evaluate(q, qd)
             return value, g_q, g_qd
         limits = self.robot.limits if limits is None else limits
-        qa, qb, va, vb = q[:-1], q[1:], qd[:-1], qd[1:]
         durations = self._durations(q, qd, limits)
         value, g_q, g_qd, g_u = dataclasses.replace(self, durations=durations).evaluate(q, qd)
-        d_qa, d_qb, d_va, d_vb = duration_gradient(qa, qb, va, vb, durations, limits.qd_max,
-                                                   limits.qdd_max)  # fmt: skip
-        g_q[:-1] += g_u[:, None] * d_qa
-        g_q[1:] += g_u[:, None] * d_qb
-        g_qd[:-1] += g_u[:, None] * d_va
-        g_qd[1:] += g_u[:, None] * d_vb
+        add_through_durations(g_q, g_qd, g_u, q, qd, durations, limits)
         return value, g_q, g_qd
 
     def evaluate(
@@ -191,14 +186,15 @@ class TorqueCriterion:
         the samples' count per segment held (their shares and Δt = u_f / m_f follow u_f)."""
         if self.durations is None:
             raise OptionError("durations: evaluate needs held durations", argument="durations")
-        a, states, scale, dt = self._matrix(q, qd)
+        a, states, scale, dt, peaks = self._matrix(q, qd)
         value, g_a = self._value_and_gradient(a)
         n, count = self.robot.n, len(states.q)
         g_y = (g_a * scale).reshape(count, n, -1)  # ∂f/∂Y, per sample, σ held
         g_rotor = np.zeros((count, n))
         g_weights = np.zeros(count)  # ∂f/∂w_s of the peaks' weights w_s = Δt_s / T
         if self.relative:  # σ_j = noise_j P_j: through the torques τ = Y β + Ia q̈
-            _, peak, d_tau, d_weight = self._peaks(a / scale, states, dt)
+            assert peaks is not None
+            peak, d_tau, d_weight = peaks
             sigma = self.noise * peak
             g_sigma = -(g_a * a).reshape(count, n, -1).sum(axis=(0, 2)) / sigma
             g_tau = g_sigma * self.noise * d_tau
@@ -224,8 +220,9 @@ class TorqueCriterion:
 
     def _matrix(
         self, q: np.ndarray, qd: np.ndarray
-    ) -> tuple[np.ndarray, HeldStates, np.ndarray, np.ndarray]:
-        """A, the states, each row's weight √Δt / σ_j and each sample's Δt."""
+    ) -> tuple[np.ndarray, HeldStates, np.ndarray, np.ndarray, tuple[np.ndarray, ...] | None]:
+        """A, the states, each row's weight √Δt / σ_j, each sample's Δt and, with relative
+        noise, the torques' smooth peaks and their derivatives (:meth:`_peaks`)."""
         assert self.durations is not None
         durations = np.asarray(self.durations, dtype=float)
         if durations.shape != (len(q) - 1,) or not (np.isfinite(durations).all()
@@ -235,16 +232,17 @@ class TorqueCriterion:
                               f"{self.durations!r}", argument="durations")  # fmt: skip
         states, dt = sampled_states(q, qd, durations, self.rate)
         y = in_base(self.base, torque_regressor(self.robot, states.q, states.qd, states.qdd))
-        sigma = self.noise
+        sigma, peaks = self.noise, None
         if self.relative:
-            sigma = sigma * self._peaks(y, states, dt)[1]
+            peaks = self._peaks(y, states, dt)
+            sigma = sigma * peaks[0]
         scale = (np.sqrt(dt)[:, None] / sigma[None, :]).reshape(-1, 1)
-        return y * scale, states, scale, dt
+        return y * scale, states, scale, dt, peaks
 
     def _peaks(
         self, y: np.ndarray, states: HeldStates, dt: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """The torques τ (N, n) along the path, their smooth peaks P_j (n,), ∂P_j/∂τ_sj and
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The smooth peaks P_j (n,) of the torques τ along the path, ∂P_j/∂τ_sj and
         ∂P_j/∂w_s (N, n) each: P_j = (Σ_s w_s |τ_sj|^p)^(1/p), w_s = Δt_s / T,
         p = :data:`PEAK_POWER`."""
         n, count = self.robot.n, len(states.q)
@@ -263,7 +261,7 @@ class TorqueCriterion:
         peak = size * mean ** (1.0 / PEAK_POWER)
         d_tau = w * ratio ** (PEAK_POWER - 1) * np.sign(tau) * mean ** (1.0 / PEAK_POWER - 1.0)
         d_weight = size * ratio**PEAK_POWER * mean ** (1.0 / PEAK_POWER - 1.0) / PEAK_POWER
-        return tau, peak, d_tau, d_weight
+        return peak, d_tau, d_weight
 
     def _value_and_gradient(self, a: np.ndarray) -> tuple[float, np.ndarray]:
         """f(A) and ∂f/∂A."""
