@@ -175,12 +175,12 @@ def exciting_trajectory(
     UR10's default rest pose (q = 0) holds the wrist below the plane the base stands on,
     so their designs need ``start=``/``end=`` (e.g. upright, (0, -π/2, 0, -π/2, 0, 0)).
     The cost (``python -m excite.benchmarks safe``, this 2-core machine, seed 0, r = 2b,
-    q̈ ≤ 10, at de79abf): UR5 standing upright, 64.5 s and Cond 5.93 against 18.9 s and
-    Cond 6.03 without (whose path swings the wrist 0.84 m through the table); UR10 63.4 s
-    and Cond 17.44 against 41.3 s and 11.84 (its first path swung the flange 0.75 m into
-    the floor between clear chords; one repair round, its durations held, cleared it;
-    re-timed after each round, the repair had left it 16 cm in and the halving that
-    cleared it gave Cond 99.34).
+    q̈ ≤ 10, at b547b7b): UR5 standing upright, 42.5 s and Cond 5.96 against 20.3 s and
+    Cond 6.03 without (whose path swings the wrist 0.84 m through the table); UR10 41.3 s
+    and Cond 10.21 against 44.3 s and 11.84 (its first path swings wrist 1 8.8 cm into
+    the floor between clear chords, and one repair round, its durations held, clears it;
+    at e615288, re-timed after each round, the repair left the flange 16 cm in and the
+    halving that cleared it gave Cond 99.34).
 
     Raises
     ------
