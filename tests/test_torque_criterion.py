@@ -9,6 +9,7 @@ import pytest
 
 import excite
 from excite.experiment.held import sampled_states
+from excite.experiment.precision import noise_model
 from excite.experiment.torque_criterion import PEAK_POWER, TorqueCriterion
 from excite.motion.quintic import segment_durations
 
@@ -247,8 +248,56 @@ def test_bad_dynamic_design_options_are_option_errors(paper_robot, paper_base, k
                                    **kwargs)  # fmt: skip
 
 
-def test_exciting_trajectory_refuses_the_dynamic_model_for_now(paper_robot, paper_base):
-    """Its section 5 re-orients the velocities and its rounds weigh the energy criterion:
-    the path would not be the one optimised."""
-    with pytest.raises(excite.OptionError, match="model: exciting_trajectory designs for the"):
-        excite.exciting_trajectory(paper_robot, paper_base.count, model="dynamic")
+def test_a_design_rate_above_the_log_s_rate_is_an_option_error(paper_robot, paper_base):
+    noise = noise_model(paper_robot, rate=10.0)
+    with pytest.raises(excite.OptionError, match="design_rate: 20 Hz is above the identifica"):
+        excite.optimize_excitation(paper_robot, paper_base.count, base=paper_base, maxiter=1,
+                                   model="dynamic", design_rate=20.0, noise=noise)  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def dynamic_design(paper_robot, paper_base):
+    """The paper robot's trajectory for the dynamic model and for the energy model (r = b,
+    seed 0, 80 iterations each)."""
+    return tuple(
+        excite.exciting_trajectory(
+            paper_robot, paper_base.count, base=paper_base, seed=0, model=model, maxiter=80
+        )
+        for model in ("dynamic", "energy")
+    )
+
+
+def test_exciting_trajectory_for_the_dynamic_model_runs_what_it_optimised(
+    paper_robot, paper_base, dynamic_design
+):
+    """Section 5 keeps the signs the torque criterion was optimised with (the energy
+    model's orientation would change it), the path is within the limits, and the record's
+    torque Cond is that of the torque regressor along the very trajectory returned."""
+    traj, _ = dynamic_design
+    record = traj.excitation
+    assert record.criterion == "dynamic noise"
+    np.testing.assert_array_equal(traj.qd[1:-1], record.qd)  # not re-oriented
+    check = traj.check_limits(paper_robot.limits)
+    assert max(check.q.max(), check.qd.max(), check.qdd.max()) <= 1 + 1e-9
+    noise = np.full(paper_robot.n, 0.02)
+    yardstick = TorqueCriterion(paper_robot, paper_base, np.diff(traj.times), 5.0, noise,
+                                kind="cond", relative=True)  # fmt: skip
+    assert record.torque_cond == pytest.approx(yardstick.value(traj.q, traj.qd), rel=1e-12)
+    again = excite.Trajectory.from_json(traj.to_json())
+    assert again.excitation.torque_cond == pytest.approx(record.torque_cond, rel=1e-12)
+
+
+def test_each_model_s_design_is_the_better_one_for_its_model(paper_robot, paper_base,
+                                                            dynamic_design):  # fmt: skip
+    """The dynamic design has the lower expected error of the torque model's least squares
+    (per √s of experiment, 2 % of each joint's peak); the energy design the better Cond of
+    the energy model's W (with its rest rows)."""
+    designs = dict(zip(("dynamic", "energy"), dynamic_design, strict=True))
+    error = {}
+    for model, traj in designs.items():
+        criterion = TorqueCriterion(paper_robot, paper_base, np.diff(traj.times), 5.0,
+                                    np.full(paper_robot.n, 0.02), kind="error",
+                                    relative=True)  # fmt: skip
+        error[model] = criterion.value(traj.q, traj.qd) * np.sqrt(traj.duration)
+    assert error["dynamic"] < 0.8 * error["energy"]
+    assert designs["energy"].excitation.cond < designs["dynamic"].excitation.cond

@@ -94,6 +94,10 @@ def add_design_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--collisions", action=argparse.BooleanOptionalAction, default=True,
                         help="keep clear of the robot itself, the floor and the obstacles "
                              "(default); --no-collisions designs as excite 0.2 did")  # fmt: skip
+    parser.add_argument("--model", choices=("energy", "dynamic"), default="energy",
+                        help="the identification model the design is for: the paper's "
+                             "energy model (default) or the torque (dynamic) model, whose "
+                             "criterion is computed along the path")  # fmt: skip
     add_surroundings_options(parser, "0, the plane the base stands on", "0.02")
 
 
@@ -152,7 +156,8 @@ def design_keywords(args: argparse.Namespace) -> dict[str, Any]:
             for flag, text in (("start", args.start), ("end", args.end))}  # fmt: skip
     surroundings = surroundings_from(args)
     return {**rest, "obstacles": list(surroundings.obstacles), "floor": surroundings.floor,
-            "clearance": surroundings.clearance, "collisions": collisions}  # fmt: skip
+            "clearance": surroundings.clearance, "collisions": collisions,
+            "model": args.model}  # fmt: skip
 
 
 def check_output(path: str | None, flag: str) -> None:

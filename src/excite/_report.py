@@ -46,7 +46,8 @@ def print_trajectory(robot: Robot, traj: Trajectory) -> None:
         runs = "optimisation" if result.attempts == 1 else "optimisations"
         print(
             f"exciting trajectory (sections 4-5): r = {result.rows}, Cond(W) = {result.cond:.2f}, "
-            f"S = {_scaling(result.scaling)} ({whole}); {result.criterion} criterion "
+            f"S = {_scaling(result.scaling)} ({whole}); torque regressor Cond "
+            f"{result.torque_cond:.2f}; {result.criterion} criterion "
             f"{min(result.start_costs):.4g}; {result.n_d} variables; {result.seconds:.2f} s in "
             f"{result.attempts} {runs}"
         )

@@ -24,7 +24,12 @@ from ..collision.clearance import Clearance
 from ..collision.obstacles import CLEARANCE, FLOOR, Obstacle, environment
 from ..collision.scene import Scene
 from ..errors import ExciteWarning, OptionError
-from ..model.criteria import condition_number, poorly_conditioned, scaling
+from ..model.criteria import (
+    POOR_SCALED_CONDITION,
+    condition_number,
+    poorly_conditioned,
+    scaling,
+)
 from ..model.observation import observation_matrix
 from ..model.robot import Robot
 from ..motion.quintic import coefficients as quintic_coefficients
@@ -36,11 +41,11 @@ from .interpolation import (
     check_positions,
     leaving,
     make_trajectory,
-    orient_velocities,
     overshoot,
     segments,
     with_rest_points,
 )
+from .precision import TORQUE_SHARE
 from .safety import (
     clear_path,
     clearer,
@@ -48,6 +53,13 @@ from .safety import (
     near_rest,
     prepare,
     seed_of,
+)
+from .torque_criterion import (
+    DESIGN_RATE,
+    TorqueCriterion,
+    chain_signs,
+    criterion_terms,
+    objective,
 )
 
 __all__ = ["FEASIBILITY", "exciting_trajectory"]
@@ -209,10 +221,6 @@ def exciting_trajectory(
         )
     if isinstance(retries, bool) or not isinstance(retries, int) or retries < 0:
         raise OptionError(f"retries: expected an integer >= 0, got {retries!r}", argument="retries")
-    if optimize_options.get("model", "energy") != "energy":  # its section 5 re-orients
-        raise OptionError("model: exciting_trajectory designs for the energy model only so "
-                          "far; optimize_excitation(model='dynamic') and interpolate(...) "
-                          "design for the dynamic model", argument="model")  # fmt: skip
     for keyword in ("initial", "rest"):
         if keyword in optimize_options:
             raise OptionError(
@@ -319,13 +327,23 @@ def exciting_trajectory(
                 )
             else:
                 w = result.W
+            base = result.problem.base
+            yardstick = TorqueCriterion(robot, base, durations, DESIGN_RATE,
+                                        np.full(robot.n, TORQUE_SHARE), relative=True)  # fmt: skip
+            a = yardstick.matrix(p, v)
+            torque_cond = condition_number(a / np.linalg.norm(a, axis=0))
             seconds = time.perf_counter() - started  # all work: problems, runs, checks
             line = collision_line(collisions, scene, clear, factor)
             least = np.inf if clear is None else clear.distance
             record = dataclasses.replace(record, seconds=seconds, attempts=attempts,
-                                         collisions=line, clearance=least)  # fmt: skip
-            poorly_conditioned(w, result.problem.base.names,
-                               f"{robot.name}: the exciting trajectory", stacklevel=3)  # fmt: skip
+                                         collisions=line, clearance=least,
+                                         torque_cond=torque_cond)  # fmt: skip
+            what = f"{robot.name}: the exciting trajectory"
+            if criterion_terms(result.problem):  # the dynamic model's W is the torque regressor
+                poorly_conditioned(a, base.names, what, stacklevel=3, scaled=True,
+                                   threshold=POOR_SCALED_CONDITION)  # fmt: skip
+            else:
+                poorly_conditioned(w, base.names, what, stacklevel=3)
             made = make_trajectory(robot, p, v, durations, coefficients, design.limits, record)
             kept = surroundings if scene is not None else None
             return dataclasses.replace(made, environment=kept)
@@ -369,7 +387,7 @@ def _segments(
     robot: Robot, result: ExcitationResult, start: ArrayLike | None, end: ArrayLike | None
 ) -> tuple[np.ndarray, ...]:
     """The oriented points with the rest points, and their time-optimal segments."""
-    signs = orient_velocities(robot, result.q, result.qd, start=start, end=end)
+    signs = chain_signs(result.problem, result.q, result.qd, start, end)
     p, v = with_rest_points(robot, result.q, signs[:, None] * result.qd, start, end)
     durations, coefficients, q_lo, q_hi = segments(robot, p, v)
     return p, v, durations, coefficients, q_lo, q_hi
@@ -452,11 +470,11 @@ def _penalised(
     collision penalty of the first optimisation, if any, kept as it was)."""
     problem = result.problem
     x0 = problem.variables(result.q, result.qd)
-    scale = weight * dataclasses.replace(problem, avoidance=None).cost(x0, w=result.W)  # f
+    scale = weight * objective(problem).cost(x0, w=result.W)  # f
     penalised = dataclasses.replace(
         problem,
         overshoot_weight=scale,
-        signs=orient_velocities(robot, result.q, result.qd, start=start, end=end),
+        signs=chain_signs(problem, result.q, result.qd, start, end),
         overshoot_limits=robot.limits,
         overshoot_band=PENALTY_BAND,
         duration_weight=0.0 if max_duration is None else scale,

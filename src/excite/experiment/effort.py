@@ -46,9 +46,6 @@ from numpy.typing import ArrayLike
 
 from ..collision.clearance import Clearance
 from ..collision.scene import Scene
-from ..model.base import BaseParameters
-from ..model.criteria import condition_number
-from ..model.observation import observation_matrix
 from ..model.robot import Robot
 from .excitation import ExcitationResult, solve
 from .feasibility import PENALTY_BAND, torque_factor
@@ -61,6 +58,7 @@ from .safety import (
     check_trajectory,
     path_targets,
 )
+from .torque_criterion import chain_measure, objective
 from .torques import TorqueLimit
 
 __all__ = ["TORQUE_SHARES", "TORQUE_WEIGHTS", "within_torques"]
@@ -110,19 +108,16 @@ def within_torques(
     factor = torque_factor(robot, chain_path(robot, chain))
     rounds = 0
     original = result.problem
-    cond = _slowed_cond(robot, original.base, chain, factor) if factor > 1 else 0.0
-    # the paper's f alone (no penalty of an earlier stage), on the chain's own oriented
-    # velocities (W does not change with a point's sign; after a collision slowing they
-    # are no longer the result's)
-    problem = dataclasses.replace(original, overshoot_weight=0.0, duration_weight=0.0,
-                                  max_duration=None, avoidance=None, held=(),
-                                  signs=None)  # fmt: skip
+    cond = chain_measure(original, chain, factor) if factor > 1 else 0.0
+    # the design's f alone (no penalty of an earlier stage), on the chain's own velocities
+    # as they are run (oriented, and after a collision slowing no longer the result's)
     for weight in TORQUE_WEIGHTS:
         if factor == 1.0:
             break
         say(f"{robot.name}: the torques need the path {factor:.4g}x slower; moving its points "
             f"(mu = {weight:g} f)")  # fmt: skip
         rounds += 1
+        problem = dataclasses.replace(objective(original, chain[2]), signs=None)
         x0 = problem.variables(chain[0][1:-1], chain[1][1:-1])
         f = problem.cost(x0)
         avoidance = None
@@ -135,7 +130,8 @@ def within_torques(
                               shares=TORQUE_SHARES, band=PENALTY_BAND)  # fmt: skip
         limits = PathLimits(limits=robot.limits, durations=chain[2], weight=weight * f,
                             shares=PATH_SHARES, band=PENALTY_BAND)  # fmt: skip
-        rounded = dataclasses.replace(problem, held=(torques, limits), avoidance=avoidance)
+        rounded = dataclasses.replace(problem, held=(*problem.held, torques, limits),
+                                      avoidance=avoidance)  # fmt: skip
         candidate = solve(rounded, [x0], seed=result.seed, maxiter=TORQUE_ITERATIONS)
         p, v = with_rest_points(robot, candidate.q, candidate.qd, start, end)
         moved = held_chain(robot, p, v, chain[2])
@@ -144,9 +140,9 @@ def within_torques(
             continue
         path = chain_path(robot, moved)
         moved_factor = torque_factor(robot, path)
-        moved_cond = _slowed_cond(robot, original.base, moved, moved_factor)
+        moved_cond = chain_measure(original, moved, moved_factor)
         if moved_cond >= cond:
-            say(f"{robot.name}: the torque round excites less (Cond {moved_cond:.4g} slowed "
+            say(f"{robot.name}: the torque round excites less ({moved_cond:.4g} slowed "
                 f"{moved_factor:.4g}x, against {cond:.4g})")  # fmt: skip
             continue
         moved_clear = None if scene is None else check_trajectory(scene, path)
@@ -156,12 +152,3 @@ def within_torques(
         result = dataclasses.replace(candidate, problem=original)
         chain, clear, factor, cond = moved, moved_clear, moved_factor, moved_cond
     return result, chain, clear, rounds
-
-
-def _slowed_cond(
-    robot: Robot, base: BaseParameters, chain: tuple[np.ndarray, ...], factor: float
-) -> float:
-    """Cond of the identification W of a chain run ``factor`` times slower (the record's
-    Cond after the design's slowing)."""
-    p, v = chain[0], chain[1]
-    return float(condition_number(observation_matrix(robot, base, p, v / factor)))

@@ -156,7 +156,7 @@ class ExcitationResult:
         values = {
             name: getattr(self, name)
             for name in names
-            if name not in ("weights", "attempts", "collisions", "clearance")
+            if name not in ("weights", "attempts", "collisions", "clearance", "torque_cond")
         }
         return ExcitationRecord(weights=self.problem.weights, **values)
 

@@ -47,10 +47,10 @@ from .held import PathLimits, held_chain
 from .interpolation import (
     leaving,
     make_trajectory,
-    orient_velocities,
     segments,
     with_rest_points,
 )
+from .torque_criterion import chain_signs, objective
 
 __all__ = [
     "FIRST_WEIGHT",
@@ -360,16 +360,16 @@ def _along_path(
     assert avoidance is not None
     # from the chain as it is: its points and oriented (perhaps slowed) velocities
     x0 = problem.variables(trajectory[0][1:-1], trajectory[1][1:-1])
-    f = dataclasses.replace(problem, avoidance=None).cost(x0)
     held = trajectory[2]
+    criterion = dataclasses.replace(objective(problem, held), signs=None)  # on this path
+    f = criterion.cost(x0)
     repair = dataclasses.replace(
-        problem,
+        criterion,
         avoidance=dataclasses.replace(avoidance, weight=weight, shares=PATH_SHARES,
                                       durations=held, targets=path_targets(scene)),
-        signs=None,
-        held=(PathLimits(limits=robot.limits, durations=held,
-                         weight=PENALTY_WEIGHT * f * weight / FIRST_WEIGHT,
-                         shares=PATH_SHARES, band=PENALTY_BAND),),
+        held=(*criterion.held, PathLimits(limits=robot.limits, durations=held,
+                                          weight=PENALTY_WEIGHT * f * weight / FIRST_WEIGHT,
+                                          shares=PATH_SHARES, band=PENALTY_BAND)),
     )  # fmt: skip
     repaired = solve(repair, [x0], seed=result.seed, maxiter=CHORD_ITERATIONS)
     p, v = with_rest_points(robot, repaired.q, repaired.qd, start, end)
@@ -405,9 +405,9 @@ def _off_chords(
                                  shares=SHARES, weight=FIRST_WEIGHT * CHORD_WEIGHT_STEP,
                                  cache=DistanceCache())  # fmt: skip
     x0 = problem.variables(result.q, result.qd, inside=INSIDE)
-    moved = solve(dataclasses.replace(problem, avoidance=chords, held=()), [x0],
+    moved = solve(dataclasses.replace(objective(problem), avoidance=chords), [x0],
                   seed=result.seed, maxiter=CHORD_ITERATIONS)  # fmt: skip
-    signs = orient_velocities(robot, moved.q, moved.qd, start=start, end=end)
+    signs = chain_signs(problem, moved.q, moved.qd, start, end)
     p, v = with_rest_points(robot, moved.q, signs[:, None] * moved.qd, start, end)
     v, durations, coefficients, stopped = _stop_leaving(robot, p, v)
     chain = (p, v, durations, coefficients)
@@ -446,11 +446,12 @@ def _retimed(
     problem = result.problem
     avoidance = problem.avoidance
     assert avoidance is not None
-    signs = orient_velocities(robot, result.q, result.qd, start=start, end=end)
+    signs = chain_signs(problem, result.q, result.qd, start, end)
     x0 = problem.variables(result.q, result.qd)
-    f = dataclasses.replace(problem, avoidance=None, held=()).cost(x0)
+    f = objective(problem).cost(x0)
     repair = dataclasses.replace(
-        problem,
+        objective(problem),  # with the budget of a shortened design, if any
+        duration_weight=problem.duration_weight, max_duration=problem.max_duration,
         avoidance=dataclasses.replace(avoidance, weight=weight, shares=PATH_SHARES,
                                       durations=trajectory[2], targets=path_targets(scene)),
         signs=signs,

@@ -58,20 +58,33 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 import scipy.linalg
+from numpy.typing import ArrayLike
 
 from ..errors import OptionError
 from ..model.base import BaseParameters
+from ..model.criteria import condition_number
 from ..model.limits import Limits
-from ..model.observation import in_base
+from ..model.observation import in_base, observation_matrix
 from ..model.regressor import torque_regressor
 from ..model.robot import PIN_TO_PAPER, Robot
 from ..motion.quintic import segment_durations
 from .feasibility import add_through_durations
 from .held import HeldStates, sampled_states, to_points
+from .interpolation import orient_velocities
 from .precision import TORQUE_SHARE, NoiseModel
 from .problem import ExcitationProblem
 
-__all__ = ["DESIGN_RATE", "KINDS", "MODELS", "TorqueCriterion", "dynamic_problem"]
+__all__ = [
+    "DESIGN_RATE",
+    "KINDS",
+    "MODELS",
+    "TorqueCriterion",
+    "chain_measure",
+    "chain_signs",
+    "criterion_terms",
+    "dynamic_problem",
+    "objective",
+]
 
 #: The criteria of the torque regressor (the module's docstring).
 KINDS = ("logdet", "cond", "error")
@@ -157,6 +170,11 @@ class TorqueCriterion:
         within ``limits``, default the robot's, when ``durations`` is None)."""
         durations = self._durations(q, qd, self.robot.limits if limits is None else limits)
         return dataclasses.replace(self, durations=durations)._matrix(q, qd)[0]
+
+    def value(self, q: np.ndarray, qd: np.ndarray, limits: Limits | None = None) -> float:
+        """weight × f for the chain (k, n), without its gradient (no RNEA derivatives)."""
+        a = self.matrix(q, qd, limits)
+        return self.weight * self._value_and_gradient(a)[0]
 
     def _durations(self, q: np.ndarray, qd: np.ndarray, limits: Limits) -> np.ndarray:
         if self.durations is not None:
@@ -368,6 +386,10 @@ def dynamic_problem(
         raise OptionError(f"criterion: {criterion!r} is not a criterion of the dynamic "
                           f"model; accepted: {tuple(DYNAMIC_CRITERIA)}",
                           argument="criterion")  # fmt: skip
+    if noise is not None and rate > noise.rate:
+        raise OptionError(f"design_rate: {rate:g} Hz is above the identification's rate "
+                          f"(the noise model's, {noise.rate:g} Hz): a design cannot count "
+                          "samples the log will not have", argument="design_rate")  # fmt: skip
     robot = problem.robot
     share = np.full(robot.n, TORQUE_SHARE) if noise is None else noise.torque
     term = TorqueCriterion(robot, problem.base, None, rate, share,
@@ -379,3 +401,58 @@ def dynamic_problem(
     )  # fmt: skip
     scale = abs(dynamic.cost(x0))
     return dataclasses.replace(dynamic, overshoot_weight=OVERSHOOT_WEIGHT * max(scale, 1e-12))
+
+
+# -- the design's criterion, whichever the model (the rounds of exciting_trajectory) --------
+
+
+def criterion_terms(
+    problem: ExcitationProblem, durations: np.ndarray | None = None
+) -> tuple[TorqueCriterion, ...]:
+    """The problem's torque criteria among its held terms (the criterion of a design for
+    the dynamic model, not a constraint), on the held ``durations`` when given (a round
+    whose path keeps its durations) and as they are otherwise."""
+    terms = tuple(term for term in problem.held if isinstance(term, TorqueCriterion))
+    if durations is None:
+        return terms
+    return tuple(dataclasses.replace(term, durations=durations) for term in terms)
+
+
+def objective(problem: ExcitationProblem, durations: np.ndarray | None = None) -> ExcitationProblem:
+    """The problem reduced to its criterion f, every penalty of a stage dropped: the
+    energy model's f of eq. (18), or the dynamic model's torque criterion (on the held
+    ``durations`` when given). The rounds of a design weigh their penalties by this f and
+    keep it as their criterion."""
+    return dataclasses.replace(
+        problem, overshoot_weight=0.0, duration_weight=0.0, max_duration=None, avoidance=None,
+        held=criterion_terms(problem, durations),
+    )  # fmt: skip
+
+
+def chain_signs(
+    problem: ExcitationProblem,
+    q: np.ndarray,
+    qd: np.ndarray,
+    start: ArrayLike | None,
+    end: ArrayLike | None,
+) -> np.ndarray:
+    """The (r+1,) signs the points' velocities are run with: the energy model's W does not
+    change with a point's sign, so they are oriented for a short path
+    (:func:`~excite.experiment.interpolation.orient_velocities`); the torque criterion
+    does, so a design for the dynamic model keeps the signs it was optimised with."""
+    if criterion_terms(problem):
+        return np.ones(len(q)) if problem.signs is None else problem.signs
+    return orient_velocities(problem.robot, q, qd, start=start, end=end)
+
+
+def chain_measure(
+    problem: ExcitationProblem, chain: tuple[np.ndarray, ...], factor: float = 1.0
+) -> float:
+    """How well a chain (points with the rest points, velocities, durations, ...) run
+    ``factor`` times slower excites, lower is better: Cond of the energy model's W, or
+    the dynamic model's criterion on the chain's own durations."""
+    p, v, durations = chain[0], chain[1] / factor, chain[2] * factor
+    terms = criterion_terms(problem, durations)
+    if terms:
+        return float(sum(term.value(p, v) for term in terms))
+    return float(condition_number(observation_matrix(problem.robot, problem.base, p, v)))

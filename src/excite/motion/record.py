@@ -65,6 +65,12 @@ class ExcitationRecord:
     clearance
         The least distance (m) on the collision meshes over the trajectory; ``inf`` when
         not checked.
+    torque_cond
+        The dynamic model's yardstick: the 2-norm condition of the torque base regressor
+        stacked along the trajectory (at ``DESIGN_RATE``, each joint's rows divided by 2 %
+        of its smooth peak torque, the columns scaled to unit norm;
+        :class:`~excite.experiment.torque_criterion.TorqueCriterion`, ``kind="cond"``),
+        whichever model the design was made for; NaN for a plain optimisation (no path).
     """
 
     q: np.ndarray
@@ -86,6 +92,7 @@ class ExcitationRecord:
     attempts: int = 1
     collisions: str = ""
     clearance: float = float("inf")
+    torque_cond: float = float("nan")
 
     def __post_init__(self) -> None:
         # plain types whatever was given (numpy scalars, lists from JSON)
@@ -106,6 +113,8 @@ class ExcitationRecord:
                 value = str(value)
             elif item.name == "clearance" and value is None:  # JSON has no inf
                 value = float("inf")
+            elif item.name == "torque_cond" and value is None:  # nor NaN
+                value = float("nan")
             else:
                 value = float(value)
             object.__setattr__(self, item.name, value)
