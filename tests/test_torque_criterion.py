@@ -106,13 +106,16 @@ def test_the_gradient_is_the_finite_difference(ur5, ur5_base, chain, kind, relat
 
 
 @pytest.mark.parametrize(
-    ("kind", "relative"), [("logdet", False), ("cond", False), ("error", False), ("error", True)]
-)
-def test_the_duration_gradient_is_the_finite_difference(ur5, ur5_base, chain, kind, relative):
+    ("kind", "relative", "per_second"),
+    [("logdet", False, False), ("cond", False, False), ("error", False, False),
+     ("error", True, False), ("error", True, True), ("logdet", False, True)],
+)  # fmt: skip
+def test_the_duration_gradient_is_the_finite_difference(ur5, ur5_base, chain, kind, relative,
+                                                        per_second):  # fmt: skip
     """∂f/∂u_f at a held count of samples per segment, against central differences."""
     q, qd, durations = chain
     criterion = TorqueCriterion(ur5, ur5_base, durations, 10.0, np.full(ur5.n, 0.5), kind=kind,
-                                relative=relative)  # fmt: skip
+                                relative=relative, per_second=per_second)  # fmt: skip
     g_u = criterion.evaluate(q, qd)[3]
     step = 1e-6
     for f in range(len(durations)):
@@ -147,6 +150,17 @@ def test_on_time_optimal_durations_the_gradient_goes_through_them(ur5, ur5_base,
         assert g_qd[point, joint] == pytest.approx(numeric_qd, rel=1e-4, abs=1e-6 * scale)
 
 
+@pytest.mark.parametrize(("kind", "power"), [("error", 0.5), ("logdet", 1.0), ("cond", 0.0)])
+def test_per_second_is_the_information_of_one_second(ur5, ur5_base, chain, kind, power):
+    """per_second: A / √T, so the expected error times √T, log det's f times T, Cond the
+    same."""
+    q, qd, durations = chain
+    total = TorqueCriterion(ur5, ur5_base, durations, 10.0, np.full(ur5.n, 0.5), kind=kind)
+    rate = dataclasses.replace(total, per_second=True)
+    a, a_rate = total.matrix(q, qd), rate.matrix(q, qd)
+    np.testing.assert_allclose(a_rate, a / np.sqrt(durations.sum()), rtol=1e-14)
+    assert rate.value(q, qd) == pytest.approx(total.value(q, qd) * durations.sum() ** power,
+                                              rel=1e-10)  # fmt: skip
 def test_the_information_converges_as_the_rate_rises(ur5, ur5_base, chain):
     """AᵀA → ∫ Yᵀ Σ⁻² Y dt: the midpoint rule's error falls about 4x when the rate
     doubles, and log det with it."""
@@ -211,7 +225,7 @@ def test_a_design_for_the_dynamic_model_runs_the_path_it_optimised(paper_robot, 
     error of the torque model on the time-optimal path of the points (with the rest
     points); interpolating the optimum gives that very path: the criterion on it is the
     one the optimiser saw at its optimum, its cost but for the overshoot penalty's
-    remainder. The inert joint is a variable."""
+    remainder. The inert joint is a variable. (It starts from the energy model's optimum.)"""
     rest = np.zeros((2, 3))
     result = excite.optimize_excitation(paper_robot, paper_base.count, base=paper_base, seed=0,
                                         rest=rest, model="dynamic", maxiter=80)  # fmt: skip
@@ -224,7 +238,10 @@ def test_a_design_for_the_dynamic_model_runs_the_path_it_optimised(paper_robot, 
     seen = criterion(*result.problem.with_rest(result.q, result.qd), paper_robot.limits)[0]
     assert value == pytest.approx(seen, rel=1e-12)  # the path run is the path optimised
     cost = min(result.start_costs)  # the criterion and what is left of the overshoot penalty
-    assert value <= cost * (1 + 1e-12) and value == pytest.approx(cost, rel=1e-4)
+    problem, x = result.problem, result.outcomes[0][0]
+    remainder = problem.overshoot_weight * problem.overshoot(x)[0]
+    assert cost == pytest.approx(value + remainder, rel=1e-12)
+    assert 0.0 <= remainder < 1e-2 * value
     np.testing.assert_allclose(np.diff(traj.times), segment_durations(
         traj.q[:-1], traj.q[1:], traj.qd[:-1], traj.qd[1:], paper_robot.limits.qd_max,
         paper_robot.limits.qdd_max), rtol=1e-12)  # fmt: skip
@@ -253,6 +270,30 @@ def test_a_design_rate_above_the_log_s_rate_is_an_option_error(paper_robot, pape
     with pytest.raises(excite.OptionError, match="design_rate: 20 Hz is above the identifica"):
         excite.optimize_excitation(paper_robot, paper_base.count, base=paper_base, maxiter=1,
                                    model="dynamic", design_rate=20.0, noise=noise)  # fmt: skip
+
+
+def test_a_budget_is_a_term_of_the_dynamic_design_and_without_one_it_is_per_second(
+    paper_robot, paper_base
+):
+    """max_duration: the criterion of the whole path and the duration's excess in the same
+    optimisation, so the design lasts about the budget (a longer path carries more
+    information); without it the criterion is per second."""
+    rest = np.zeros((2, 3))
+    options = {"base": paper_base, "seed": 0, "rest": rest, "model": "dynamic", "maxiter": 80}
+    free = excite.optimize_excitation(paper_robot, paper_base.count, **options)
+    assert free.problem.held[0].per_second and free.problem.duration_weight == 0.0
+    length = excite.interpolate(paper_robot, free.q, free.qd, start=rest[0], end=rest[1])
+    budget = 0.6 * length.duration
+    short = excite.optimize_excitation(paper_robot, paper_base.count, max_duration=budget,
+                                       **options)  # fmt: skip
+    assert not short.problem.held[0].per_second and short.problem.max_duration == budget
+    traj = excite.interpolate(paper_robot, short.q, short.qd, start=rest[0], end=rest[1])
+    assert 0.9 * budget < traj.duration < 1.02 * budget
+    with pytest.raises(excite.OptionError, match="max_duration: a term of the dynamic model"):
+        excite.optimize_excitation(paper_robot, paper_base.count, max_duration=10.0, maxiter=1)
+    with pytest.raises(excite.OptionError, match="max_duration: expected a positive"):
+        excite.optimize_excitation(paper_robot, paper_base.count, max_duration=-1.0,
+                                   model="dynamic", maxiter=1)  # fmt: skip
 
 
 @pytest.fixture(scope="module")

@@ -269,7 +269,9 @@ def exciting_trajectory(
                 start_points = near_rest(design, rest, rows, seed_of(optimize_options),
                                          optimize_options["avoidance"])  # fmt: skip
                 optimize_options = {**optimize_options, "initial": start_points}
-        result = optimize_excitation(design, rows, rest=rest, **optimize_options)
+        budget = max_duration if optimize_options.get("model") == "dynamic" else None
+        result = optimize_excitation(design, rows, rest=rest, max_duration=budget,
+                                     **optimize_options)  # fmt: skip
         if scene is not None:
             result, rounds = clearer(result)
             attempts += rounds

@@ -46,14 +46,9 @@ from ..motion.record import ExcitationRecord
 from .avoidance import Avoidance
 from .precision import NoiseModel
 from .problem import ExcitationProblem, build_problem
-from .torque_criterion import DESIGN_RATE, MODELS, dynamic_problem
+from .torque_criterion import DESIGN_RATE, MODELS, dynamic_problem, warm_starts
 
-__all__ = [
-    "METHODS",
-    "ExcitationResult",
-    "optimize_excitation",
-    "solve",
-]
+__all__ = ["METHODS", "ExcitationResult", "optimize_excitation", "solve"]
 
 #: Optimisation methods: the fast default first, then the paper's three.
 METHODS = ("lbfgs", "nelder-mead", "bfgs-fd", "powell")
@@ -243,6 +238,7 @@ def optimize_excitation(
     avoidance: Avoidance | None = None,
     model: str = "energy",
     design_rate: float = DESIGN_RATE,
+    max_duration: float | None = None,
 ) -> ExcitationResult:
     """Optimise r+1 exciting points (section 4).
 
@@ -280,8 +276,8 @@ def optimize_excitation(
         cluster). The workers get the problem without the robot's meshes. The result is
         the serial one, bit for bit, where the workers run the same numpy and BLAS.
     maxiter
-        Iteration cap per start (default: the method's, 5000 for ``"lbfgs"``); see the
-        module docstring for the convergence tests.
+        Iteration cap per start (default: the method's, 5000 for ``"lbfgs"``; the module
+        docstring has the convergence tests).
     margin
         Keep the stopping distance q̇²/(2 q̈_M) from the position limits.
     progress
@@ -305,11 +301,11 @@ def optimize_excitation(
         A collision penalty added to f (:class:`~excite.experiment.avoidance.Avoidance`,
         built by :func:`~excite.experiment.design.exciting_trajectory`), or None; with
         it the inert joints are variables too: they move the robot among obstacles.
-    model, design_rate
-        ``"energy"`` (the paper's W) or ``"dynamic"``: the torque regressor along the
-        time-optimal path of the points, at ``design_rate`` Hz (:func:`~excite.
-        experiment.torque_criterion.dynamic_problem`; the inert joints are variables, for
-        they move the path; the result's W and cond stay the energy model's).
+    model, design_rate, max_duration
+        ``"energy"`` (the paper's W) or ``"dynamic"``: the torque regressor along the path
+        of the points at ``design_rate`` Hz, from each start's energy optimum, within the
+        budget ``max_duration`` (s) or per second (:func:`~excite.experiment.torque_criterion.
+        dynamic_problem`; inert joints are variables; W and cond stay the energy model's).
 
     Returns
     -------
@@ -336,6 +332,10 @@ def optimize_excitation(
         raise OptionError(f"model: unknown {model!r}; accepted: {MODELS}", argument="model")
     positive(design_rate, "design_rate", "a positive rate (Hz)")
     dynamic = model == "dynamic"
+    if max_duration is not None and positive(max_duration, "max_duration") and not dynamic:
+        raise OptionError("max_duration: a term of the dynamic model's optimisation only "
+                          "(exciting_trajectory shortens designs)",
+                          argument="max_duration")  # fmt: skip
     energy_criterion = "frobenius" if dynamic or criterion is None else criterion
     problem = build_problem(
         robot, rows, base=base, criterion=energy_criterion, weights=weights, margin=margin,
@@ -355,15 +355,17 @@ def optimize_excitation(
                 argument="initial",
             )
         x0[0] = problem.variables(q0, qd0)
-    if dynamic:
-        problem = dynamic_problem(problem, x0[0], criterion or "noise", design_rate, noise)
-    result = solve(problem, x0, method=method, seed=seed, maxiter=maxiter, executor=executor,
-                   progress=progress)  # fmt: skip
-    return (
-        dataclasses.replace(result, criterion=f"dynamic {criterion or 'noise'}")
-        if dynamic
-        else result
-    )
+    options: dict[str, Any] = {"method": method, "seed": seed, "maxiter": maxiter,
+                               "executor": executor, "progress": progress}  # fmt: skip
+    if not dynamic:
+        return solve(problem, x0, **options)
+    energy = solve(problem, x0, **options)  # warm starts: the fast criterion first
+    x0 = warm_starts(energy)
+    problem = dynamic_problem(problem, x0[0], criterion or "noise", design_rate, noise,
+                              max_duration)  # fmt: skip
+    result = solve(problem, x0, **options)
+    return dataclasses.replace(result, criterion=f"dynamic {criterion or 'noise'}",
+                               seconds=energy.seconds + result.seconds)  # fmt: skip
 
 
 def solve(

@@ -54,12 +54,14 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
 import scipy.linalg
 from numpy.typing import ArrayLike
 
+from .._checks import positive
 from ..errors import OptionError
 from ..model.base import BaseParameters
 from ..model.criteria import condition_number
@@ -142,6 +144,12 @@ class TorqueCriterion:
         Whether ``noise`` is relative: σ_j = noise_j P_j, P_j the smooth peak of joint j's
         torques along the path (a log's noise read as a share of each joint's peak, as
         ``Measurements.with_noise(relative=True)`` draws it); differentiated too.
+    per_second
+        Whether the information is that of one second of the path: F / T, T = Σ u_f (A
+        divided by √T; differentiated too). The criterion then measures how well the
+        path excites per second, whatever its length: ``"error"`` is the expected error
+        times √T, the yardstick of designs of different durations (repeating a path
+        does not change it), ``"logdet"`` is multiplied by T, ``"cond"`` does not change.
     """
 
     robot: Robot
@@ -152,6 +160,7 @@ class TorqueCriterion:
     kind: str = "logdet"
     weight: float = 1.0
     relative: bool = False
+    per_second: bool = False
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
@@ -234,6 +243,8 @@ class TorqueCriterion:
         weights = weights + g_weights * dt / (u[:, 0] * total)
         g_u = np.bincount(segment, moved.sum(axis=1) + weights, minlength=len(q) - 1)
         g_u = g_u - float(np.sum(g_weights * dt)) / total**2
+        if self.per_second:  # A ∝ 1/√T
+            g_u = g_u - 0.5 * float(np.sum(g_a * a)) / total
         return self.weight * value, self.weight * g_q, self.weight * g_qd, self.weight * g_u
 
     def _matrix(
@@ -255,6 +266,8 @@ class TorqueCriterion:
             peaks = self._peaks(y, states, dt)
             sigma = sigma * peaks[0]
         scale = (np.sqrt(dt)[:, None] / sigma[None, :]).reshape(-1, 1)
+        if self.per_second:
+            scale = scale / np.sqrt(dt.sum())
         return y * scale, states, scale, dt, peaks
 
     def _peaks(
@@ -316,53 +329,49 @@ class TorqueCriterion:
         self, states: HeldStates, g_y: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Σ_ik ∂f/∂Y_ik ∂Y_ik/∂(q, q̇, q̈) at every sample: one inverse-dynamics
-        derivative per joint row, for the parameters of that row (the module's docstring)."""
+        derivative per joint row, for the parameters of that row (the module's docstring).
+        τ_i depends on the inertias of the bodies joint i carries only (its subtree), so a
+        row's pass sets those and leaves the others as they are."""
         n, model = self.robot.n, self.robot.model.copy()  # its inertias are set below
         data = model.createData()
-        # where each base column sits among the 10n parameters in Pinocchio's order
+        count = len(states.q)
+        # each row's parameters, scaled to at most 1, scattered into the 10n standard ones
+        # (Pinocchio's order), as (sample, row, body, 10) with the 2 kg offset
+        size = np.abs(g_y).max(axis=2)
+        scaled = g_y / np.where(size > 0.0, size, 1.0)[:, :, None]
         where = 10 * (np.arange(10 * n) // 10) + PIN_TO_PAPER[np.arange(10 * n) % 10]
-        where = where[list(self.base.indices)]
-        offset = np.zeros(10 * n)
-        offset[::10] = _OFFSET_MASS
+        flat = np.zeros((count, n, 10 * n))
+        flat[:, :, where[list(self.base.indices)]] = scaled
+        blocks = flat.reshape(count, n, n, 10)
+        blocks[:, :, :, 0] += _OFFSET_MASS
+        carried = [[int(j) - 1 for j in sorted(model.subtrees[i + 1])] for i in range(n)]
+        reference = pin.Inertia.FromDynamicParameters(np.r_[_OFFSET_MASS, np.zeros(9)])
+        offsets = np.zeros((3, count, n, n))  # the point masses' ∂τ/∂q, ∂τ/∂q̇ and M
+        rows = np.zeros((4, count, n, n))  # a row's ∂τ_i/∂q, ∂τ_i/∂q̇, M[i, :] and M[:, i]
         configurations = self.robot.configuration(states.q)
-        out = (np.zeros_like(states.q), np.zeros_like(states.q), np.zeros_like(states.q))
         for s, (config, vel, acc) in enumerate(
             zip(configurations, states.qd, states.qdd, strict=True)
         ):
-            _set(model, offset)
-            reference = _derivatives(model, data, config, vel, acc)
-            for i in map(int, np.flatnonzero(np.abs(g_y[s]).max(axis=1) > 0.0)):
-                size = np.abs(g_y[s, i]).max()
-                parameters = offset.copy()
-                parameters[where] += g_y[s, i] / size
-                _set(model, parameters)
-                terms = _rows(_derivatives(model, data, config, vel, acc), i)
-                for total, term, point_mass in zip(out, terms, _rows(reference, i), strict=True):
-                    total[s] += size * (term - point_mass)
-        return out
-
-
-def _set(model: pin.Model, parameters: np.ndarray) -> None:
-    """The (copied) model's inertias from the 10n parameters in Pinocchio's order."""
-    for j in range(len(parameters) // 10):
-        block = parameters[10 * j : 10 * j + 10]
-        model.inertias[j + 1] = pin.Inertia.FromDynamicParameters(block)
-
-
-def _derivatives(
-    model: pin.Model, data: pin.Data, config: np.ndarray, vel: np.ndarray, acc: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """∂τ/∂q, ∂τ/∂q̇ and ∂τ/∂q̈ = M, copied (of M Pinocchio fills the upper triangle)."""
-    d_q, d_v, d_a = pin.computeRNEADerivatives(model, data, config, vel, acc)
-    return d_q.copy(), d_v.copy(), d_a.copy()
-
-
-def _rows(
-    terms: tuple[np.ndarray, np.ndarray, np.ndarray], i: int
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Row i of ∂τ/∂q, ∂τ/∂q̇ and M; M's from its upper triangle (M is symmetric)."""
-    d_q, d_v, d_a = terms
-    return d_q[i], d_v[i], np.concatenate((d_a[:i, i], d_a[i, i:]))
+            for body in range(n):
+                model.inertias[body + 1] = reference
+            for k, term in enumerate(pin.computeRNEADerivatives(model, data, config, vel, acc)):
+                offsets[k, s] = term
+            for i in map(int, np.flatnonzero(size[s] > 0.0)):
+                for body in carried[i]:
+                    model.inertias[body + 1] = pin.Inertia.FromDynamicParameters(blocks[s, i, body])
+                d_q, d_v, d_a = pin.computeRNEADerivatives(model, data, config, vel, acc)
+                rows[0, s, i], rows[1, s, i], rows[2, s, i], rows[3, s, i] = (
+                    d_q[i],
+                    d_v[i],
+                    d_a[i],
+                    d_a[:, i],
+                )
+        # Pinocchio fills M's upper triangle: row i is M[i, j] for j ≥ i, M[j, i] for j < i
+        upper = np.triu(np.ones((n, n), dtype=bool))
+        offsets[2] = np.where(upper, offsets[2], offsets[2].transpose(0, 2, 1))
+        rows[2] = np.where(upper, rows[2], rows[3])
+        total = np.einsum("ksij,si->ksj", rows[:3] - offsets, size)
+        return total[0], total[1], total[2]
 
 
 def dynamic_problem(
@@ -371,6 +380,7 @@ def dynamic_problem(
     criterion: str,
     rate: float = DESIGN_RATE,
     noise: NoiseModel | None = None,
+    max_duration: float | None = None,
 ) -> ExcitationProblem:
     """The problem of section 4 made for the dynamic model: the energy criterion dropped
     (λ1 = λ2 = 0), the torque criterion on the time-optimal path of the points (their
@@ -381,11 +391,22 @@ def dynamic_problem(
     ``criterion``: a key of :data:`DYNAMIC_CRITERIA`. ``noise``: its absolute torque noise,
     or (None) 2 % of each joint's smooth peak along the path (``relative=True``), as the
     benchmarks draw a log's noise.
+
+    ``max_duration`` (s): the experiment's budget. With it the criterion is that of the
+    whole path (a longer path carries more information) and the duration's squared
+    relative excess beyond the budget is a term of the same optimisation, weighted
+    :data:`OVERSHOOT_WEIGHT` |f| (a 1 % excess costs f): the design lasts about the budget.
+    Without it the criterion is per second (``per_second=True``): the total would reward
+    length alone (measured on the paper robot, r = 30: the design lasted 79 s against the
+    energy design's 38 s and its error per √s was 1.08x random points', against 0.81x in
+    total).
     """
     if criterion not in DYNAMIC_CRITERIA:
         raise OptionError(f"criterion: {criterion!r} is not a criterion of the dynamic "
                           f"model; accepted: {tuple(DYNAMIC_CRITERIA)}",
                           argument="criterion")  # fmt: skip
+    if max_duration is not None:
+        positive(max_duration, "max_duration", "a positive number of seconds or None")
     if noise is not None and rate > noise.rate:
         raise OptionError(f"design_rate: {rate:g} Hz is above the identification's rate "
                           f"(the noise model's, {noise.rate:g} Hz): a design cannot count "
@@ -393,14 +414,37 @@ def dynamic_problem(
     robot = problem.robot
     share = np.full(robot.n, TORQUE_SHARE) if noise is None else noise.torque
     term = TorqueCriterion(robot, problem.base, None, rate, share,
-                           kind=DYNAMIC_CRITERIA[criterion], relative=noise is None)  # fmt: skip
+                           kind=DYNAMIC_CRITERIA[criterion], relative=noise is None,
+                           per_second=max_duration is None)  # fmt: skip
     dynamic = dataclasses.replace(
         problem, weights=(0.0, 0.0), criterion="svd", noise=None, held=(term,),
         signs=np.ones(problem.n_points), overshoot_limits=robot.limits,
         overshoot_band=OVERSHOOT_BAND,
     )  # fmt: skip
-    scale = abs(dynamic.cost(x0))
-    return dataclasses.replace(dynamic, overshoot_weight=OVERSHOOT_WEIGHT * max(scale, 1e-12))
+    scale = OVERSHOOT_WEIGHT * max(abs(dynamic.cost(x0)), 1e-12)
+    return dataclasses.replace(dynamic, overshoot_weight=scale, max_duration=max_duration,
+                               duration_weight=0.0 if max_duration is None else scale)  # fmt: skip
+
+
+#: How far (rad) :func:`warm_starts` keeps the variables from the stationary points of the
+#: parametrisation: an energy optimum leaves many points at a velocity or position bound,
+#: where the gradient in the variable vanishes.
+WARM_INSIDE = 0.1
+
+
+def warm_starts(energy: Any) -> list[np.ndarray]:
+    """The starts of a design for the dynamic model: the energy model's optimum of each
+    start (an :class:`~excite.experiment.excitation.ExcitationResult`; section 4's
+    criterion has no path to sample and is fast), its velocities oriented for a short path
+    within the limits (:func:`~excite.experiment.interpolation.orient_velocities`; they
+    change the torque criterion but not W), :data:`WARM_INSIDE` from the bounds."""
+    problem, starts = energy.problem, []
+    for x, _ in energy.outcomes:
+        q, qd = problem.points(x)
+        rest = (None, None) if problem.rest is None else problem.rest
+        signs = orient_velocities(problem.robot, q, qd, start=rest[0], end=rest[1])
+        starts.append(problem.variables(q, signs[:, None] * qd, inside=WARM_INSIDE))
+    return starts
 
 
 # -- the design's criterion, whichever the model (the rounds of exciting_trajectory) --------
