@@ -161,6 +161,8 @@ def test_per_second_is_the_information_of_one_second(ur5, ur5_base, chain, kind,
     np.testing.assert_allclose(a_rate, a / np.sqrt(durations.sum()), rtol=1e-14)
     assert rate.value(q, qd) == pytest.approx(total.value(q, qd) * durations.sum() ** power,
                                               rel=1e-10)  # fmt: skip
+
+
 def test_the_information_converges_as_the_rate_rises(ur5, ur5_base, chain):
     """AᵀA → ∫ Yᵀ Σ⁻² Y dt: the midpoint rule's error falls about 4x when the rate
     doubles, and log det with it."""
