@@ -39,6 +39,9 @@ safe
     ``exciting_trajectory`` with and without collision constraints on UR5, UR10, Panda,
     xArm7, Kinova and a UR5 before a wall: seconds, duration, Cond, least clearance
     (:mod:`excite.benchmarks.safe`).
+dynamic
+    Designs for each identification model at equal duration (60 s, r = b), against random
+    points, identified with both models (:mod:`excite.benchmarks.dynamic`).
 penalty
     The collision penalty with the distance cache an optimisation keeps, against a fresh
     one, along random walks of a UR5 design's poses.
@@ -94,6 +97,7 @@ from ..model.robot import Robot, load_robot
 from ..motion.trajectory import Trajectory
 from . import _measured, _realdata
 from ._measured import _median_seconds, _robot
+from .dynamic import bench_dynamic
 from .safe import bench_penalty, bench_safe
 from .studies import median_random_points, noise_study, random_points, table2_rows
 
@@ -450,6 +454,7 @@ BENCHMARKS: dict[str, Callable[[], bool | None]] = {
     "design": bench_design,
     "real": _realdata.bench_real,
     "safe": bench_safe,
+    "dynamic": bench_dynamic,
     "penalty": bench_penalty,
 }
 
