@@ -41,7 +41,12 @@ def test_design_export_identify(tmp_path, capsys, paper_robot, paper_base):
     traj = excite.Trajectory.from_json(path)
     log = excite.simulate(paper_robot, traj).to_csv(tmp_path / "log.csv")
     capsys.readouterr()
-    assert main(["identify", "gautier_khalil_3r", str(log), "--windows", str(path)]) == 0
+    assert (
+        main(
+            ["identify", "gautier_khalil_3r", str(log), "--windows", str(path), "--model", "energy"]
+        )
+        == 0
+    )
     out = capsys.readouterr().out
     estimates = [float(line.split()[1]) for line in out.splitlines()[1:16]]
     np.testing.assert_allclose(estimates, paper_base.values(paper_robot), atol=1e-4)
@@ -176,7 +181,8 @@ def test_round_trip_design_export_simulate_identify_urdf(tmp_path, capsys):
     assert main(["export", str(traj), "--csv", str(csv_path)]) == 0
     assert main(["simulate", str(traj), "--rate", "500", "--friction", "FV=0.5,0.8,0.3;FS=0.2",
                  "--noise-tau", "0.001", "--out", str(log)]) == 0  # fmt: skip
-    argv = ["identify", "gautier_khalil_3r", str(log), "--windows", str(traj), "--friction",
+    argv = ["identify", "gautier_khalil_3r", str(log), "--windows", str(traj), "--model", "energy",
+            "--friction",
             "--physical", "--out", str(estimate), "--urdf", str(urdf)]  # fmt: skip
     assert main(argv) == 0
     out = capsys.readouterr().out
@@ -217,7 +223,12 @@ def test_identify_refuses_another_robots_windows(tmp_path, capsys, paper_robot, 
     path = tmp_path / "ur5.json"
     ur5_traj.to_json(path)
     log = excite.simulate(paper_robot, paper_trajectory, rate=200.0).to_csv(tmp_path / "l.csv")
-    assert main(["identify", "gautier_khalil_3r", str(log), "--windows", str(path)]) == 2
+    assert (
+        main(
+            ["identify", "gautier_khalil_3r", str(log), "--windows", str(path), "--model", "energy"]
+        )
+        == 2
+    )
     assert "the trajectory was made for 'ur5'" in capsys.readouterr().err
     wide = excite.simulate(other, ur5_traj, rate=50.0).to_csv(tmp_path / "wide.csv")
     assert main(["identify", "gautier_khalil_3r", str(wide), "--model", "dynamic"]) == 2
@@ -234,7 +245,12 @@ def test_hints_name_the_command_line_flags(tmp_path, capsys, paper_robot, paper_
     log = shifted.to_csv(tmp_path / "late.csv")
     traj = tmp_path / "traj.json"
     paper_trajectory.to_json(traj)
-    assert main(["identify", "gautier_khalil_3r", str(log), "--windows", str(traj)]) == 2
+    assert (
+        main(
+            ["identify", "gautier_khalil_3r", str(log), "--windows", str(traj), "--model", "energy"]
+        )
+        == 2
+    )
     err = capsys.readouterr().err
     assert "with --shift)" in err and "shift=" not in err
     assert "Pass --qdd-max" in as_command_line(
@@ -280,13 +296,21 @@ def test_hints_name_flags_not_keywords(short_log, capsys):
     """A headerless log's hint names --columns, a missing window names --windows and auto
     (the Python keywords columns= and windows= mean nothing on the command line)."""
     _, log, bare, _ = short_log
-    assert main(["identify", "gautier_khalil_3r", str(bare), "--windows", "auto"]) == 2
+    energy = ["--model", "energy"]
+    assert main(["identify", "gautier_khalil_3r", str(bare), "--windows", "auto", *energy]) == 2
     err = capsys.readouterr().err
     assert "pass --columns" in err and "columns=" not in err
-    assert main(["identify", "gautier_khalil_3r", str(log)]) == 2
+    assert main(["identify", "gautier_khalil_3r", str(log), *energy]) == 2
     err = capsys.readouterr().err
     assert err.startswith("excite: error: --windows:") and "auto" in err and "--model" in err
     assert "windows=" not in err and "model=" not in err
+    # windows without a model: the default is the dynamic model since 0.3, said in flags
+    assert main(["identify", "gautier_khalil_3r", str(log), "--windows", "auto"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("excite: error: --windows: given without --model;")
+    assert "pass --model energy" in err and "model=" not in err
+    assert main(["identify", "gautier_khalil_3r", str(log)]) == 0  # the dynamic model
+    assert "dynamic model: Cond" in capsys.readouterr().out
 
 
 def test_export_refuses_a_rate_that_cannot_resolve_the_motion(tmp_path, short_log, capsys):

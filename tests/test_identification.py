@@ -39,7 +39,7 @@ def test_energy_theorem(paper_robot, paper_base, paper_trajectory, paper_log):
 
 
 def test_noise_free_recovery_paper_robot(paper_robot, paper_base, paper_trajectory, paper_log):
-    ident = excite.identify(paper_robot, paper_base, paper_log, paper_trajectory)
+    ident = excite.identify(paper_robot, paper_base, paper_log, paper_trajectory, model="energy")
     assert ident.names == paper_base.names
     assert relative_error(ident.estimate, paper_base.values(paper_robot)) < 1e-6
     # the states at the bounds are interpolated across the points, where the quintics'
@@ -52,7 +52,7 @@ def test_noise_free_recovery_paper_robot(paper_robot, paper_base, paper_trajecto
 def test_noise_free_recovery_ur5(ur5, ur5_trajectory):
     base = excite.base_parameters(ur5)
     log = excite.simulate(ur5, ur5_trajectory)
-    ident = excite.identify(ur5, base, log, ur5_trajectory)
+    ident = excite.identify(ur5, base, log, ur5_trajectory, model="energy")
     assert relative_error(ident.estimate, base.values(ur5)) < 1e-6
 
 
@@ -60,7 +60,7 @@ def test_csv_round_trip(tmp_path, paper_robot, paper_base, paper_trajectory, pap
     log = excite.Measurements.from_csv(paper_log.to_csv(tmp_path / "log.csv"))
     assert not log.qd_estimated
     np.testing.assert_array_equal(log.tau, paper_log.tau)
-    ident = excite.identify(paper_robot, paper_base, log, paper_trajectory)
+    ident = excite.identify(paper_robot, paper_base, log, paper_trajectory, model="energy")
     assert relative_error(ident.estimate, paper_base.values(paper_robot)) < 1e-6
 
 
@@ -70,29 +70,33 @@ def test_without_velocity_columns(tmp_path, paper_robot, paper_base, paper_traje
     assert "qd1" not in path.read_text().splitlines()[0]
     log = excite.Measurements.from_csv(path)
     assert log.qd_estimated
-    ident = excite.identify(paper_robot, paper_base, log, paper_trajectory)
+    ident = excite.identify(paper_robot, paper_base, log, paper_trajectory, model="energy")
     assert relative_error(ident.estimate, paper_base.values(paper_robot)) < 1e-5
 
 
 def test_shifted_log_clock(paper_robot, paper_base, paper_trajectory, paper_log):
     """A real log starts at its own time: windows are shifted into its clock."""
     late = excite.Measurements(paper_log.t + 12.5, paper_log.q, paper_log.qd, paper_log.tau)
-    ident = excite.identify(paper_robot, paper_base, late, paper_trajectory, shift=12.5)
+    ident = excite.identify(
+        paper_robot, paper_base, late, paper_trajectory, shift=12.5, model="energy"
+    )
     assert relative_error(ident.estimate, paper_base.values(paper_robot)) < 1e-6
     with pytest.raises(excite.DataError, match="outside the log"):
-        excite.identify(paper_robot, paper_base, late, paper_trajectory)
+        excite.identify(paper_robot, paper_base, late, paper_trajectory, model="energy")
 
 
 def test_friction_recovered(paper_robot, paper_base, paper_trajectory):
     log = excite.simulate(paper_robot, paper_trajectory, friction=FRICTION)
-    ident = excite.identify(paper_robot, paper_base, log, paper_trajectory, friction=True)
+    ident = excite.identify(
+        paper_robot, paper_base, log, paper_trajectory, friction=True, model="energy"
+    )
     assert ident.names[15:] == ("FV1", "FV2", "FV3", "FS1", "FS2", "FS3")
     truth = np.concatenate([paper_base.values(paper_robot), FRICTION["FV"], FRICTION["FS"]])
     # the bound states are interpolated across the jerk's jumps: a bias of some 1e-6 of
     # ‖truth‖ per parameter, whose share of a small one depends on the design (FS3 off by
     # 2e-5 of its 0.1 with other BLAS kernels), so each is held to 1e-5 of ‖truth‖
     np.testing.assert_allclose(ident.estimate, truth, rtol=0, atol=1e-5 * np.linalg.norm(truth))
-    plain = excite.identify(paper_robot, paper_base, log, paper_trajectory)
+    plain = excite.identify(paper_robot, paper_base, log, paper_trajectory, model="energy")
     assert plain.residual > 1e3 * ident.residual  # friction ignored shows in the residual
 
 
@@ -105,14 +109,18 @@ def test_dynamic_model(paper_robot, paper_base, paper_log):
 
 
 def test_validation_on_another_trajectory(paper_robot, paper_base, paper_trajectory, paper_log):
-    ident = excite.identify(paper_robot, paper_base, paper_log, paper_trajectory)
+    ident = excite.identify(paper_robot, paper_base, paper_log, paper_trajectory, model="energy")
     other = excite.exciting_trajectory(paper_robot, 20, base=paper_base, seed=5)
     log = excite.simulate(paper_robot, other)
     prediction = ident.predict(log, other)
     assert prediction.predicted.shape == prediction.measured.shape == (other.segments,)
     assert prediction.residual < 1e-6  # bound states interpolated across the jerk's jumps
     wrong = excite.identify(
-        paper_robot, paper_base, log.with_noise(tau=0.05, relative=True, seed=1), other
+        paper_robot,
+        paper_base,
+        log.with_noise(tau=0.05, relative=True, seed=1),
+        other,
+        model="energy",
     )
     assert wrong.predict(paper_log, paper_trajectory).residual > 1e-4
 
@@ -120,7 +128,7 @@ def test_validation_on_another_trajectory(paper_robot, paper_base, paper_traject
 def test_torque_noise_and_sigma(paper_robot, paper_base, paper_trajectory, paper_log):
     """Estimates under torque noise stay within a few σ_X of the truth (section 6.3)."""
     noisy = paper_log.with_noise(tau=0.01, relative=True, seed=2)
-    ident = excite.identify(paper_robot, paper_base, noisy, paper_trajectory)
+    ident = excite.identify(paper_robot, paper_base, noisy, paper_trajectory, model="energy")
     error = ident.estimate - paper_base.values(paper_robot)
     assert np.all(np.abs(error) < 5 * ident.std)
     assert np.all(ident.std > 0)
@@ -143,12 +151,16 @@ def test_optimised_beats_random_under_noise(paper_robot, paper_base, paper_traje
 def test_physical_estimate_is_consistent(paper_robot, paper_base, paper_trajectory, paper_log):
     pytest.importorskip("cvxpy")
     noisy = paper_log.with_noise(tau=0.02, relative=True, seed=3)
-    ident = excite.identify(paper_robot, paper_base, noisy, paper_trajectory, physical=True)
+    ident = excite.identify(
+        paper_robot, paper_base, noisy, paper_trajectory, physical=True, model="energy"
+    )
     eigen = np.linalg.eigvalsh(pseudo_inertias(ident.standard))
     assert eigen.min() >= -1e-9 * np.abs(eigen).max()
     np.testing.assert_allclose(ident.estimate, paper_base.project(ident.standard), atol=1e-12)
     assert ident.unconstrained is not None and isinstance(ident.consistent, bool)
-    clean = excite.identify(paper_robot, paper_base, paper_log, paper_trajectory, physical=True)
+    clean = excite.identify(
+        paper_robot, paper_base, paper_log, paper_trajectory, physical=True, model="energy"
+    )
     assert clean.consistent  # the URDF's own inertials are rigid bodies
     assert relative_error(clean.estimate, paper_base.values(paper_robot)) < 1e-3
 
@@ -180,21 +192,23 @@ def test_write_urdf_round_trip(tmp_path, paper_robot, ur5):
 )
 def test_bad_windows(paper_robot, paper_base, paper_log, windows, match):
     with pytest.raises(excite.DataError, match=match):
-        excite.identify(paper_robot, paper_base, paper_log, windows)
+        excite.identify(paper_robot, paper_base, paper_log, windows, model="energy")
 
 
 def test_bad_options(paper_robot, paper_base, paper_log, paper_trajectory):
     with pytest.raises(excite.OptionError, match="model: unknown 'kalman'"):
         excite.identify(paper_robot, paper_base, paper_log, [0, 1], model="kalman")
     with pytest.raises(excite.OptionError, match="the energy model needs the window"):
-        excite.identify(paper_robot, paper_base, paper_log)
+        excite.identify(paper_robot, paper_base, paper_log, model="energy")
+    with pytest.raises(excite.OptionError, match="windows: given without model; the default"):
+        excite.identify(paper_robot, paper_base, paper_log, paper_trajectory)
     with pytest.raises(excite.OptionError, match="friction: expected a mapping"):
         excite.simulate(paper_robot, paper_trajectory, friction={"FC": 1})
 
 
 def test_log_of_another_robot(ur5, paper_base, paper_log):
     with pytest.raises(excite.DataError, match="the log has 3 joints, the robot 6"):
-        excite.identify(ur5, paper_base, paper_log, [0.0, 1.0])
+        excite.identify(ur5, paper_base, paper_log, [0.0, 1.0], model="energy")
 
 
 def test_noise_study_sigma_uses_the_known_noise_at_r_equal_b(paper_robot, paper_base):
@@ -251,22 +265,24 @@ def test_noise_study_on_an_executor_is_the_serial_one(paper_robot, paper_base, p
 def test_windows_of_a_given_length(paper_robot, paper_base, paper_trajectory, paper_log):
     """A window length builds the windows from the log's own clock; any windows that
     cover the log identify the parameters of a noise-free log."""
-    ident = excite.identify(paper_robot, paper_base, paper_log, 0.5)
+    ident = excite.identify(paper_robot, paper_base, paper_log, 0.5, model="energy")
     span = paper_log.t[-1] - paper_log.t[0]
     assert ident.W.shape[0] == int(np.floor(span / 0.5))
     # bounds between the points: no jerk jump inside the interpolation but on the way
     assert relative_error(ident.estimate, paper_base.values(paper_robot)) < 1e-5
     for bad in (0.0, -1.0, float("nan"), span):
         with pytest.raises(excite.OptionError, match="window length") as error:
-            excite.identify(paper_robot, paper_base, paper_log, bad)
+            excite.identify(paper_robot, paper_base, paper_log, bad, model="energy")
         assert error.value.argument == "windows"
 
 
 def test_automatic_windows(paper_robot, paper_base, paper_log):
     """windows="auto": four rows per unknown, from the log alone."""
-    ident = excite.identify(paper_robot, paper_base, paper_log, "auto", friction=True)
+    ident = excite.identify(
+        paper_robot, paper_base, paper_log, "auto", friction=True, model="energy"
+    )
     unknowns = paper_base.count + 2 * paper_robot.n
     assert 4 * unknowns - 1 <= ident.W.shape[0] <= 4 * unknowns
     assert relative_error(ident.estimate[:15], paper_base.values(paper_robot)) < 1e-5
     with pytest.raises(excite.OptionError, match="'auto'"):
-        excite.identify(paper_robot, paper_base, paper_log, "every second")
+        excite.identify(paper_robot, paper_base, paper_log, "every second", model="energy")

@@ -291,7 +291,7 @@ def test_module_names_that_moved_still_resolve(module, name, home):
 
 def test_validate_warns_once_with_its_replacement(paper_robot, paper_base, paper_trajectory):
     log = excite.simulate(paper_robot, paper_trajectory, rate=200.0)
-    ident = excite.identify(paper_robot, paper_base, log, paper_trajectory)
+    ident = excite.identify(paper_robot, paper_base, log, paper_trajectory, model="energy")
     with pytest.warns(
         DeprecationWarning, match=r"ident\.predict\(meas, windows\)\.residual"
     ) as seen:

@@ -111,7 +111,7 @@ def test_expected_error_predicts_identify(paper_robot, paper_base, paper_traject
             log = clean.with_noise(tau=0.02, relative=True, seed=draw)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", excite.ConditionWarning)
-            ident = excite.identify(paper_robot, paper_base, log, traj)
+            ident = excite.identify(paper_robot, paper_base, log, traj, model="energy")
         errors.append(np.linalg.norm(ident.estimate - truth) / np.linalg.norm(truth))
     measured = float(np.sqrt(np.mean(np.square(errors))))
     assert 0.75 < predicted / measured < 1.33, (predicted, measured)

@@ -70,7 +70,7 @@ def test_physical_fit_keeps_offsets_free(paper_robot, paper_base, paper_trajecto
     pytest.importorskip("cvxpy")
     ident = excite.identify(paper_robot, paper_base, terms_log, paper_trajectory,
                             friction=("viscous", "coulomb", "offset"), armature=True,
-                            physical=True)  # fmt: skip
+                            physical=True, model="energy")  # fmt: skip
     # the conic solver stops at ~1e-4 of the residual on noise-free data: FO2 = -0.75
     fo2 = ident.estimate[ident.names.index("FO2")]
     assert fo2 == pytest.approx(TERMS["FO"][1], rel=0.15)

@@ -233,6 +233,14 @@ _FLAGS = (
     ),
     (re.compile(r"\bmove it \(start=, end=\) or"), "move it (--start, --end) or"),
     (re.compile(r"\(collisions=False\)"), "(--no-collisions)"),
+    (
+        re.compile(
+            r"^windows: given without model; (.*): pass model='energy' to identify on "
+            r"the windows, or drop them"
+        ),
+        r"--windows: given without --model; \1: pass --model energy to identify on the "
+        r"windows, or drop --windows",
+    ),
 )
 
 

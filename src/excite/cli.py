@@ -435,7 +435,8 @@ def _parser() -> argparse.ArgumentParser:
     ident.add_argument("--gains", default=None,
                        help="the log holds currents: drive gains g1,g2,... or the JSON of "
                             "'excite gains --out'")  # fmt: skip
-    ident.add_argument("--model", choices=MODELS, default="energy")
+    ident.add_argument("--model", choices=MODELS, default=None,
+                       help="dynamic (default) or energy (with --windows)")  # fmt: skip
     ident.add_argument("--physical", action="store_true",
                        help="physically consistent estimate (needs cvxpy)")  # fmt: skip
     ident.add_argument("--out", default=None, help="estimate JSON to write")

@@ -309,7 +309,7 @@ def _noise_free(timed: bool) -> tuple[str, str, str]:
     traj, _ = _paper_trajectory()
     log = simulate(robot, traj, rate=1000.0)
     started = time.perf_counter()
-    ident = identify(robot, base, log, traj)
+    ident = identify(robot, base, log, traj, model="energy")
     seconds = time.perf_counter() - started
     truth = base.values(robot)
     error = np.linalg.norm(ident.estimate - truth) / np.linalg.norm(truth)

@@ -101,11 +101,13 @@ def bench_real() -> bool:
         ("dynamic, FV FS FO, WLS", {"model": "dynamic", "friction": fv_fs_fo, "weighted": True}),
         ("dynamic, FV FS FO, physical", {"model": "dynamic", "friction": fv_fs_fo,
                                          "physical": True}),
-        ("energy, auto windows, FV FS", {"windows": "auto", "friction": True}),
-        ("energy, 0.1 s windows, FV FS", {"windows": 0.1, "friction": True}),
-        ("energy, auto windows, FV FS FO", {"windows": "auto", "friction": fv_fs_fo}),
-        ("energy, auto windows, FV FS, WLS", {"windows": "auto", "friction": True,
-                                              "weighted": True}),
+        ("energy, auto windows, FV FS", {"model": "energy", "windows": "auto",
+                                         "friction": True}),
+        ("energy, 0.1 s windows, FV FS", {"model": "energy", "windows": 0.1, "friction": True}),
+        ("energy, auto windows, FV FS FO", {"model": "energy", "windows": "auto",
+                                            "friction": fv_fs_fo}),
+        ("energy, auto windows, FV FS, WLS", {"model": "energy", "windows": "auto",
+                                              "friction": True, "weighted": True}),
     ]  # fmt: skip
     for label, keywords in cases:
         _held_out(robot, base, log, label, keywords)

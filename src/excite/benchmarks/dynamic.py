@@ -29,10 +29,17 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import ExciteWarning
+from ..errors import ExciteWarning, LimitError
 from ..experiment.design import exciting_trajectory
+from ..experiment.interpolation import interpolate, orient_velocities
+from ..identification.identification import identify
+from ..identification.measurements import Measurements, estimate_velocity
+from ..identification.simulation import simulate
 from ..model.base import base_parameters
-from ..model.robot import load_robot
+from ..model.limits import Limits
+from ..model.robot import Robot, load_robot
+from ..motion.trajectory import Trajectory
+from .studies import random_points
 
 __all__ = ["BUDGET", "DYNAMIC_ROBOTS", "bench_dynamic"]
 
@@ -47,6 +54,47 @@ DYNAMIC_ROBOTS: tuple[tuple[str, dict[str, Any]], ...] = (
     ("xarm7", {"qdd_max": 10.0}),
     ("panda", {"locked_joints": _FINGERS, "qdd_max": 10.0}),
 )
+#: Noise draws per case, log rate (Hz), torque noise (share of each joint's peak |τ|)
+#: and position noise (rad, velocities then estimated from the noisy positions).
+DESIGN_DRAWS, DESIGN_RATE, TORQUE_NOISE, POSITION_NOISE = 20, 1000.0, 0.02, 1e-4
+
+
+def _random_trajectory(robot: Robot, rows: int, limits: Limits, seed: int) -> Trajectory:
+    """Random points of section 6.1 within ``limits``, oriented and interpolated; drawn
+    again (next seed) until the trajectory stays within the robot's limits."""
+    design = robot.with_limits(
+        q_min=limits.q_min, q_max=limits.q_max, qd_max=limits.qd_max, qdd_max=limits.qdd_max
+    )
+    for attempt in range(200):
+        q, qd = random_points(design, rows, np.random.default_rng([seed, attempt]))
+        signs = orient_velocities(robot, q, qd)
+        try:
+            return interpolate(robot, q, signs[:, None] * qd)
+        except LimitError:
+            continue
+    raise LimitError(f"{robot.name}: no random trajectory within the limits in 200 draws")
+
+
+def _errors(robot: Robot, base: Any, traj: Trajectory, truth: np.ndarray) -> dict[str, float]:
+    """Median relative parameter error over the noise draws, per (noise, model)."""
+    clean = simulate(robot, traj, rate=DESIGN_RATE)
+    out: dict[str, list[float]] = {}
+    for draw in range(DESIGN_DRAWS):
+        torque = clean.with_noise(tau=TORQUE_NOISE, relative=True, seed=draw)
+        noisy = clean.with_noise(q=POSITION_NOISE, seed=draw)
+        position = Measurements(noisy.t, noisy.q, estimate_velocity(noisy.t, noisy.q), noisy.tau,
+                                True)  # fmt: skip
+        for noise, log in (("tau", torque), ("q", position)):
+            for model in ("energy", "dynamic"):
+                windows = traj if model == "energy" else None
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore")  # poorly conditioned random designs
+                    ident = identify(robot, base, log, windows, model=model)
+                error = np.linalg.norm(ident.estimate - truth) / np.linalg.norm(truth)
+                out.setdefault(f"{noise}/{model}", []).append(float(error))
+    return {key: float(np.median(values)) for key, values in out.items()}
+
+
 #: The (noise, model) cases reported.
 CASES = ("tau/dynamic", "tau/energy")
 
@@ -54,8 +102,6 @@ CASES = ("tau/dynamic", "tau/energy")
 def bench_dynamic(robots: tuple[tuple[str, dict[str, Any]], ...] = DYNAMIC_ROBOTS) -> None:
     """The module's docstring: each model's design against random points at equal
     duration."""
-    from .run import DESIGN_DRAWS, _errors, _random_trajectory
-
     print(
         f"designs at r = b, seed 0, for a {BUDGET:g} s budget, against random points with the "
         f"same rows; median relative error of β over {DESIGN_DRAWS} draws of 2 % torque "

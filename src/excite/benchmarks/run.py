@@ -78,28 +78,32 @@ import pinocchio as pin
 import scipy.linalg
 
 from .._moved import forward
-from ..errors import ConditionWarning, LimitError
+from ..errors import ConditionWarning
 from ..experiment.design import exciting_trajectory
 from ..experiment.excitation import optimize_excitation
-from ..experiment.interpolation import interpolate, orient_velocities
+from ..experiment.interpolation import interpolate
 from ..experiment.problem import build_problem
-from ..identification.identification import identify
-from ..identification.measurements import Measurements, estimate_velocity
-from ..identification.simulation import simulate
 from ..model import paper as published
 from ..model._sampling import random_states
 from ..model.base import base_parameters, sample_rows
 from ..model.criteria import condition_number
-from ..model.limits import Limits
 from ..model.observation import observation_matrix
 from ..model.regressor import energy_regressor, energy_regressor_jacobians
 from ..model.robot import Robot, load_robot
 from ..motion.trajectory import Trajectory
 from . import _measured, _realdata
 from ._measured import _median_seconds, _robot
-from .dynamic import bench_dynamic
+from .dynamic import (
+    DESIGN_DRAWS,
+    DESIGN_RATE,
+    POSITION_NOISE,
+    TORQUE_NOISE,
+    _errors,
+    _random_trajectory,
+    bench_dynamic,
+)
 from .safe import bench_penalty, bench_safe
-from .studies import median_random_points, noise_study, random_points, table2_rows
+from .studies import median_random_points, noise_study, table2_rows
 
 __all__ = ["main"]
 
@@ -325,45 +329,6 @@ DESIGN_ROBOTS: tuple[tuple[str, dict[str, Any], int | None], ...] = (
     ("panda", {"locked_joints": ["panda_finger_joint1", "panda_finger_joint2"],
                "qdd_max": 10.0}, None),
 )  # fmt: skip
-#: Noise draws per case, log rate (Hz), torque noise (share of each joint's peak |τ|)
-#: and position noise (rad, velocities then estimated from the noisy positions).
-DESIGN_DRAWS, DESIGN_RATE, TORQUE_NOISE, POSITION_NOISE = 20, 1000.0, 0.02, 1e-4
-
-
-def _random_trajectory(robot: Robot, rows: int, limits: Limits, seed: int) -> Trajectory:
-    """Random points of section 6.1 within ``limits``, oriented and interpolated; drawn
-    again (next seed) until the trajectory stays within the robot's limits."""
-    design = robot.with_limits(
-        q_min=limits.q_min, q_max=limits.q_max, qd_max=limits.qd_max, qdd_max=limits.qdd_max
-    )
-    for attempt in range(200):
-        q, qd = random_points(design, rows, np.random.default_rng([seed, attempt]))
-        signs = orient_velocities(robot, q, qd)
-        try:
-            return interpolate(robot, q, signs[:, None] * qd)
-        except LimitError:
-            continue
-    raise LimitError(f"{robot.name}: no random trajectory within the limits in 200 draws")
-
-
-def _errors(robot: Robot, base: Any, traj: Trajectory, truth: np.ndarray) -> dict[str, float]:
-    """Median relative parameter error over the noise draws, per (noise, model)."""
-    clean = simulate(robot, traj, rate=DESIGN_RATE)
-    out: dict[str, list[float]] = {}
-    for draw in range(DESIGN_DRAWS):
-        torque = clean.with_noise(tau=TORQUE_NOISE, relative=True, seed=draw)
-        noisy = clean.with_noise(q=POSITION_NOISE, seed=draw)
-        position = Measurements(noisy.t, noisy.q, estimate_velocity(noisy.t, noisy.q), noisy.tau,
-                                True)  # fmt: skip
-        for noise, log in (("tau", torque), ("q", position)):
-            for model in ("energy", "dynamic"):
-                windows = traj if model == "energy" else None
-                with warnings.catch_warnings():
-                    warnings.simplefilter("ignore")  # poorly conditioned random designs
-                    ident = identify(robot, base, log, windows, model=model)
-                error = np.linalg.norm(ident.estimate - truth) / np.linalg.norm(truth)
-                out.setdefault(f"{noise}/{model}", []).append(float(error))
-    return {key: float(np.median(values)) for key, values in out.items()}
 
 
 def bench_design(criteria: tuple[str, ...] = ("frobenius", "noise")) -> None:

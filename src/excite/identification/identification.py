@@ -239,7 +239,7 @@ def identify(
     windows: WindowsLike | str | None = None,
     *,
     friction: bool | str | Sequence[str] = False,
-    model: str = "energy",
+    model: str | None = None,
     physical: bool = False,
     shift: float = 0.0,
     filter: TorqueFilter | None = None,
@@ -284,7 +284,12 @@ def identify(
         cutoff (``τ_j`` minus its low-pass), scaled by sqrt(f_N / (f_N - f_c)) for the
         share of white noise below the cutoff.
     model
-        ``"energy"`` (the paper's) or ``"dynamic"``.
+        ``"dynamic"`` (the default: τ = Y(q, q̇, q̈) β on every sample) or ``"energy"``
+        (the paper's, on the windows), the default since excite 0.3: it predicts the real
+        Panda log's held-out torques 3.4-3.8 % off against the energy model's 18-25 %, and
+        its parameter error on simulated logs is 5-10x smaller (``python -m
+        excite.benchmarks dynamic``). ``windows`` without ``model`` is an OptionError (0.2
+        defaulted to the energy model: no silent change).
     physical
         Constrain the estimate to physically consistent rigid bodies (needs cvxpy,
         ``pip install "excite[physical]"``): min ||Y - W K X|| over standard
@@ -300,7 +305,12 @@ def identify(
         period, 0.1 s edges); also what :meth:`Identification.torques` uses on any
         model.
     """
-    if model not in MODELS:
+    if model is None and windows is not None:
+        raise OptionError("windows: given without model; the default model is the dynamic "
+                          "one (since excite 0.3), which uses every sample and no windows: "
+                          "pass model='energy' to identify on the windows, or drop them",
+                          argument="windows")  # fmt: skip
+    if (model := "dynamic" if model is None else model) not in MODELS:
         raise OptionError(f"model: unknown {model!r}; accepted: {MODELS}", argument="model")
     if model == "energy" and windows is None:
         raise OptionError(
