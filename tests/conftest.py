@@ -43,7 +43,7 @@ def pendulum() -> excite.Robot:
 @pytest.fixture(scope="session")
 def paper_trajectory(paper_robot, paper_base) -> excite.Trajectory:
     """The paper robot's exciting trajectory, r = 30 (sections 4 and 5)."""
-    return excite.exciting_trajectory(paper_robot, 30, base=paper_base, seed=0)
+    return excite.exciting_trajectory(paper_robot, 30, base=paper_base, seed=0, model="energy")
 
 
 @pytest.fixture(scope="session")
@@ -51,7 +51,9 @@ def ur5_trajectory(ur5) -> excite.Trajectory:
     """A UR5 exciting trajectory with r = b = 36 rows (small settings for speed), without
     collision constraints (its default rest pose, q = 0, is below the floor): the stages
     after section 4 are tested on it; designs that keep clear, in test_collision."""
-    return excite.exciting_trajectory(ur5, 36, seed=0, maxiter=400, collisions=False)
+    return excite.exciting_trajectory(
+        ur5, 36, seed=0, maxiter=400, collisions=False, model="energy"
+    )
 
 
 def random_states(robot: excite.Robot, count: int, seed: int) -> tuple[np.ndarray, np.ndarray]:

@@ -173,7 +173,8 @@ def test_robot_options_lock_and_limits(capsys):
 
 
 def test_round_trip_design_export_simulate_identify_urdf(tmp_path, capsys):
-    """The README's round trip: design → export CSV → simulate → identify → URDF."""
+    """The README's round trip: design → export CSV → simulate → identify → URDF, for the
+    dynamic model (both defaults)."""
     pytest.importorskip("cvxpy")
     traj, csv_path, log = tmp_path / "traj.json", tmp_path / "traj.csv", tmp_path / "log.csv"
     estimate, urdf = tmp_path / "estimate.json", tmp_path / "identified.urdf"
@@ -181,9 +182,8 @@ def test_round_trip_design_export_simulate_identify_urdf(tmp_path, capsys):
     assert main(["export", str(traj), "--csv", str(csv_path)]) == 0
     assert main(["simulate", str(traj), "--rate", "500", "--friction", "FV=0.5,0.8,0.3;FS=0.2",
                  "--noise-tau", "0.001", "--out", str(log)]) == 0  # fmt: skip
-    argv = ["identify", "gautier_khalil_3r", str(log), "--windows", str(traj), "--model", "energy",
-            "--friction",
-            "--physical", "--out", str(estimate), "--urdf", str(urdf)]  # fmt: skip
+    argv = ["identify", "gautier_khalil_3r", str(log), "--friction", "--physical", "--out",
+            str(estimate), "--urdf", str(urdf)]  # fmt: skip (the dynamic model, by default)
     assert main(argv) == 0
     out = capsys.readouterr().out
     assert f"wrote {estimate}" in out and f"wrote {urdf}" in out
@@ -191,11 +191,12 @@ def test_round_trip_design_export_simulate_identify_urdf(tmp_path, capsys):
     assert document["names"][15:] == ["FV1", "FV2", "FV3", "FS1", "FS2", "FS3"]
     paper_robot = excite.load_robot("gautier_khalil_3r")
     truth = [*excite.base_parameters(paper_robot).values(paper_robot), 0.5, 0.8, 0.3, *[0.2] * 3]
-    # the recovery is judged by the fit's own σ, which follows from the noise: within 4 σ,
-    # and the friction terms determined at all (σ below half their value)
+    # the inertial parameters are judged by the fit's own σ, which follows from the noise:
+    # within 4 σ. The friction terms within 10 %: the low-pass smears Coulomb friction's
+    # step where a velocity reverses, so FV and FS trade a bias of 5-7 σ (1-5 %; issue 20)
     error, std = np.subtract(document["estimate"], truth), np.array(document["std"])
-    assert np.all(np.abs(error) < 4 * std), dict(zip(document["names"], error / std, strict=True))
-    assert np.all(std[15:] < 0.5 * np.array(truth[15:]))
+    assert np.all(np.abs(error[:15]) < 4 * std[:15]), error / std
+    np.testing.assert_allclose(document["estimate"][15:], truth[15:], rtol=0.1)
     robot = excite.load_robot(urdf, qdd_max=5.0)  # a URDF holds no acceleration limits
     assert robot.n == 3
 
@@ -219,7 +220,9 @@ def test_bad_arguments_before_any_work(argv, message, capsys):
 def test_identify_refuses_another_robots_windows(tmp_path, capsys, paper_robot, paper_trajectory):
     """Windows from a trajectory designed for another robot are refused, not fitted."""
     other = excite.load_robot("ur5", qdd_max=10.0)
-    ur5_traj = excite.exciting_trajectory(other, 36, seed=0, maxiter=30, collisions=False)
+    ur5_traj = excite.exciting_trajectory(
+        other, 36, seed=0, maxiter=30, collisions=False, model="energy"
+    )
     path = tmp_path / "ur5.json"
     ur5_traj.to_json(path)
     log = excite.simulate(paper_robot, paper_trajectory, rate=200.0).to_csv(tmp_path / "l.csv")

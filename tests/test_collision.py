@@ -265,7 +265,7 @@ def test_samples_from_anywhere_are_checked(ur5):
 def test_a_rest_pose_in_collision_is_refused_naming_the_pair(ur5):
     """The UR5 at q = 0 holds its wrist below the plane its base stands on."""
     with pytest.raises(excite.CollisionError, match="floor") as caught:
-        excite.exciting_trajectory(ur5, 36, collisions=True)
+        excite.exciting_trajectory(ur5, 36, collisions=True, model="energy")
     assert "floor" in caught.value.pair
 
 
@@ -289,11 +289,11 @@ def sampled_mesh_distance(robot, traj, obstacle, step, *, own_pairs):
 
 
 def test_a_design_keeps_clear_of_a_sphere_it_would_hit(pendulum):
-    free = excite.exciting_trajectory(pendulum, 12, seed=0, collisions=False)
+    free = excite.exciting_trajectory(pendulum, 12, seed=0, collisions=False, model="energy")
     hit = free.clearance(pendulum, obstacles=[SPHERE], floor=None)
     assert not hit.ok  # the unconstrained design swings through the sphere
     safe = excite.exciting_trajectory(pendulum, 12, seed=0, collisions=True, obstacles=[SPHERE],
-                                      floor=None)  # fmt: skip
+                                      floor=None, model="energy")  # fmt: skip
     assert safe.environment == environment([SPHERE], floor=None)
     assert "kept no floor, sphere 1, clearance 0.02 m" in safe.excitation.collisions
     checked = safe.clearance(pendulum)  # against the environment it kept
@@ -324,11 +324,11 @@ def test_a_ur5_keeps_clear_of_a_wall_in_front_of_it():
     base = excite.base_parameters(robot)
     up = UP[:2]
     free = excite.exciting_trajectory(robot, base.count, base=base, seed=0, start=up, end=up,
-                                      collisions=False)  # fmt: skip
+                                      collisions=False, model="energy")  # fmt: skip
     through = free.clearance(robot, obstacles=[WALL], floor=None)
     assert not through.ok and "box 1" in through.pair
     safe = excite.exciting_trajectory(robot, base.count, base=base, seed=0, start=up, end=up,
-                                      obstacles=[WALL])  # fmt: skip
+                                      obstacles=[WALL], model="energy")  # fmt: skip
     assert sampled_mesh_distance(robot, safe, WALL, 0.01, own_pairs=False) >= 0.02
     assert safe.clearance(robot).ok  # the floor too
     assert safe.excitation.cond < 20.0  # no ConditionWarning either (raised as an error)
@@ -411,12 +411,12 @@ def chain_clear(robot, scene, chain):
 
 def test_a_robot_without_collision_geometry_says_so(paper_robot, paper_base):
     traj = excite.exciting_trajectory(paper_robot, 15, base=paper_base, seed=0, maxiter=30,
-                                      collisions=True)  # fmt: skip
+                                      collisions=True, model="energy")  # fmt: skip
     assert traj.excitation.collisions == "not checked: the robot has no collision geometry"
     assert traj.environment is None
     with pytest.warns(excite.ExciteWarning, match="no collision geometry"):
         excite.exciting_trajectory(paper_robot, 15, base=paper_base, seed=0, maxiter=30,
-                                   collisions=True, obstacles=[SPHERE])  # fmt: skip
+                                   collisions=True, obstacles=[SPHERE], model="energy")  # fmt: skip
     with pytest.raises(excite.RobotError, match="no collision geometry"):
         traj.clearance(paper_robot)
 
@@ -425,15 +425,15 @@ def test_without_collisions_the_design_is_that_of_0_2(pendulum):
     """collisions=False designs as the same robot without collision geometry is designed
     (as excite 0.2 did); surroundings given beside it are refused, not ignored."""
     bare = excite.exciting_trajectory(dataclasses.replace(pendulum, collision_model=None), 12,
-                                      seed=0)  # fmt: skip
-    off = excite.exciting_trajectory(pendulum, 12, seed=0, collisions=False)
+                                      seed=0, model="energy")  # fmt: skip
+    off = excite.exciting_trajectory(pendulum, 12, seed=0, collisions=False, model="energy")
     np.testing.assert_array_equal(bare.q, off.q)
     assert bare.excitation.collisions == "not checked: the robot has no collision geometry"
     assert off.excitation.collisions == "not checked (collisions=False)"
     assert off.environment is None
     for keywords in ({"obstacles": [SPHERE]}, {"floor": None}, {"clearance": 0.05}):
         with pytest.raises(excite.OptionError, match="collisions=False"):
-            excite.exciting_trajectory(pendulum, 12, collisions=False, **keywords)
+            excite.exciting_trajectory(pendulum, 12, collisions=False, **keywords, model="energy")
 
 
 INERTIA = ('<inertial><mass value="1"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" '
@@ -500,7 +500,7 @@ def test_an_overshooting_optimum_gets_penalty_rounds_with_collisions(pendulum, m
     monkeypatch.setattr(design, "optimize_excitation", optimized)
     kept = {"obstacles": [SPHERE], "floor": None} if collisions else {}
     traj = excite.exciting_trajectory(pendulum, 12, seed=0, collisions=collisions, maxiter=60,
-                                      **kept)  # fmt: skip
+                                      **kept, model="energy")  # fmt: skip
     assert traj.check_limits(pendulum.limits).ok
     runs = [i for i, event in enumerate(events) if event == "run"]
     if collisions:  # a penalty round before any second run
@@ -540,7 +540,7 @@ def test_a_retry_with_collisions_starts_clear_within_its_shrunk_limits(pendulum,
     monkeypatch.setattr(design, "_best_within", overshooting)
     monkeypatch.setattr(design, "overshoot", everywhere)
     traj = excite.exciting_trajectory(pendulum, 12, seed=0, obstacles=[SPHERE], floor=None,
-                                      feasibility="shrink", maxiter=60)  # fmt: skip
+                                      feasibility="shrink", maxiter=60, model="energy")  # fmt: skip
     assert len(runs) == 2 and traj.clearance(pendulum).ok
     shrunk, starts = runs[1]
     assert (shrunk.limits.q_range < 0.9 * pendulum.limits.q_range).all()

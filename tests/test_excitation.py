@@ -320,7 +320,9 @@ def test_solve_checks_its_starts_and_method(paper_robot, paper_base):
 
 def test_rest_points_outside_the_limits_are_refused_before_any_work(paper_robot, paper_base):
     with pytest.raises(excite.LimitError, match="the end rest point, joint 'joint3'") as error:
-        excite.exciting_trajectory(paper_robot, 15, base=paper_base, end=[0, 0, 50.0])
+        excite.exciting_trajectory(
+            paper_robot, 15, base=paper_base, end=[0, 0, 50.0], model="energy"
+        )
     assert (error.value.joint, error.value.value) == ("joint3", 50.0)
 
 

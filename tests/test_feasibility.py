@@ -124,7 +124,7 @@ def test_penalty_feasibility_brings_an_optimum_within_limits(paper_robot, paper_
                                        rest=np.zeros((2, 3)))  # fmt: skip
     assert design._within(paper_robot, plain, None, None) is None  # it overshoots
     traj = exciting_trajectory(
-        paper_robot, 15, base=paper_base, seed=0, maxiter=150, feasibility="penalty"
+        paper_robot, 15, base=paper_base, seed=0, maxiter=150, feasibility="penalty", model="energy"
     )
     assert traj.check_limits(paper_robot.limits).ok
     # the optimisation, then one penalty round or both (which one suffices moves with the
@@ -132,7 +132,7 @@ def test_penalty_feasibility_brings_an_optimum_within_limits(paper_robot, paper_
     assert 2 <= traj.excitation.attempts <= 1 + len(design.PENALTY_WEIGHTS)
     np.testing.assert_array_equal(traj.design_limits.q_max, paper_robot.limits.q_max)
     with pytest.raises(excite.OptionError, match="feasibility: unknown 'magic'"):
-        exciting_trajectory(paper_robot, 20, feasibility="magic")
+        exciting_trajectory(paper_robot, 20, feasibility="magic", model="energy")
 
 
 @pytest.mark.filterwarnings("ignore::excite.ConditionWarning")  # limits are checked here
@@ -152,7 +152,7 @@ def test_ur5_designs_stay_within_random_limits(ur5, seed, share, speed):
                             qd_max=limits.qd_max * speed)  # fmt: skip
     base = excite.base_parameters(robot)
     traj = exciting_trajectory(
-        robot, base.count, base=base, seed=seed, maxiter=30, collisions=False
+        robot, base.count, base=base, seed=seed, maxiter=30, collisions=False, model="energy"
     )  # the limits only: q = 0 is below the floor
     assert_within(traj, robot.limits, 200)
 
@@ -178,13 +178,15 @@ def test_designs_stay_within_random_limits(paper_robot, paper_base, seed, span, 
         q_min=lower, q_max=lower + span, qd_max=speed * rng.uniform(0.5, 1.5, 3),
         qdd_max=accel * rng.uniform(0.5, 1.5, 3),
     )  # fmt: skip
-    traj = exciting_trajectory(robot, 15, base=paper_base, seed=seed, maxiter=60)
+    traj = exciting_trajectory(robot, 15, base=paper_base, seed=seed, maxiter=60, model="energy")
     assert_within(traj, robot.limits, 400)
 
 
 def test_a_poorly_conditioned_design_says_which_parameters_it_misses(paper_robot, paper_base):
     with pytest.warns(excite.ConditionWarning, match=r"Cond\(W\) = [\d.e+]+ is above 50") as seen:
-        traj = exciting_trajectory(paper_robot, 15, base=paper_base, seed=0, maxiter=1)
+        traj = exciting_trajectory(
+            paper_robot, 15, base=paper_base, seed=0, maxiter=1, model="energy"
+        )
     from excite.model.criteria import weak_parameters
 
     w = excite.observation_matrix(paper_robot, paper_base, traj.q, traj.qd)
@@ -231,13 +233,13 @@ def test_finite_torque_limits_are_enforced_along_the_path(paper_robot, paper_bas
     import excite.experiment.effort as effort
     from excite.experiment.design import TORQUE_RATE
 
-    free = exciting_trajectory(paper_robot, 20, base=paper_base, seed=1)
+    free = exciting_trajectory(paper_robot, 20, base=paper_base, seed=1, model="energy")
     peaks = free.peak_torques(paper_robot).peak
     tight = paper_robot.with_limits(tau_max=0.8 * peaks)
-    moved = exciting_trajectory(tight, 20, base=paper_base, seed=1)
+    moved = exciting_trajectory(tight, 20, base=paper_base, seed=1, model="energy")
     with monkeypatch.context() as patch:
         patch.setattr(effort, "TORQUE_WEIGHTS", ())
-        slow = exciting_trajectory(tight, 20, base=paper_base, seed=1)
+        slow = exciting_trajectory(tight, 20, base=paper_base, seed=1, model="energy")
     ratio = slow.peak_torques(tight, rate=TORQUE_RATE).ratio
     assert ratio.max() <= 1 + 1e-9 and ratio.max() > 0.99  # as fast as the limits allow
     np.testing.assert_array_equal(slow.q, free.q)
@@ -254,7 +256,7 @@ def test_finite_torque_limits_are_enforced_along_the_path(paper_robot, paper_bas
     assert moved.excitation.cond == pytest.approx(excite.condition_number(w), rel=1e-9)
     with pytest.raises(excite.LimitError, match="joint 'joint2': gravity alone needs") as error:
         exciting_trajectory(paper_robot.with_limits(tau_max={"joint2": 1.0}), 20,
-                            base=paper_base, seed=1)  # fmt: skip
+                            base=paper_base, seed=1, model="energy")  # fmt: skip
     assert error.value.joint == "joint2" and error.value.bound == 1.0
 
 
@@ -281,17 +283,19 @@ def test_max_duration_shortens_the_design_and_says_when_it_falls_short(paper_rob
     """A budget of a fifth of the free design's duration: far below what the excitation
     allows (0.7 was already out of reach on every path seen), so the design is shortened,
     stays within the limits, and the warning says it still lasts longer."""
-    free = exciting_trajectory(paper_robot, 15, base=paper_base, seed=0, maxiter=150)
+    free = exciting_trajectory(
+        paper_robot, 15, base=paper_base, seed=0, maxiter=150, model="energy"
+    )
     budget = 0.2 * free.duration
     with pytest.warns(excite.ExciteWarning, match=r"lasts [\d.]+ s, beyond max_duration"):
         short = exciting_trajectory(paper_robot, 15, base=paper_base, seed=0, maxiter=150,
-                                    max_duration=budget)  # fmt: skip
+                                    max_duration=budget, model="energy")  # fmt: skip
     assert budget < short.duration < free.duration
     assert short.check_limits(paper_robot.limits).ok
     assert short.excitation.attempts > free.excitation.attempts
     for bad in (0.0, -1.0, np.inf, np.nan, True, "60"):
         with pytest.raises(excite.OptionError, match="max_duration: expected a positive number"):
-            exciting_trajectory(paper_robot, 15, max_duration=bad)
+            exciting_trajectory(paper_robot, 15, max_duration=bad, model="energy")
 
 
 @pytest.mark.filterwarnings("ignore::excite.ConditionWarning")
@@ -300,9 +304,9 @@ def test_the_same_seed_gives_the_same_design(paper_robot, paper_base, criterion)
     """Deterministic: two designs with the same seed and options are equal bit for bit,
     within the robot's limits, and another seed gives other points."""
     options = {"base": paper_base, "criterion": criterion, "maxiter": 150, "starts": 2}
-    first = excite.exciting_trajectory(paper_robot, 18, seed=3, **options)
-    again = excite.exciting_trajectory(paper_robot, 18, seed=3, **options)
-    other = excite.exciting_trajectory(paper_robot, 18, seed=4, **options)
+    first = excite.exciting_trajectory(paper_robot, 18, seed=3, **options, model="energy")
+    again = excite.exciting_trajectory(paper_robot, 18, seed=3, **options, model="energy")
+    other = excite.exciting_trajectory(paper_robot, 18, seed=4, **options, model="energy")
     np.testing.assert_array_equal(first.q, again.q)
     np.testing.assert_array_equal(first.qd, again.qd)
     np.testing.assert_array_equal(first.durations, again.durations)

@@ -110,7 +110,7 @@ def test_dynamic_model(paper_robot, paper_base, paper_log):
 
 def test_validation_on_another_trajectory(paper_robot, paper_base, paper_trajectory, paper_log):
     ident = excite.identify(paper_robot, paper_base, paper_log, paper_trajectory, model="energy")
-    other = excite.exciting_trajectory(paper_robot, 20, base=paper_base, seed=5)
+    other = excite.exciting_trajectory(paper_robot, 20, base=paper_base, seed=5, model="energy")
     log = excite.simulate(paper_robot, other)
     prediction = ident.predict(log, other)
     assert prediction.predicted.shape == prediction.measured.shape == (other.segments,)

@@ -314,4 +314,4 @@ def test_peak_torques(paper_robot, paper_trajectory):
 )
 def test_exciting_trajectory_options(paper_robot, kwargs, match):
     with pytest.raises(excite.OptionError, match=match):
-        excite.exciting_trajectory(paper_robot, 30, **kwargs)
+        excite.exciting_trajectory(paper_robot, 30, **kwargs, model="energy")

@@ -298,6 +298,15 @@ def test_a_budget_is_a_term_of_the_dynamic_design_and_without_one_it_is_per_seco
                                    model="dynamic", maxiter=1)  # fmt: skip
 
 
+def test_exciting_trajectory_designs_for_the_dynamic_model_by_default(paper_robot, paper_base):
+    """The design's criterion follows identify's default model; an unknown model is an
+    OptionError before any work."""
+    traj = excite.exciting_trajectory(paper_robot, paper_base.count, base=paper_base, maxiter=5)
+    assert traj.excitation.criterion == "dynamic noise"
+    with pytest.raises(excite.OptionError, match="model: unknown 'torque'"):
+        excite.exciting_trajectory(paper_robot, paper_base.count, model="torque")
+
+
 @pytest.fixture(scope="module")
 def dynamic_design(paper_robot, paper_base):
     """The paper robot's trajectory for the dynamic model and for the energy model (r = b,

@@ -94,10 +94,10 @@ def add_design_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--collisions", action=argparse.BooleanOptionalAction, default=True,
                         help="keep clear of the robot itself, the floor and the obstacles "
                              "(default); --no-collisions designs as excite 0.2 did")  # fmt: skip
-    parser.add_argument("--model", choices=("energy", "dynamic"), default="energy",
-                        help="the identification model the design is for: the paper's "
-                             "energy model (default) or the torque (dynamic) model, whose "
-                             "criterion is computed along the path")  # fmt: skip
+    parser.add_argument("--model", choices=("dynamic", "energy"), default="dynamic",
+                        help="the identification model the design is for: the torque "
+                             "(dynamic) model, its criterion along the path (default, as "
+                             "'excite identify'), or the paper's energy model")  # fmt: skip
     add_surroundings_options(parser, "0, the plane the base stands on", "0.02")
 
 

@@ -202,7 +202,7 @@ def _robot(name: str) -> Robot:
 def _paper_trajectory() -> tuple[Trajectory, float]:
     robot = _robot("gautier_khalil_3r")
     started = time.perf_counter()
-    traj = exciting_trajectory(robot, 30, base=base_parameters(robot), seed=0)
+    traj = exciting_trajectory(robot, 30, base=base_parameters(robot), seed=0, model="energy")
     return traj, time.perf_counter() - started
 
 

@@ -280,7 +280,7 @@ def _run(name: str, readme: Path | None) -> None:
 def bench_interpolation(repeats: int = 30) -> None:
     """interpolate on the paper robot's exciting points against a 1 kHz sampled check."""
     paper = _robots()[0]
-    traj = exciting_trajectory(paper, 30, seed=0)
+    traj = exciting_trajectory(paper, 30, seed=0, model="energy")
     q, qd = traj.q[1:-1], traj.qd[1:-1]
     ours = _median_seconds(lambda: interpolate(paper, q, qd), repeats)
     grid = np.arange(0.0, traj.duration, 1e-3)
@@ -300,7 +300,7 @@ def bench_tables() -> None:
     paper = _robots()[0]
     base = base_parameters(paper)
     for rows, parameter_k, tables in ((30, 0.01, "3-7"), (15, 0.001, "8-12")):
-        traj = exciting_trajectory(paper, rows, base=base, seed=0)
+        traj = exciting_trajectory(paper, rows, base=base, seed=0, model="energy")
         random = median_random_points(paper, base, rows)
         study = noise_study(paper, base, [traj, random], labels=["optimised", "random"],
                             seed=0, parameter_k=parameter_k)  # fmt: skip
@@ -364,7 +364,7 @@ def bench_design(criteria: tuple[str, ...] = ("frobenius", "noise")) -> None:
                 warnings.simplefilter("ignore", ConditionWarning)
                 # the paper's method as 0.2 measured it: collisions are the safe benchmark's
                 traj = exciting_trajectory(robot, r, base=base, seed=0, criterion=criterion,
-                                           collisions=False)  # fmt: skip
+                                           collisions=False, model="energy")  # fmt: skip
             seconds = time.perf_counter() - started
             record = traj.excitation
             assert record is not None and traj.design_limits is not None

@@ -68,7 +68,7 @@ def bench_safe(robots: tuple[str, ...] | None = None) -> None:
                     kept = list(obstacles) if collisions else None
                     traj = exciting_trajectory(robot, rows, base=base, seed=0,
                                                collisions=collisions, obstacles=kept,
-                                               **design)  # fmt: skip
+                                               **design, model="energy")  # fmt: skip
             except ExciteError as exc:
                 print(f"{label:<11} {collisions!s:<10} {rows:>4} "
                       f"{time.perf_counter() - started:>7.1f} refused: {exc}")  # fmt: skip

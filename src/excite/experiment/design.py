@@ -20,9 +20,7 @@ from numpy.typing import ArrayLike
 
 from .._checks import positive
 from .._tolerances import LIMIT_RTOL
-from ..collision.clearance import Clearance
 from ..collision.obstacles import CLEARANCE, FLOOR, Obstacle, environment
-from ..collision.scene import Scene
 from ..errors import ExciteWarning, OptionError
 from ..model.criteria import (
     POOR_SCALED_CONDITION,
@@ -49,6 +47,7 @@ from .precision import TORQUE_SHARE
 from .safety import (
     clear_path,
     clearer,
+    collision_line,
     first_avoidance,
     near_rest,
     prepare,
@@ -56,6 +55,7 @@ from .safety import (
 )
 from .torque_criterion import (
     DESIGN_RATE,
+    MODELS,
     TorqueCriterion,
     chain_signs,
     criterion_terms,
@@ -79,6 +79,7 @@ def exciting_trajectory(
     floor: float | None = FLOOR,
     clearance: float = CLEARANCE,
     collisions: bool = True,
+    model: str = "dynamic",
     **optimize_options: Any,
 ) -> Trajectory:
     """Sections 4 and 5 together, with the retry loop of section 5.2.
@@ -108,6 +109,15 @@ def exciting_trajectory(
     counts every optimisation run and its ``seconds`` is the wall time of all the work
     (problems built, runs, orientation and checks).
 
+    ``model``: the identification model the design is for, ``"dynamic"`` (the default, as
+    :func:`~excite.identification.identification.identify`'s: the torque criterion along
+    the path, the velocities' signs kept; ``max_duration`` is then a term of the first
+    optimisation) or ``"energy"`` (the paper's). At a 60 s budget (``python -m
+    excite.benchmarks dynamic``) each model's design gives its own model the lowest error:
+    the dynamic design 0.38-0.49x random points' error with the dynamic model on UR5, UR10,
+    xArm7 and Panda (the energy design 0.64-0.88x), the energy design 0.01-0.09x with the
+    energy model.
+
     ``feasibility="penalty"`` first tries to bring an overshooting optimum inside the
     limits without shrinking them: warm-started from it, L-BFGS minimises f + μ P
     (``PENALTY_WEIGHTS``), P the squared overshoot of the quintics beyond the robot's own
@@ -117,15 +127,13 @@ def exciting_trajectory(
     ``"penalty"`` when the design keeps clear of collisions and ``"shrink"`` otherwise. With
     collisions a retry is a cold first optimisation with the chord penalty, whose result
     must be cleared again, where the penalty rounds start from a clear optimum and keep
-    its collision penalty. Measured (r = 2b, Cond and seconds, two designs side by side
-    on this 2-core machine): xArm7 seed 0 6.97 in 102 s against 40.49 in 219 s, seed 1
-    6.33 in 158 s against 58.01 in 164 s; Panda 8.03 in 126 s against 6.03 in 192 s;
-    Kinova seed 0 26.54 in 125 s against 17.94 in 107 s, seed 1 17.56 in 123 s against
-    12.08 in 87 s; the UR5, UR10 and the UR5 before a wall need neither. Without
-    collisions it was measured slower and mostly worse (seed 0, r = 2b, this 2-core
-    machine; Cond of the identification W, total seconds): paper robot 9.57 in 11.4 s
-    against 6.28 in 1.7 s, UR5 4.00 in 23.1 s against 6.37 in 13.5 s, Panda 7.94 in
-    75.5 s (the penalty rounds failed, then the retry) against 4.18 in 24.3 s. Each
+    its collision penalty. Measured (energy, r = 2b, Cond and seconds, against shrink):
+    xArm7 seeds 0, 1: 6.97 in 102 s, 6.33 in 158 s against 40.49 in 219, 58.01 in 164;
+    Panda 8.03 in 126 s against 6.03 in 192; Kinova seeds 0, 1: 26.54 in 125 s, 17.56 in
+    123 against 17.94 in 107, 12.08 in 87; UR5, UR10, UR5 before a wall: neither. Without
+    collisions it was slower and mostly worse (energy, seed 0, r = 2b, Cond and seconds):
+    paper robot 9.57 in 11.4 s against 6.28 in 1.7, UR5 4.00 in 23.1 against 6.37 in 13.5,
+    Panda 7.94 in 75.5 (its penalty rounds failed, then the retry) against 4.18 in 24.3. Each
     penalised evaluation solves the time-optimal durations again (~8 ms for 32
     segments), which dominates; and at an optimum many point velocities sit at q̇_M,
     where ∂u_f/∂q̇ grows like 1/sqrt(q̇_M - |q̇|) (the duration has a cusp there in the
@@ -221,6 +229,8 @@ def exciting_trajectory(
         )
     if isinstance(retries, bool) or not isinstance(retries, int) or retries < 0:
         raise OptionError(f"retries: expected an integer >= 0, got {retries!r}", argument="retries")
+    if model not in MODELS:  # before any work
+        raise OptionError(f"model: unknown {model!r}; accepted: {MODELS}", argument="model")
     for keyword in ("initial", "rest"):
         if keyword in optimize_options:
             raise OptionError(
@@ -269,8 +279,8 @@ def exciting_trajectory(
                 start_points = near_rest(design, rest, rows, seed_of(optimize_options),
                                          optimize_options["avoidance"])  # fmt: skip
                 optimize_options = {**optimize_options, "initial": start_points}
-        budget = max_duration if optimize_options.get("model") == "dynamic" else None
-        result = optimize_excitation(design, rows, rest=rest, max_duration=budget,
+        budget = max_duration if model == "dynamic" else None  # a term of its optimisation
+        result = optimize_excitation(design, rows, rest=rest, model=model, max_duration=budget,
                                      **optimize_options)  # fmt: skip
         if scene is not None:
             result, rounds = clearer(result)
@@ -484,14 +494,3 @@ def _penalised(
         avoidance=problem.avoidance,
     )
     return solve(penalised, [x0], seed=result.seed, maxiter=PENALTY_ITERATIONS)
-
-
-def collision_line(asked: bool, scene: Scene | None, clear: Clearance | None, factor: float) -> str:
-    """What the record says about collisions."""
-    if not asked:
-        return "not checked (collisions=False)"
-    if scene is None or clear is None:
-        return "not checked: the robot has no collision geometry"
-    when = clear.time * factor  # a slower run of the same path: the same poses, later
-    return (f"kept {scene.environment.describe()}; least {clear.distance:.4g} m at "
-            f"t = {when:.3f} s ({clear.pair[0]} - {clear.pair[1]})")  # fmt: skip

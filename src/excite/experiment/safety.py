@@ -61,6 +61,7 @@ __all__ = [
     "check_trajectory",
     "clear_path",
     "clearer",
+    "collision_line",
     "first_avoidance",
     "instants_of",
     "near_rest",
@@ -482,3 +483,14 @@ INSIDE = 0.1
 #: in 182.4 s with 16.36, against 76.6 s, 5.93 and 76.5 s, 17.44 (r = 2b, seed 0), and the
 #: UR5 before a wall was not freed either.
 PENALTY_WEIGHT = 1e2
+
+
+def collision_line(asked: bool, scene: Scene | None, clear: Clearance | None, factor: float) -> str:
+    """What the record says about collisions."""
+    if not asked:
+        return "not checked (collisions=False)"
+    if scene is None or clear is None:
+        return "not checked: the robot has no collision geometry"
+    when = clear.time * factor  # a slower run of the same path: the same poses, later
+    return (f"kept {scene.environment.describe()}; least {clear.distance:.4g} m at "
+            f"t = {when:.3f} s ({clear.pair[0]} - {clear.pair[1]})")  # fmt: skip
