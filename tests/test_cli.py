@@ -182,8 +182,17 @@ def test_round_trip_design_export_simulate_identify_urdf(tmp_path, capsys):
     assert main(["export", str(traj), "--csv", str(csv_path)]) == 0
     assert main(["simulate", str(traj), "--rate", "500", "--friction", "FV=0.5,0.8,0.3;FS=0.2",
                  "--noise-tau", "0.001", "--out", str(log)]) == 0  # fmt: skip
-    argv = ["identify", "gautier_khalil_3r", str(log), "--friction", "--physical", "--out",
-            str(estimate), "--urdf", str(urdf)]  # fmt: skip (the dynamic model, by default)
+    argv = [
+        "identify",
+        "gautier_khalil_3r",
+        str(log),
+        "--friction",
+        "--physical",
+        "--out",
+        str(estimate),
+        "--urdf",
+        str(urdf),
+    ]  # fmt: skip (the dynamic model, by default)
     assert main(argv) == 0
     out = capsys.readouterr().out
     assert f"wrote {estimate}" in out and f"wrote {urdf}" in out
