@@ -436,3 +436,17 @@ def test_a_held_chain_keeps_its_poses_and_is_slowed_only_as_far_as_needed(ur5):
     tight = ur5.with_limits(q_min=q.min(axis=0) - 1e-3, q_max=q.max(axis=0) + 1e-3)
     assert fast.check_limits(tight.limits).q.max() > 1 + 1e-3
     assert held_chain(tight, q, qd, durations) is None
+
+
+def test_a_retry_orients_its_velocities_within_the_robots_own_limits(
+    paper_robot, paper_trajectory
+):
+    """The paper robot's design (r = 30, seed 0) retries within shrunk limits; its
+    velocities are still oriented for the robot's own limits, as section 5 checks them."""
+    from excite.experiment.interpolation import orient_velocities
+
+    record = paper_trajectory.excitation
+    assert record.attempts > 1 and paper_trajectory.design_limits != paper_robot.limits
+    signs = orient_velocities(paper_robot, record.q, record.qd, start=paper_trajectory.q[0],
+                              end=paper_trajectory.q[-1])  # fmt: skip
+    np.testing.assert_array_equal(paper_trajectory.qd[1:-1], signs[:, None] * record.qd)

@@ -399,7 +399,7 @@ def _segments(
     robot: Robot, result: ExcitationResult, start: ArrayLike | None, end: ArrayLike | None
 ) -> tuple[np.ndarray, ...]:
     """The oriented points with the rest points, and their time-optimal segments."""
-    signs = chain_signs(result.problem, result.q, result.qd, start, end)
+    signs = chain_signs(robot, result.problem, result.q, result.qd, start, end)
     p, v = with_rest_points(robot, result.q, signs[:, None] * result.qd, start, end)
     durations, coefficients, q_lo, q_hi = segments(robot, p, v)
     return p, v, durations, coefficients, q_lo, q_hi
@@ -486,7 +486,7 @@ def _penalised(
     penalised = dataclasses.replace(
         problem,
         overshoot_weight=scale,
-        signs=chain_signs(problem, result.q, result.qd, start, end),
+        signs=chain_signs(robot, problem, result.q, result.qd, start, end),
         overshoot_limits=robot.limits,
         overshoot_band=PENALTY_BAND,
         duration_weight=0.0 if max_duration is None else scale,

@@ -408,7 +408,7 @@ def _off_chords(
     x0 = problem.variables(result.q, result.qd, inside=INSIDE)
     moved = solve(dataclasses.replace(objective(problem), avoidance=chords), [x0],
                   seed=result.seed, maxiter=CHORD_ITERATIONS)  # fmt: skip
-    signs = chain_signs(problem, moved.q, moved.qd, start, end)
+    signs = chain_signs(robot, problem, moved.q, moved.qd, start, end)
     p, v = with_rest_points(robot, moved.q, signs[:, None] * moved.qd, start, end)
     v, durations, coefficients, stopped = _stop_leaving(robot, p, v)
     chain = (p, v, durations, coefficients)
@@ -447,7 +447,7 @@ def _retimed(
     problem = result.problem
     avoidance = problem.avoidance
     assert avoidance is not None
-    signs = chain_signs(problem, result.q, result.qd, start, end)
+    signs = chain_signs(robot, problem, result.q, result.qd, start, end)
     x0 = problem.variables(result.q, result.qd)
     f = objective(problem).cost(x0)
     repair = dataclasses.replace(

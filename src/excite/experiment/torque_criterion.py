@@ -424,9 +424,8 @@ def dynamic_problem(
                                duration_weight=0.0 if max_duration is None else scale)  # fmt: skip
 
 
-#: How far (rad) :func:`warm_starts` keeps the variables from the stationary points of the
-#: parametrisation: an energy optimum leaves many points at a velocity or position bound,
-#: where the gradient in the variable vanishes.
+#: How far (rad) :func:`warm_starts` keeps the variables from the parametrisation's stationary
+#: points (an energy optimum leaves many points at a bound, where the gradient vanishes).
 WARM_INSIDE = 0.1
 
 
@@ -472,6 +471,7 @@ def objective(problem: ExcitationProblem, durations: np.ndarray | None = None) -
 
 
 def chain_signs(
+    robot: Robot,
     problem: ExcitationProblem,
     q: np.ndarray,
     qd: np.ndarray,
@@ -479,12 +479,12 @@ def chain_signs(
     end: ArrayLike | None,
 ) -> np.ndarray:
     """The (r+1,) signs the points' velocities are run with: the energy model's W does not
-    change with a point's sign, so they are oriented for a short path
-    (:func:`~excite.experiment.interpolation.orient_velocities`); the torque criterion
-    does, so a design for the dynamic model keeps the signs it was optimised with."""
+    change with a point's sign, so they are oriented for a short path within ``robot``'s own
+    limits (``orient_velocities``), not the problem's shrunk ones; the torque criterion
+    does, so a design for the dynamic model keeps its signs."""
     if criterion_terms(problem):
         return np.ones(len(q)) if problem.signs is None else problem.signs
-    return orient_velocities(problem.robot, q, qd, start=start, end=end)
+    return orient_velocities(robot, q, qd, start=start, end=end)
 
 
 def chain_measure(
