@@ -438,9 +438,7 @@ def test_a_held_chain_keeps_its_poses_and_is_slowed_only_as_far_as_needed(ur5):
     assert held_chain(tight, q, qd, durations) is None
 
 
-def test_a_retry_orients_its_velocities_within_the_robots_own_limits(
-    paper_robot, paper_trajectory
-):
+def test_a_retry_orients_its_velocities_within_the_robots_own_limits(paper_robot, paper_trajectory):
     """The paper robot's design (r = 30, seed 0) retries within shrunk limits; its
     velocities are still oriented for the robot's own limits, as section 5 checks them."""
     from excite.experiment.interpolation import orient_velocities
