@@ -321,8 +321,8 @@ def test_the_torque_penalty_samples_the_quintics_and_its_gradient_is_exact(ur5, 
     its torques Robot.inverse_dynamics there (rotor inertias too), and its gradient in
     the points' q and q̇ the finite difference (the torque limits a third of the peaks,
     so most samples exceed)."""
+    from excite.experiment.effort import TorqueLimit
     from excite.experiment.interpolation import make_trajectory, segments
-    from excite.experiment.torques import TorqueLimit
 
     rng = np.random.default_rng(5)
     arm = (

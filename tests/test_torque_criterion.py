@@ -105,6 +105,53 @@ def test_the_gradient_is_the_finite_difference(ur5, ur5_base, chain, kind, relat
         assert g_qd[point, joint] == pytest.approx(numeric_qd, rel=1e-5, abs=1e-7 * scale)
 
 
+def test_term_columns_times_their_values_are_the_weighted_joint_torques(ur5, ur5_base, chain):
+    """With terms, A [β, fv, fs, fo] = √Δt Σ⁻¹ (τ + fv q̇ + fs sign(q̇) + fo)."""
+    q, qd, durations = chain
+    noise = np.linspace(0.2, 1.0, ur5.n)
+    terms = ("viscous", "coulomb", "offset")
+    criterion = TorqueCriterion(ur5, ur5_base, durations, 25.0, noise, terms=terms[::-1])
+    assert criterion.terms == terms  # in TERMS order
+    states, dt = sampled_states(q, qd, durations, 25.0)
+    values = np.linspace(0.1, 0.4, 3 * ur5.n).reshape(3, ur5.n)
+    tau = ur5.inverse_dynamics(states.q, states.qd, states.qdd) - ur5.rotor_inertias * states.qdd
+    tau = tau + values[0] * states.qd + values[1] * np.sign(states.qd) + values[2]
+    expected = (tau * np.sqrt(dt)[:, None] / noise).ravel()
+    a = criterion.matrix(q, qd)
+    assert a.shape == (len(dt) * ur5.n, ur5_base.count + 3 * ur5.n)
+    np.testing.assert_allclose(a @ np.r_[ur5_base.values(ur5), values.ravel()], expected,
+                               rtol=1e-9, atol=1e-9 * np.abs(expected).max())  # fmt: skip
+
+
+def test_joint_terms_as_nuisance_parameters_can_only_cost_information(ur5, ur5_base, chain):
+    """The expected error of β with friction columns beside it is at least that without."""
+    q, qd, durations = chain
+    bare = TorqueCriterion(ur5, ur5_base, durations, 10.0, np.full(ur5.n, 0.5), kind="error")
+    for terms in (("viscous",), ("viscous", "coulomb", "offset")):
+        with_terms = dataclasses.replace(bare, terms=terms)
+        assert with_terms.value(q, qd) >= bare.value(q, qd) * (1 - 1e-12)
+
+
+@pytest.mark.parametrize("kind", ["logdet", "cond", "error"])
+def test_the_gradient_with_joint_terms_is_the_finite_difference(ur5, ur5_base, chain, kind):
+    """The viscous columns move with q̇; Coulomb's sign and the offset do not (the chain's
+    samples keep clear of zero velocity at this step)."""
+    q, qd, durations = chain
+    terms = ("viscous", "coulomb", "offset")
+    criterion = TorqueCriterion(ur5, ur5_base, durations, 10.0, np.full(ur5.n, 0.5), kind=kind,
+                                relative=True, terms=terms)  # fmt: skip
+    _, g_q, g_qd, _ = criterion.evaluate(q, qd)
+    step = 1e-6
+    scale = max(np.abs(g_q).max(), np.abs(g_qd).max())
+    for point, joint in [(1, 1), (2, 5), (3, 0), (4, 2)]:
+        e = np.zeros_like(q)
+        e[point, joint] = step
+        numeric_q = (criterion.value(q + e, qd) - criterion.value(q - e, qd)) / (2 * step)
+        numeric_qd = (criterion.value(q, qd + e) - criterion.value(q, qd - e)) / (2 * step)
+        assert g_q[point, joint] == pytest.approx(numeric_q, rel=1e-5, abs=1e-7 * scale)
+        assert g_qd[point, joint] == pytest.approx(numeric_qd, rel=1e-5, abs=1e-7 * scale)
+
+
 @pytest.mark.parametrize(
     ("kind", "relative", "per_second"),
     [("logdet", False, False), ("cond", False, False), ("error", False, False),
@@ -259,12 +306,28 @@ def test_a_design_for_the_dynamic_model_runs_the_path_it_optimised(paper_robot, 
             "'frobenius' is not a criterion of the dyn",
         ),
         ({"criterion": "logdet"}, "criterion: unknown 'logdet'"),
+        ({"friction": True}, "friction: the energy criterion has no friction columns"),
+        ({"model": "dynamic", "friction": "stiction"}, "friction: unknown terms"),
     ],
 )
 def test_bad_dynamic_design_options_are_option_errors(paper_robot, paper_base, kwargs, match):
     with pytest.raises(excite.OptionError, match=match):
         excite.optimize_excitation(paper_robot, paper_base.count, base=paper_base, maxiter=1,
                                    **kwargs)  # fmt: skip
+
+
+def test_a_design_for_friction_terms_has_their_columns(paper_robot, paper_base):
+    """friction= as identify takes it: the criterion's columns, and an expected error of β
+    with them as nuisance parameters no lower than without them at the same points."""
+    rest = np.zeros((2, 3))
+    result = excite.optimize_excitation(paper_robot, paper_base.count, base=paper_base,
+                                        rest=rest, model="dynamic", friction=True,
+                                        maxiter=10)  # fmt: skip
+    criterion = result.problem.held[0]
+    assert criterion.terms == ("viscous", "coulomb")
+    chain = result.problem.with_rest(result.q, result.qd)
+    bare = dataclasses.replace(criterion, terms=())
+    assert criterion.value(*chain) >= bare.value(*chain) * (1 - 1e-12)
 
 
 def test_a_design_rate_above_the_log_s_rate_is_an_option_error(paper_robot, paper_base):

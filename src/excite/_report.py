@@ -4,7 +4,7 @@ a designed trajectory's figures."""
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from ._hints import as_command_line
 
@@ -13,7 +13,7 @@ if TYPE_CHECKING:
     from .model.robot import Robot
     from .motion.trajectory import Trajectory
 
-__all__ = ["print_base", "print_trajectory"]
+__all__ = ["print_base", "print_trajectory", "progress_bar"]
 
 
 def print_base(robot: Robot, base: BaseParameters) -> None:
@@ -58,3 +58,10 @@ def print_trajectory(robot: Robot, traj: Trajectory) -> None:
     print(traj.check_limits(robot.limits).table())
     torques = traj.peak_torques(robot)
     print("peak |tau| / tau_max: " + ", ".join(f"{r:.3f}" for r in torques.ratio))
+
+
+def progress_bar(total: int | None, desc: str, unit: str) -> Any:
+    """A tqdm bar on stderr (the one progress mechanism: optimisations' iterations)."""
+    from tqdm.auto import tqdm
+
+    return tqdm(total=total, desc=desc, unit=unit)

@@ -9,7 +9,9 @@ benchmark; their cost is the ``safe`` benchmark's):
   rounds),
 * the dynamic criterion's design (``model="dynamic"``: the budget is a term of its
   optimisation),
-* random points (section 6.1) with the same rows within the energy design's limits.
+* random points (section 6.1) with the same rows within the energy design's limits,
+  :data:`RANDOM_DRAWS` of them (seeds 0, 1, ...): the baseline is their median error (one
+  draw's differs from another's by ~15 %: the UR5's 0.99e-3 and 1.16e-3 at 60 s).
 
 Each is simulated at 1 kHz and identified with both models under 2 % torque noise
 (relative to each joint's peak), 20 draws, the median relative error of β reported **at
@@ -95,6 +97,8 @@ def _errors(robot: Robot, base: Any, traj: Trajectory, truth: np.ndarray) -> dic
     return {key: float(np.median(values)) for key, values in out.items()}
 
 
+#: Random trajectories of the baseline (their median error and duration are reported).
+RANDOM_DRAWS = 5
 #: The (noise, model) cases reported.
 CASES = ("tau/dynamic", "tau/energy")
 
@@ -105,7 +109,8 @@ def bench_dynamic(robots: tuple[tuple[str, dict[str, Any]], ...] = DYNAMIC_ROBOT
     print(
         f"designs at r = b, seed 0, for a {BUDGET:g} s budget, against random points with the "
         f"same rows; median relative error of β over {DESIGN_DRAWS} draws of 2 % torque "
-        f"noise, scaled to {BUDGET:g} s by sqrt(T / {BUDGET:g}); ratio = design / random"
+        f"noise, scaled to {BUDGET:g} s by sqrt(T / {BUDGET:g}); ratio = design / the median "
+        f"of {RANDOM_DRAWS} random draws"
     )
     print(
         f"{'robot':<18} {'design':<8} {'r':>3} {'s':>6} {'T s':>6} {'Cond':>7} {'tCond':>6} | "
@@ -128,8 +133,12 @@ def bench_dynamic(robots: tuple[tuple[str, dict[str, Any]], ...] = DYNAMIC_ROBOT
                                            model=model, max_duration=BUDGET)  # fmt: skip
             designs[model] = (traj, time.perf_counter() - started)
         limits = designs["energy"][0].design_limits
-        random = _random_trajectory(robot, rows, limits, seed=0)
-        theirs = _at_budget(_errors(robot, base, random, truth), random.duration)
+        randoms = [
+            _random_trajectory(robot, rows, limits, seed=seed) for seed in range(RANDOM_DRAWS)
+        ]
+        each = [_at_budget(_errors(robot, base, r, truth), r.duration) for r in randoms]
+        theirs = {case: float(np.median([e[case] for e in each])) for case in each[0]}
+        span = np.median([r.duration for r in randoms])
         for model, (traj, seconds) in designs.items():
             ours = _at_budget(_errors(robot, base, traj, truth), traj.duration)
             record = traj.excitation
@@ -142,7 +151,7 @@ def bench_dynamic(robots: tuple[tuple[str, dict[str, Any]], ...] = DYNAMIC_ROBOT
                 flush=True,
             )
         print(
-            f"{'':<18} {'random':<8} {rows:>3} {'':>6} {random.duration:>6.1f} {'':>7} {'':>6} | "
+            f"{'':<18} {'random':<8} {rows:>3} {'':>6} {span:>6.1f} {'':>7} {'':>6} | "
             + " ".join(f"{theirs[c]:>18.3g}" for c in CASES),
             flush=True,
         )

@@ -32,6 +32,7 @@ from ..model.observation import observation_matrix
 from ..model.robot import Robot
 from ..motion.quintic import coefficients as quintic_coefficients
 from ..motion.trajectory import Trajectory
+from .dynamic import chain_signs, criterion_terms, objective
 from .effort import within_torques
 from .excitation import ExcitationResult, optimize_excitation, solve
 from .feasibility import PENALTY_BAND, TORQUE_RATE, TORQUE_ROUNDS, torque_factor
@@ -53,14 +54,7 @@ from .safety import (
     prepare,
     seed_of,
 )
-from .torque_criterion import (
-    DESIGN_RATE,
-    MODELS,
-    TorqueCriterion,
-    chain_signs,
-    criterion_terms,
-    objective,
-)
+from .torque_criterion import DESIGN_RATE, MODELS, TorqueCriterion
 
 __all__ = ["FEASIBILITY", "exciting_trajectory"]
 

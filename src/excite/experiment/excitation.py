@@ -14,12 +14,10 @@ Methods:
 Convergence: L-BFGS-B minimises log f (same minimisers, a better scale for its line
 search) and stops when log f changes by less than ``LBFGS_FTOL`` in one iteration, or
 when f has improved by less than ``STALL_RTOL`` = 0.1 % over the last ``STALL_WINDOW``
-= 50 iterations; Powell stops at scipy's default tolerances (relative change of f
-below 1e-4 along a sweep of directions).
+= 50 iterations; Powell at scipy's tolerances (f changes by < 1e-4 over a sweep).
 
-The result always reports the true S and the 2-norm condition, whatever the criterion.
-A trajectory keeps its :class:`~excite.motion.record.ExcitationRecord`: points and
-figures, not the problem and its Pinocchio model.
+The result always reports the true S and the 2-norm condition, whatever the criterion;
+a trajectory keeps its :class:`~excite.motion.record.ExcitationRecord` (no problem).
 """
 
 from __future__ import annotations
@@ -38,15 +36,18 @@ from numpy.typing import ArrayLike
 
 from .._checks import as_executor, as_points, positive, shown
 from .._moved import forward
+from .._report import progress_bar
 from ..errors import OptionError
+from ..identification.terms import as_terms
 from ..model.base import BaseParameters
 from ..model.criteria import condition_number, scaling
 from ..model.robot import Robot
 from ..motion.record import ExcitationRecord
 from .avoidance import Avoidance
+from .dynamic import dynamic_problem, warm_starts
 from .precision import NoiseModel
 from .problem import ExcitationProblem, build_problem
-from .torque_criterion import DESIGN_RATE, MODELS, dynamic_problem, warm_starts
+from .torque_criterion import DESIGN_RATE, MODELS
 
 __all__ = ["METHODS", "ExcitationResult", "optimize_excitation", "solve"]
 
@@ -239,6 +240,7 @@ def optimize_excitation(
     model: str = "energy",
     design_rate: float = DESIGN_RATE,
     max_duration: float | None = None,
+    friction: bool | str | Sequence[str] = False,
 ) -> ExcitationResult:
     """Optimise r+1 exciting points (section 4).
 
@@ -304,8 +306,10 @@ def optimize_excitation(
     model, design_rate, max_duration
         ``"energy"`` (the paper's W) or ``"dynamic"``: the torque regressor along the path
         of the points at ``design_rate`` Hz, from each start's energy optimum, within the
-        budget ``max_duration`` (s) or per second (:func:`~excite.experiment.torque_criterion.
+        budget ``max_duration`` (s) or per second (:func:`~excite.experiment.dynamic.
         dynamic_problem`; inert joints are variables; W and cond stay the energy model's).
+    friction
+        Dynamic model: ``identify``'s friction terms, columns beside β's (``terms``).
 
     Returns
     -------
@@ -332,6 +336,9 @@ def optimize_excitation(
         raise OptionError(f"model: unknown {model!r}; accepted: {MODELS}", argument="model")
     positive(design_rate, "design_rate", "a positive rate (Hz)")
     dynamic = model == "dynamic"
+    if (terms := as_terms(friction, False)) and not dynamic:
+        raise OptionError("friction: the energy criterion has no friction columns; model="
+                          "'dynamic' designs for them", argument="friction")  # fmt: skip
     if max_duration is not None and positive(max_duration, "max_duration") and not dynamic:
         raise OptionError("max_duration: a term of the dynamic model's optimisation only "
                           "(exciting_trajectory shortens designs)",
@@ -362,7 +369,7 @@ def optimize_excitation(
     energy = solve(problem, x0, **options)  # warm starts: the fast criterion first
     x0 = warm_starts(energy)
     problem = dynamic_problem(problem, x0[0], criterion or "noise", design_rate, noise,
-                              max_duration)  # fmt: skip
+                              max_duration, terms)  # fmt: skip
     result = solve(problem, x0, **options)
     return dataclasses.replace(result, criterion=f"dynamic {criterion or 'noise'}",
                                seconds=energy.seconds + result.seconds)  # fmt: skip
@@ -441,7 +448,7 @@ def _run_starts(
         outcomes = []
         for i, x0 in enumerate(initial):
             bar = (
-                _progress_bar(None, f"section 4, start {i + 1}/{len(initial)}", "it")
+                progress_bar(None, f"section 4, start {i + 1}/{len(initial)}", "it")
                 if progress
                 else None
             )
@@ -458,7 +465,7 @@ def _run_starts(
                 if bar is not None:
                     bar.close()
         return outcomes
-    bar = _progress_bar(len(initial), "excitation starts", "start") if progress else None
+    bar = progress_bar(len(initial), "excitation starts", "start") if progress else None
     best = np.inf
 
     def done(outcome: tuple[np.ndarray, np.ndarray]) -> None:
@@ -480,12 +487,6 @@ def _run_starts(
         if bar is not None:
             bar.close()
     return [future.result() for future in futures]
-
-
-def _progress_bar(total: int | None, desc: str, unit: str) -> Any:
-    from tqdm.auto import tqdm
-
-    return tqdm(total=total, desc=desc, unit=unit)
 
 
 #: Names excite 0.1 had here (DeprecationWarning, then the object from its new home).

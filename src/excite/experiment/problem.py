@@ -132,7 +132,7 @@ class ExcitationProblem:
     avoidance, held
         Penalties on the points or the path: μ C of collisions
         (:class:`~excite.experiment.avoidance.Avoidance`) or None; terms on the path with
-        its durations held, each with its weight (:class:`~excite.experiment.torques.TorqueLimit`,
+        its durations held, each with its weight (:class:`~excite.experiment.effort.TorqueLimit`,
         :class:`~excite.experiment.held.PathLimits`).
     rest
         None (the paper's problem: W has r rows between the r+1 points), or the (2, n)

@@ -41,6 +41,7 @@ from ..errors import CollisionError
 from ..model.robot import Robot
 from ..motion.trajectory import Trajectory
 from .avoidance import Avoidance
+from .dynamic import chain_signs, objective
 from .excitation import ExcitationResult, solve
 from .feasibility import PENALTY_BAND
 from .held import PathLimits, held_chain
@@ -50,7 +51,6 @@ from .interpolation import (
     segments,
     with_rest_points,
 )
-from .torque_criterion import chain_signs, objective
 
 __all__ = [
     "FIRST_WEIGHT",

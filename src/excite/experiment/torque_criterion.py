@@ -52,56 +52,35 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 import pinocchio as pin
 import scipy.linalg
-from numpy.typing import ArrayLike
 
-from .._checks import positive
 from ..errors import OptionError
+from ..identification.terms import TERMS
 from ..model.base import BaseParameters
-from ..model.criteria import condition_number
 from ..model.limits import Limits
-from ..model.observation import in_base, observation_matrix
+from ..model.observation import in_base
 from ..model.regressor import torque_regressor
 from ..model.robot import PIN_TO_PAPER, Robot
 from ..motion.quintic import segment_durations
 from .feasibility import add_through_durations
 from .held import HeldStates, sampled_states, to_points
-from .interpolation import orient_velocities
-from .precision import TORQUE_SHARE, NoiseModel
-from .problem import ExcitationProblem
 
-__all__ = [
-    "DESIGN_RATE",
-    "KINDS",
-    "MODELS",
-    "TorqueCriterion",
-    "chain_measure",
-    "chain_signs",
-    "criterion_terms",
-    "dynamic_problem",
-    "objective",
-]
+__all__ = ["DESIGN_RATE", "FRICTION_TERMS", "KINDS", "MODELS", "TorqueCriterion"]
 
+#: The friction terms whose columns the criterion can have (``identify``'s ``friction``).
+FRICTION_TERMS = TERMS[:3]
 #: The criteria of the torque regressor (the module's docstring).
 KINDS = ("logdet", "cond", "error")
 
 #: The identification models a design can be made for.
 MODELS = ("energy", "dynamic")
-#: ``optimize_excitation``'s criterion names for the dynamic model: the 2-norm condition
-#: (as eq. 16), log det (D-optimal) and the expected error (as the energy model's
-#: ``"noise"``).
-DYNAMIC_CRITERIA = {"svd": "cond", "logdet": "logdet", "noise": "error"}
 #: The default design rate (Hz). On energy designs of a UR5 (140 s) and an xArm7 (146 s),
 #: 5 Hz puts log det within 3.4e-5 and 3.1e-5 of its value at 200 Hz, and Cond within
 #: 2.5e-4 and 6.1e-4 (2 Hz: 8.8e-5 and 1.4e-2).
 DESIGN_RATE = 5.0
-#: The overshoot penalty's weight relative to |f| at the first start, and the share of
-#: each range it starts inside the limits (as the penalty rounds of the energy design).
-OVERSHOOT_WEIGHT, OVERSHOOT_BAND = 1e4, 0.01
 
 #: The power p of the smooth peak P_j = (Σ_s w_s |τ_sj|^p)^(1/p) of a joint's torques
 #: that ``relative=True`` scales its noise by (P_j ≤ the peak, closer as p grows).
@@ -148,6 +127,16 @@ class TorqueCriterion:
         path excites per second, whatever its length: ``"error"`` is the expected error
         times √T, the yardstick of designs of different durations (repeating a path
         does not change it), ``"logdet"`` is multiplied by T, ``"cond"`` does not change.
+    terms
+        Friction terms the identification will have beside the base parameters
+        (``identify``'s ``friction``: :data:`FRICTION_TERMS`): a column per joint each,
+        q̇_j (viscous), sign(q̇_j) (Coulomb) or 1 (offset), on joint j's rows. They compete
+        with the base parameters for the information: ``"error"`` is then that of β
+        alone, its marginal covariance (F⁻¹)_ββ with the terms as nuisance parameters;
+        log det and Cond take every column. Coulomb's and the offset's columns have no
+        gradient (a sign, a constant: exact but where a sample's velocity crosses zero).
+        Rotor inertias are not offered: a first vertical axis's is ZZR1's column
+        (``identify`` regroups it), which would make F singular.
     """
 
     robot: Robot
@@ -159,8 +148,14 @@ class TorqueCriterion:
     weight: float = 1.0
     relative: bool = False
     per_second: bool = False
+    terms: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
+        unknown = sorted(set(self.terms) - set(FRICTION_TERMS))
+        if unknown:
+            raise OptionError(f"terms: unknown {unknown}; accepted: {FRICTION_TERMS}",
+                              argument="terms")  # fmt: skip
+        object.__setattr__(self, "terms", tuple(t for t in FRICTION_TERMS if t in self.terms))
         if self.kind not in KINDS:
             raise OptionError(f"kind: unknown {self.kind!r}; accepted: {KINDS}", argument="kind")
         if not (np.isfinite(self.rate) and self.rate > 0):
@@ -214,7 +209,8 @@ class TorqueCriterion:
         a, states, scale, dt, peaks = self._matrix(q, qd)
         value, g_a = self._value_and_gradient(a)
         n, count = self.robot.n, len(states.q)
-        g_y = (g_a * scale).reshape(count, n, -1)  # ∂f/∂Y, per sample, σ held
+        g_all = (g_a * scale).reshape(count, n, -1)  # ∂f/∂Y, per sample, σ held
+        g_y, g_terms = g_all[:, :, : self.base.count], g_all[:, :, self.base.count :]
         g_rotor = np.zeros((count, n))
         g_weights = np.zeros(count)  # ∂f/∂w_s of the peaks' weights w_s = Δt_s / T
         if self.relative:  # σ_j = noise_j P_j: through the torques τ = Y β + Ia q̈
@@ -228,6 +224,11 @@ class TorqueCriterion:
             g_weights = (g_sigma * self.noise * d_weight).sum(axis=1)
         g_pos, g_vel, g_acc = self._through_dynamics(states, g_y)
         g_acc = g_acc + g_rotor
+        if self.terms:  # a term's column on joint j's rows: q̇_j's for the viscous one
+            joints = np.arange(n)
+            on_joint = g_terms.reshape(count, n, len(self.terms), n)[:, joints, :, joints]
+            if "viscous" in self.terms:  # on_joint: (n, count, terms)
+                g_vel = g_vel + on_joint[:, :, self.terms.index("viscous")].T
         g_q, g_qd = to_points(states, g_pos, g_vel, g_acc, len(q))
         # u_f moves the states (eq. 28 at a fixed share) and the weights √Δt ∝ √u_f
         _, p5_1, p5_2, a_, _, a_2, b_, _, b_2 = states.basis
@@ -263,6 +264,8 @@ class TorqueCriterion:
         if self.relative:
             peaks = self._peaks(y, states, dt)
             sigma = sigma * peaks[0]
+        if self.terms:
+            y = np.hstack([y, self._term_columns(states)])
         scale = (np.sqrt(dt)[:, None] / sigma[None, :]).reshape(-1, 1)
         if self.per_second:
             scale = scale / np.sqrt(dt.sum())
@@ -292,6 +295,17 @@ class TorqueCriterion:
         d_weight = size * ratio**PEAK_POWER * mean ** (1.0 / PEAK_POWER - 1.0) / PEAK_POWER
         return peak, d_tau, d_weight
 
+    def _term_columns(self, states: HeldStates) -> np.ndarray:
+        """The terms' columns (N n, len(terms) n): joint j's value on its own rows."""
+        count, n = states.qd.shape
+        values = {"viscous": states.qd, "coulomb": np.sign(states.qd),
+                  "offset": np.ones_like(states.qd)}  # fmt: skip
+        columns = np.zeros((count, n, len(self.terms), n))
+        joints = np.arange(n)
+        for t, term in enumerate(self.terms):
+            columns[:, joints, t, joints] = values[term]  # (count, n): the indices adjacent
+        return columns.reshape(count * n, -1)
+
     def _value_and_gradient(self, a: np.ndarray) -> tuple[float, np.ndarray]:
         """f(A) and ∂f/∂A."""
         b = a.shape[1]
@@ -311,9 +325,10 @@ class TorqueCriterion:
             inverse = scipy.linalg.solve_triangular(r, np.eye(b))
             covariance = inverse @ inverse.T  # F⁻¹
             size = float(np.linalg.norm(self.base.values(self.robot)))
-            root = float(np.sqrt(np.trace(covariance)))
-            # ∂tr(F⁻¹)/∂A = -2 A F⁻²
-            return root / size, -(a @ covariance @ covariance) / (root * size)
+            own = slice(0, self.base.count)  # β's block; the terms are nuisance parameters
+            root = float(np.sqrt(np.trace(covariance[own, own])))
+            # ∂tr(E F⁻¹)/∂A = -2 A F⁻¹ E F⁻¹, E selecting β
+            return root / size, -(a @ covariance[:, own] @ covariance[own]) / (root * size)
         norms = np.linalg.norm(a, axis=0)
         scaled = a / norms
         u, sigma, vt = scipy.linalg.svd(scaled, full_matrices=False)
@@ -370,131 +385,3 @@ class TorqueCriterion:
         rows[2] = np.where(upper, rows[2], rows[3])
         total = np.einsum("ksij,si->ksj", rows[:3] - offsets, size)
         return total[0], total[1], total[2]
-
-
-def dynamic_problem(
-    problem: ExcitationProblem,
-    x0: np.ndarray,
-    criterion: str,
-    rate: float = DESIGN_RATE,
-    noise: NoiseModel | None = None,
-    max_duration: float | None = None,
-) -> ExcitationProblem:
-    """The problem of section 4 made for the dynamic model: the energy criterion dropped
-    (λ1 = λ2 = 0), the torque criterion on the time-optimal path of the points (their
-    velocities as they are: the path optimised is the one ``interpolate`` joins them by)
-    and the overshoot penalty beyond the position limits, weighted
-    :data:`OVERSHOOT_WEIGHT` |f| at ``x0``.
-
-    ``criterion``: a key of :data:`DYNAMIC_CRITERIA`. ``noise``: its absolute torque noise,
-    or (None) 2 % of each joint's smooth peak along the path (``relative=True``), as the
-    benchmarks draw a log's noise.
-
-    ``max_duration`` (s): the experiment's budget. With it the criterion is that of the
-    whole path (a longer path carries more information) and the duration's squared
-    relative excess beyond the budget is a term of the same optimisation, weighted
-    :data:`OVERSHOOT_WEIGHT` |f| (a 1 % excess costs f): the design lasts about the budget.
-    Without it the criterion is per second (``per_second=True``): the total would reward
-    length alone (measured on the paper robot, r = 30: the design lasted 79 s against the
-    energy design's 38 s and its error per √s was 1.08x random points', against 0.81x in
-    total).
-    """
-    if criterion not in DYNAMIC_CRITERIA:
-        raise OptionError(f"criterion: {criterion!r} is not a criterion of the dynamic "
-                          f"model; accepted: {tuple(DYNAMIC_CRITERIA)}",
-                          argument="criterion")  # fmt: skip
-    if max_duration is not None:
-        positive(max_duration, "max_duration", "a positive number of seconds or None")
-    if noise is not None and rate > noise.rate:
-        raise OptionError(f"design_rate: {rate:g} Hz is above the identification's rate "
-                          f"(the noise model's, {noise.rate:g} Hz): a design cannot count "
-                          "samples the log will not have", argument="design_rate")  # fmt: skip
-    robot = problem.robot
-    share = np.full(robot.n, TORQUE_SHARE) if noise is None else noise.torque
-    term = TorqueCriterion(robot, problem.base, None, rate, share,
-                           kind=DYNAMIC_CRITERIA[criterion], relative=noise is None,
-                           per_second=max_duration is None)  # fmt: skip
-    dynamic = dataclasses.replace(
-        problem, weights=(0.0, 0.0), criterion="svd", noise=None, held=(term,),
-        signs=np.ones(problem.n_points), overshoot_limits=robot.limits,
-        overshoot_band=OVERSHOOT_BAND,
-    )  # fmt: skip
-    scale = OVERSHOOT_WEIGHT * max(abs(dynamic.cost(x0)), 1e-12)
-    return dataclasses.replace(dynamic, overshoot_weight=scale, max_duration=max_duration,
-                               duration_weight=0.0 if max_duration is None else scale)  # fmt: skip
-
-
-#: How far (rad) :func:`warm_starts` keeps the variables from the parametrisation's stationary
-#: points (an energy optimum leaves many points at a bound, where the gradient vanishes).
-WARM_INSIDE = 0.1
-
-
-def warm_starts(energy: Any) -> list[np.ndarray]:
-    """The starts of a design for the dynamic model: the energy model's optimum of each
-    start (an :class:`~excite.experiment.excitation.ExcitationResult`; section 4's
-    criterion has no path to sample and is fast), its velocities oriented for a short path
-    within the limits (:func:`~excite.experiment.interpolation.orient_velocities`; they
-    change the torque criterion but not W), :data:`WARM_INSIDE` from the bounds."""
-    problem, starts = energy.problem, []
-    for x, _ in energy.outcomes:
-        q, qd = problem.points(x)
-        rest = (None, None) if problem.rest is None else problem.rest
-        signs = orient_velocities(problem.robot, q, qd, start=rest[0], end=rest[1])
-        starts.append(problem.variables(q, signs[:, None] * qd, inside=WARM_INSIDE))
-    return starts
-
-
-# -- the design's criterion, whichever the model (the rounds of exciting_trajectory) --------
-
-
-def criterion_terms(
-    problem: ExcitationProblem, durations: np.ndarray | None = None
-) -> tuple[TorqueCriterion, ...]:
-    """The problem's torque criteria among its held terms (the criterion of a design for
-    the dynamic model, not a constraint), on the held ``durations`` when given (a round
-    whose path keeps its durations) and as they are otherwise."""
-    terms = tuple(term for term in problem.held if isinstance(term, TorqueCriterion))
-    if durations is None:
-        return terms
-    return tuple(dataclasses.replace(term, durations=durations) for term in terms)
-
-
-def objective(problem: ExcitationProblem, durations: np.ndarray | None = None) -> ExcitationProblem:
-    """The problem reduced to its criterion f, every penalty of a stage dropped: the
-    energy model's f of eq. (18), or the dynamic model's torque criterion (on the held
-    ``durations`` when given). The rounds of a design weigh their penalties by this f and
-    keep it as their criterion."""
-    return dataclasses.replace(
-        problem, overshoot_weight=0.0, duration_weight=0.0, max_duration=None, avoidance=None,
-        held=criterion_terms(problem, durations),
-    )  # fmt: skip
-
-
-def chain_signs(
-    robot: Robot,
-    problem: ExcitationProblem,
-    q: np.ndarray,
-    qd: np.ndarray,
-    start: ArrayLike | None,
-    end: ArrayLike | None,
-) -> np.ndarray:
-    """The (r+1,) signs the points' velocities are run with: the energy model's W does not
-    change with a point's sign, so they are oriented for a short path within ``robot``'s own
-    limits (``orient_velocities``), not the problem's shrunk ones; the torque criterion
-    does, so a design for the dynamic model keeps its signs."""
-    if criterion_terms(problem):
-        return np.ones(len(q)) if problem.signs is None else problem.signs
-    return orient_velocities(robot, q, qd, start=start, end=end)
-
-
-def chain_measure(
-    problem: ExcitationProblem, chain: tuple[np.ndarray, ...], factor: float = 1.0
-) -> float:
-    """How well a chain (points with the rest points, velocities, durations, ...) run
-    ``factor`` times slower excites, lower is better: Cond of the energy model's W, or
-    the dynamic model's criterion on the chain's own durations."""
-    p, v, durations = chain[0], chain[1] / factor, chain[2] * factor
-    terms = criterion_terms(problem, durations)
-    if terms:
-        return float(sum(term.value(p, v) for term in terms))
-    return float(condition_number(observation_matrix(problem.robot, problem.base, p, v)))

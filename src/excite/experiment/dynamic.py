@@ -1,0 +1,173 @@
+"""Designs for the dynamic model (issue 19): the problem of section 4 with the torque
+criterion (:mod:`excite.experiment.torque_criterion`) on the path of the points, its warm
+starts, and what every round of :func:`~excite.experiment.design.exciting_trajectory`
+needs to keep a design's own criterion whichever the model: the criterion alone
+(:func:`objective`), the signs the points are run with (:func:`chain_signs`) and how well
+a chain excites (:func:`chain_measure`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from .._checks import positive
+from ..errors import OptionError
+from ..model.criteria import condition_number
+from ..model.observation import observation_matrix
+from ..model.robot import Robot
+from .interpolation import orient_velocities
+from .precision import TORQUE_SHARE, NoiseModel
+from .problem import ExcitationProblem
+from .torque_criterion import DESIGN_RATE, TorqueCriterion
+
+__all__ = [
+    "DYNAMIC_CRITERIA",
+    "chain_measure",
+    "chain_signs",
+    "criterion_terms",
+    "dynamic_problem",
+    "objective",
+    "warm_starts",
+]
+
+#: ``optimize_excitation``'s criterion names for the dynamic model: the 2-norm condition
+#: (as eq. 16), log det (D-optimal) and the expected error (as the energy model's
+#: ``"noise"``).
+DYNAMIC_CRITERIA = {"svd": "cond", "logdet": "logdet", "noise": "error"}
+#: The overshoot penalty's weight relative to |f| at the first start, and the share of
+#: each range it starts inside the limits (as the penalty rounds of the energy design).
+OVERSHOOT_WEIGHT, OVERSHOOT_BAND = 1e4, 0.01
+
+
+def dynamic_problem(
+    problem: ExcitationProblem,
+    x0: np.ndarray,
+    criterion: str,
+    rate: float = DESIGN_RATE,
+    noise: NoiseModel | None = None,
+    max_duration: float | None = None,
+    terms: tuple[str, ...] = (),
+) -> ExcitationProblem:
+    """The problem of section 4 made for the dynamic model: the energy criterion dropped
+    (λ1 = λ2 = 0), the torque criterion on the time-optimal path of the points (their
+    velocities as they are: the path optimised is the one ``interpolate`` joins them by)
+    and the overshoot penalty beyond the position limits, weighted
+    :data:`OVERSHOOT_WEIGHT` |f| at ``x0``.
+
+    ``criterion``: a key of :data:`DYNAMIC_CRITERIA`. ``noise``: its absolute torque noise,
+    or (None) 2 % of each joint's smooth peak along the path (``relative=True``), as the
+    benchmarks draw a log's noise.
+
+    ``terms``: friction terms the identification will have (``TorqueCriterion.terms``).
+    ``max_duration`` (s): the experiment's budget. With it the criterion is that of the
+    whole path (a longer path carries more information) and the duration's squared
+    relative excess beyond the budget is a term of the same optimisation, weighted
+    :data:`OVERSHOOT_WEIGHT` |f| (a 1 % excess costs f): the design lasts about the budget.
+    Without it the criterion is per second (``per_second=True``): the total would reward
+    length alone (measured on the paper robot, r = 30: the design lasted 79 s against the
+    energy design's 38 s and its error per √s was 1.08x random points', against 0.81x in
+    total).
+    """
+    if criterion not in DYNAMIC_CRITERIA:
+        raise OptionError(f"criterion: {criterion!r} is not a criterion of the dynamic "
+                          f"model; accepted: {tuple(DYNAMIC_CRITERIA)}",
+                          argument="criterion")  # fmt: skip
+    if max_duration is not None:
+        positive(max_duration, "max_duration", "a positive number of seconds or None")
+    if noise is not None and rate > noise.rate:
+        raise OptionError(f"design_rate: {rate:g} Hz is above the identification's rate "
+                          f"(the noise model's, {noise.rate:g} Hz): a design cannot count "
+                          "samples the log will not have", argument="design_rate")  # fmt: skip
+    robot = problem.robot
+    share = np.full(robot.n, TORQUE_SHARE) if noise is None else noise.torque
+    term = TorqueCriterion(robot, problem.base, None, rate, share,
+                           kind=DYNAMIC_CRITERIA[criterion], relative=noise is None,
+                           per_second=max_duration is None, terms=terms)  # fmt: skip
+    dynamic = dataclasses.replace(
+        problem, weights=(0.0, 0.0), criterion="svd", noise=None, held=(term,),
+        signs=np.ones(problem.n_points), overshoot_limits=robot.limits,
+        overshoot_band=OVERSHOOT_BAND,
+    )  # fmt: skip
+    scale = OVERSHOOT_WEIGHT * max(abs(dynamic.cost(x0)), 1e-12)
+    return dataclasses.replace(dynamic, overshoot_weight=scale, max_duration=max_duration,
+                               duration_weight=0.0 if max_duration is None else scale)  # fmt: skip
+
+
+#: How far (rad) :func:`warm_starts` keeps the variables from the parametrisation's stationary
+#: points (an energy optimum leaves many points at a bound, where the gradient vanishes).
+WARM_INSIDE = 0.1
+
+
+def warm_starts(energy: Any) -> list[np.ndarray]:
+    """The starts of a design for the dynamic model: the energy model's optimum of each
+    start (an :class:`~excite.experiment.excitation.ExcitationResult`; section 4's
+    criterion has no path to sample and is fast), its velocities oriented for a short path
+    within the limits (:func:`~excite.experiment.interpolation.orient_velocities`; they
+    change the torque criterion but not W), :data:`WARM_INSIDE` from the bounds."""
+    problem, starts = energy.problem, []
+    for x, _ in energy.outcomes:
+        q, qd = problem.points(x)
+        rest = (None, None) if problem.rest is None else problem.rest
+        signs = orient_velocities(problem.robot, q, qd, start=rest[0], end=rest[1])
+        starts.append(problem.variables(q, signs[:, None] * qd, inside=WARM_INSIDE))
+    return starts
+
+
+# -- the design's criterion, whichever the model (the rounds of exciting_trajectory) --------
+
+
+def criterion_terms(
+    problem: ExcitationProblem, durations: np.ndarray | None = None
+) -> tuple[TorqueCriterion, ...]:
+    """The problem's torque criteria among its held terms (the criterion of a design for
+    the dynamic model, not a constraint), on the held ``durations`` when given (a round
+    whose path keeps its durations) and as they are otherwise."""
+    terms = tuple(term for term in problem.held if isinstance(term, TorqueCriterion))
+    if durations is None:
+        return terms
+    return tuple(dataclasses.replace(term, durations=durations) for term in terms)
+
+
+def objective(problem: ExcitationProblem, durations: np.ndarray | None = None) -> ExcitationProblem:
+    """The problem reduced to its criterion f, every penalty of a stage dropped: the
+    energy model's f of eq. (18), or the dynamic model's torque criterion (on the held
+    ``durations`` when given). The rounds of a design weigh their penalties by this f and
+    keep it as their criterion."""
+    return dataclasses.replace(
+        problem, overshoot_weight=0.0, duration_weight=0.0, max_duration=None, avoidance=None,
+        held=criterion_terms(problem, durations),
+    )  # fmt: skip
+
+
+def chain_signs(
+    robot: Robot,
+    problem: ExcitationProblem,
+    q: np.ndarray,
+    qd: np.ndarray,
+    start: ArrayLike | None,
+    end: ArrayLike | None,
+) -> np.ndarray:
+    """The (r+1,) signs the points' velocities are run with: the energy model's W does not
+    change with a point's sign, so they are oriented for a short path within ``robot``'s own
+    limits (``orient_velocities``), not the problem's shrunk ones; the torque criterion
+    does, so a design for the dynamic model keeps its signs."""
+    if criterion_terms(problem):
+        return np.ones(len(q)) if problem.signs is None else problem.signs
+    return orient_velocities(robot, q, qd, start=start, end=end)
+
+
+def chain_measure(
+    problem: ExcitationProblem, chain: tuple[np.ndarray, ...], factor: float = 1.0
+) -> float:
+    """How well a chain (points with the rest points, velocities, durations, ...) run
+    ``factor`` times slower excites, lower is better: Cond of the energy model's W, or
+    the dynamic model's criterion on the chain's own durations."""
+    p, v, durations = chain[0], chain[1] / factor, chain[2] * factor
+    terms = criterion_terms(problem, durations)
+    if terms:
+        return float(sum(term.value(p, v) for term in terms))
+    return float(condition_number(observation_matrix(problem.robot, problem.base, p, v)))
