@@ -189,9 +189,9 @@ def exciting_trajectory(
     UR10's default rest pose (q = 0) holds the wrist below the plane the base stands on,
     so their designs need ``start=``/``end=`` (e.g. upright, (0, -π/2, 0, -π/2, 0, 0)).
     The cost (``python -m excite.benchmarks safe``, this 2-core machine, seed 0, r = 2b,
-    q̈ ≤ 10, at b547b7b): UR5 standing upright, 42.5 s and Cond 5.96 against 20.3 s and
-    Cond 6.03 without (whose path swings the wrist 0.84 m through the table); UR10 41.3 s
-    and Cond 10.21 against 44.3 s and 11.84 (its first path swings wrist 1 8.8 cm into
+    q̈ ≤ 10, energy, at 2385729): UR5 standing upright, 40.1 s and Cond 5.96 against 19.8 s
+    and Cond 6.03 without (whose path swings the wrist 0.84 m through the table); UR10 42.6 s
+    and Cond 10.21 against 52.7 s and 11.84 (its first path swings wrist 1 8.8 cm into
     the floor between clear chords, and one repair round, its durations held, clears it;
     at e615288, re-timed after each round, the repair left the flange 16 cm in and the
     halving that cleared it gave Cond 99.34).
