@@ -108,9 +108,9 @@ def exciting_trajectory(
     the path, the velocities' signs kept; ``max_duration`` is then a term of the first
     optimisation) or ``"energy"`` (the paper's). At a 60 s budget (``python -m
     excite.benchmarks dynamic``) each model's design gives its own model the lowest error:
-    the dynamic design 0.38-0.49x random points' error with the dynamic model on UR5, UR10,
-    xArm7 and Panda (the energy design 0.64-0.88x), the energy design 0.01-0.09x with the
-    energy model.
+    the dynamic design 0.42-0.57x random points' error with the dynamic model on UR10,
+    Panda, xArm7 and UR5 (the energy design 0.66-0.94x), the energy design 0.05-0.08x with
+    the energy model.
 
     ``feasibility="penalty"`` first tries to bring an overshooting optimum inside the
     limits without shrinking them: warm-started from it, L-BFGS minimises f + μ P
