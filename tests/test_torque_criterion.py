@@ -416,3 +416,28 @@ def test_each_model_s_design_is_the_better_one_for_its_model(paper_robot, paper_
         error[model] = criterion.value(traj.q, traj.qd) * np.sqrt(traj.duration)
     assert error["dynamic"] < 0.8 * error["energy"]
     assert designs["energy"].excitation.cond < designs["dynamic"].excitation.cond
+
+
+def test_the_held_round_lowers_the_criterion_on_the_same_durations(paper_robot, paper_base):
+    """A dynamic design's round on its path with the durations held: the same durations,
+    within the limits, a lower criterion; an energy design gets no such round."""
+    from excite.experiment.dynamic import chain_measure
+    from excite.experiment.effort import held_round
+    from excite.experiment.interpolation import leaving, make_trajectory, segments
+
+    rest = np.zeros((2, 3))
+    options = {"base": paper_base, "seed": 0, "rest": rest, "maxiter": 30}
+    result = excite.optimize_excitation(paper_robot, paper_base.count, model="dynamic",
+                                        max_duration=20.0, **options)  # fmt: skip
+    p, v = result.problem.with_rest(result.q, result.qd)
+    durations, coefficients, q_lo, q_hi = segments(paper_robot, p, v)
+    assert not leaving(paper_robot.limits, q_lo, q_hi).any()
+    chain = (p, v, durations, coefficients)
+    moved, after, rounds = held_round(paper_robot, None, result, chain, rest[0], rest[1])
+    assert rounds == 1 and moved is not result
+    np.testing.assert_array_equal(after[2], durations)
+    assert chain_measure(result.problem, after) < 0.99 * chain_measure(result.problem, chain)
+    run = make_trajectory(paper_robot, *after, None, None).check_limits(paper_robot.limits)
+    assert max(run.q.max(), run.qd.max(), run.qdd.max()) <= 1 + 1e-9
+    energy = excite.optimize_excitation(paper_robot, paper_base.count, **options)
+    assert held_round(paper_robot, None, energy, chain, rest[0], rest[1])[2] == 0

@@ -33,7 +33,7 @@ from ..model.robot import Robot
 from ..motion.quintic import coefficients as quintic_coefficients
 from ..motion.trajectory import Trajectory
 from .dynamic import chain_signs, criterion_terms, objective
-from .effort import within_torques
+from .effort import held_round, within_torques
 from .excitation import ExcitationResult, optimize_excitation, solve
 from .feasibility import PENALTY_BAND, TORQUE_RATE, TORQUE_ROUNDS, torque_factor
 from .interpolation import (
@@ -294,6 +294,10 @@ def exciting_trajectory(
             _stage(progress, f"{robot.name}: shortening the design to {max_duration:g} s")
             result, trajectory, rounds = _shorter(robot, result, trajectory, start, end,
                                                   float(max_duration))  # fmt: skip
+            attempts += rounds
+        if trajectory is not None and criterion_terms(result.problem):
+            _stage(progress, f"{robot.name}: the torque criterion on the path, durations held")
+            result, trajectory, rounds = held_round(robot, scene, result, trajectory, start, end)
             attempts += rounds
         clear, slowed = None, False
         if trajectory is not None and scene is not None:

@@ -64,11 +64,12 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
+from .._tolerances import LIMIT_RTOL
 from ..collision.clearance import Clearance
 from ..collision.scene import Scene
 from ..model.limits import Limits
 from ..model.robot import Robot
-from .dynamic import chain_measure, objective
+from .dynamic import chain_measure, criterion_terms, objective
 from .excitation import ExcitationResult, solve
 from .feasibility import PENALTY_BAND, torque_factor
 from .held import HeldStates, PathLimits, held_chain, held_states, to_points
@@ -81,7 +82,14 @@ from .safety import (
     path_targets,
 )
 
-__all__ = ["TORQUE_SHARES", "TORQUE_WEIGHTS", "TorqueLimit", "within_torques"]
+__all__ = [
+    "HELD_WEIGHT",
+    "TORQUE_SHARES",
+    "TORQUE_WEIGHTS",
+    "TorqueLimit",
+    "held_round",
+    "within_torques",
+]
 
 #: Shares of every segment where the torque rounds penalise the torques (0: the point;
 #: the peaks between them are what the slowing afterwards catches).
@@ -172,6 +180,57 @@ def within_torques(
         result = dataclasses.replace(candidate, problem=original)
         chain, clear, factor, cond = moved, moved_clear, moved_factor, moved_cond
     return result, chain, clear, rounds
+
+
+#: The limit penalty's weight in a dynamic design's held round, relative to its f, and the
+#: round's iterations. Measured (UR5, r = 36, 60 s, seed 0, error against the median of
+#: five random draws): 1e2 gives 0.42x, 1e3 0.48x, from 0.57x before the round.
+HELD_WEIGHT, HELD_ITERATIONS = 1e2, 300
+
+
+def held_round(
+    robot: Robot,
+    scene: Scene | None,
+    result: ExcitationResult,
+    chain: tuple[np.ndarray, ...],
+    start: ArrayLike | None,
+    end: ArrayLike | None,
+) -> tuple[ExcitationResult, tuple[np.ndarray, ...], int]:
+    """A design for the dynamic model, once more on the path with its durations held.
+
+    The first optimisation moves the points on their time-optimal path, whose durations
+    have cusps where the active limit switches; at a budget, segments sit at their limits
+    and L-BFGS's line search stalls there (UR5 at 60 s: 58 iterations, and restarts move
+    nothing). With the chain's durations held the criterion is smooth in the points: one
+    round of f + μ L (the limits on the held path, :class:`~excite.experiment.held.
+    PathLimits`, μ = :data:`HELD_WEIGHT` f; with collision constraints their penalty on
+    the same path), the durations kept after it (:func:`~excite.experiment.held.held_chain`,
+    slowed when it must be). Kept when its positions stay within the limits, it lasts no
+    longer than the budget (or the chain) and the criterion of the path run is lower.
+    Returns the result, the chain and the rounds run (0 for an energy design)."""
+    problem = result.problem
+    if not criterion_terms(problem):
+        return result, chain, 0
+    durations = chain[2]
+    criterion = dataclasses.replace(objective(problem, durations), signs=None)  # as run
+    x0 = problem.variables(chain[0][1:-1], chain[1][1:-1])
+    weight = HELD_WEIGHT * criterion.cost(x0)
+    avoidance = None
+    if problem.avoidance is not None and scene is not None:
+        avoidance = dataclasses.replace(problem.avoidance, weight=FIRST_WEIGHT,
+                                        shares=PATH_SHARES, durations=durations,
+                                        targets=path_targets(scene))  # fmt: skip
+    limits = PathLimits(limits=robot.limits, durations=durations, weight=weight,
+                        shares=PATH_SHARES, band=PENALTY_BAND)  # fmt: skip
+    rounded = dataclasses.replace(criterion, held=(*criterion.held, limits), avoidance=avoidance)
+    moved = solve(rounded, [x0], seed=result.seed, maxiter=HELD_ITERATIONS)
+    p, v = with_rest_points(robot, moved.q, moved.qd, start, end)
+    candidate = held_chain(robot, p, v, durations)
+    longest = max(float(durations.sum()), problem.max_duration or np.inf) * (1 + LIMIT_RTOL)
+    if (candidate is None or float(candidate[2].sum()) > longest
+            or chain_measure(problem, candidate) >= chain_measure(problem, chain)):  # fmt: skip
+        return result, chain, 1
+    return dataclasses.replace(moved, problem=problem), candidate, 1
 
 
 @dataclass(frozen=True, eq=False)
