@@ -28,6 +28,7 @@ __all__ = [
     "DYNAMIC_CRITERIA",
     "chain_measure",
     "chain_signs",
+    "criterion_name",
     "criterion_terms",
     "dynamic_problem",
     "objective",
@@ -118,6 +119,17 @@ def warm_starts(energy: Any) -> list[np.ndarray]:
 
 
 # -- the design's criterion, whichever the model (the rounds of exciting_trajectory) --------
+
+
+def criterion_name(problem: ExcitationProblem) -> str:
+    """The criterion a result reports: the energy model's (``problem.criterion``), or
+    ``"dynamic "`` and the name ``optimize_excitation`` takes for the torque criterion, in
+    every round of the design as in its first optimisation."""
+    terms = criterion_terms(problem)
+    if not terms:
+        return problem.criterion
+    names = {kind: name for name, kind in DYNAMIC_CRITERIA.items()}
+    return f"dynamic {names[terms[0].kind]}"
 
 
 def criterion_terms(

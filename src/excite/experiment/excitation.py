@@ -44,7 +44,7 @@ from ..model.criteria import condition_number, scaling
 from ..model.robot import Robot
 from ..motion.record import ExcitationRecord
 from .avoidance import Avoidance
-from .dynamic import dynamic_problem, warm_starts
+from .dynamic import criterion_name, dynamic_problem, warm_starts
 from .precision import NoiseModel
 from .problem import ExcitationProblem, build_problem
 from .torque_criterion import DESIGN_RATE, MODELS
@@ -371,8 +371,7 @@ def optimize_excitation(
     problem = dynamic_problem(problem, x0[0], criterion or "noise", design_rate, noise,
                               max_duration, terms)  # fmt: skip
     result = solve(problem, x0, **options)
-    return dataclasses.replace(result, criterion=f"dynamic {criterion or 'noise'}",
-                               seconds=energy.seconds + result.seconds)  # fmt: skip
+    return dataclasses.replace(result, seconds=energy.seconds + result.seconds)
 
 
 def solve(
@@ -421,7 +420,7 @@ def solve(
         history=history,
         seconds=seconds,
         method=method,
-        criterion=problem.criterion,
+        criterion=criterion_name(problem),
         n_d=problem.n_d,
         inert_joints=tuple(problem.robot.joint_names[j] for j in problem.inert),
         start_conds=start_conds,
