@@ -87,9 +87,9 @@ def test_shifted_log_clock(paper_robot, paper_base, paper_trajectory, paper_log)
 
 def test_friction_recovered(paper_robot, paper_base, paper_trajectory):
     log = excite.simulate(paper_robot, paper_trajectory, friction=FRICTION)
-    ident = excite.identify(
-        paper_robot, paper_base, log, paper_trajectory, friction=True, model="energy"
-    )
+    # the simulated robot's Coulomb friction is sign(q̇): fitted with the same model
+    ident = excite.identify(paper_robot, paper_base, log, paper_trajectory, friction=True,
+                            model="energy", coulomb_share=0)  # fmt: skip
     assert ident.names[15:] == ("FV1", "FV2", "FV3", "FS1", "FS2", "FS3")
     truth = np.concatenate([paper_base.values(paper_robot), FRICTION["FV"], FRICTION["FS"]])
     # the bound states are interpolated across the jerk's jumps: a bias of some 1e-6 of

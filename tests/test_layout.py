@@ -26,7 +26,9 @@ MODULES = sorted(
 PACKAGES = sorted(p.parent.name for p in SRC.glob("*/__init__.py"))
 TOP = sorted(p.stem for p in SRC.glob("*.py") if p.stem != "__init__")
 MAX_LINES = 500
-MAX_PUBLIC = 41  # 35, and the words of the surroundings (issue 18: Box, Sphere, Cylinder, ...)
+# 35, the words of the surroundings (issue 18: Box, Sphere, Cylinder, ...) and of the
+# arm's drives and checks (issue 20: Transmission, cross_validate)
+MAX_PUBLIC = 43
 MAX_TOP = 10
 MAX_IN_PACKAGE = 12
 

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 import excite
-from excite.identification.dynamic import TorqueFilter
-from excite.identification.terms import as_terms, regrouping
+from excite.identification.dynamic import TorqueFilter, filtered_states, torque_rows
+from excite.identification.terms import TermAxes, as_terms, regrouping
 
 TERMS = {"FV": [0.5, 0.8, 0.3], "FS": [0.2, 0.4, 0.1], "FO": [0.3, -0.7, 0.25],
          "IA": [0.05, 0.08, 0.02]}  # fmt: skip
@@ -53,7 +53,8 @@ def test_friction_offsets_and_armature_recovered(paper_robot, paper_base, paper_
     windows = paper_trajectory if model == "energy" else None
     ident = excite.identify(paper_robot, paper_base, log, windows, model=model,
                             friction=("viscous", "coulomb", "offset"), armature=True,
-                            filter=TorqueFilter(cutoff=math.inf, derivative=0.005))  # fmt: skip
+                            filter=TorqueFilter(cutoff=math.inf, derivative=0.005),
+                            coulomb_share=0)  # sign(q̇), as simulated  # fmt: skip
     beta = paper_base.values(paper_robot).copy()
     beta[paper_base.names.index("ZZR1")] += TERMS["IA"][0]
     beta[paper_base.names.index("ZZR2")] += TERMS["IA"][1]
@@ -127,7 +128,7 @@ def test_armature_json_and_metadata_round_trip(tmp_path, paper_robot, paper_base
 
     ident = excite.identify(paper_robot, paper_base, terms_log, model="dynamic",
                             friction=("viscous", "coulomb", "offset"), armature=True,
-                            filter=TorqueFilter(cutoff=math.inf))  # fmt: skip
+                            filter=TorqueFilter(cutoff=math.inf), coulomb_share=0)  # fmt: skip
     document = json.loads(ident.to_json(tmp_path / "estimate.json").read_text())
     assert document["format"] == "excite.identification/1"
     assert document["regrouped"] == {"IA1": {"ZZR1": 1.0}, "IA2": {"ZZR2": 1.0}}
@@ -217,3 +218,41 @@ def _retarget(traj, robot):
     import dataclasses
 
     return dataclasses.replace(traj, robot_source=robot.source)
+
+
+@pytest.mark.parametrize(("model", "rate"), [("energy", 4000.0), ("dynamic", 1000.0)])
+def test_smooth_coulomb_friction_recovered(paper_robot, paper_base, paper_trajectory,
+                                           model, rate):  # fmt: skip
+    """A robot whose Coulomb friction is F_s tanh(q̇ / v_c), v_c 1 % of each joint's peak
+    |q̇| (identify's default scale): FV, FS and β back to 1e-6 of the largest, and the
+    scales the fit used are kept for the logs it predicts."""
+    clean = excite.simulate(paper_robot, paper_trajectory, rate=rate)
+    scales = 0.01 * np.abs(clean.qd).max(axis=0)
+    fv, fs = np.array(TERMS["FV"]), np.array(TERMS["FS"])
+    tau = clean.torques + fv * clean.qd + fs * np.tanh(clean.qd / scales)
+    log = excite.Measurements(clean.t, clean.q, clean.qd, tau)
+    windows = paper_trajectory if model == "energy" else None
+    ident = excite.identify(paper_robot, paper_base, log, windows, model=model, friction=True,
+                            filter=TorqueFilter(cutoff=math.inf, derivative=0.005))  # fmt: skip
+    np.testing.assert_allclose(ident.coulomb, scales, rtol=1e-12)
+    truth = np.concatenate([paper_base.values(paper_robot), fv, fs])
+    assert np.max(np.abs(ident.estimate - truth)) < 1e-6 * np.max(np.abs(truth))
+    sign = excite.identify(paper_robot, paper_base, log, windows, model=model, friction=True,
+                           filter=TorqueFilter(cutoff=math.inf, derivative=0.005),
+                           coulomb_share=0)  # fmt: skip
+    assert sign.coulomb is None
+    assert sign.residual > 30 * ident.residual
+    # another log is predicted with the fit's own scales, not its own peak's
+    slow = excite.Measurements(log.t, log.q, 0.5 * log.qd, log.torques)
+    rows = ~np.isnan(ident.torques(slow)).any(axis=1)
+    expected = ident.torques(slow)[rows]
+    q, qd, qdd, _, inner = filtered_states(slow, filter=ident.filter)
+    own = torque_rows(paper_robot, paper_base, q[inner], qd[inner], qdd[inner],
+                      friction=list(ident.terms), axes=TermAxes(None, scales))  # fmt: skip
+    np.testing.assert_allclose(expected, (own @ ident.estimate).reshape(-1, 3), atol=1e-10)
+
+
+@pytest.mark.parametrize("share", [-0.1, 1.0, math.nan, "1%", True])
+def test_a_bad_coulomb_share_is_refused(paper_robot, paper_base, terms_log, share):
+    with pytest.raises(excite.OptionError, match="coulomb_share: expected a share"):
+        excite.identify(paper_robot, paper_base, terms_log, friction=True, coulomb_share=share)

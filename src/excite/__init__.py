@@ -42,6 +42,7 @@ if TYPE_CHECKING:  # what the names below resolve to, for type checkers and read
     from .identification.identification import Identification, identify
     from .identification.measurements import Measurements
     from .identification.simulation import simulate
+    from .identification.transmission import Transmission
     from .model.base import BaseParameters, base_parameters
     from .model.criteria import condition_number, scaling
     from .model.limits import Limits
@@ -85,6 +86,7 @@ _HOMES = {
     "Robot": "model.robot",
     "load_robot": "model.robot",
     "simulate": "identification.simulation",
+    "Transmission": "identification.transmission",
     "noise_study": "benchmarks.studies",
     "Trajectory": "motion.trajectory",
     "export_html": "view.viz",
@@ -168,6 +170,7 @@ __all__ = [
     "RobotError",
     "Sphere",
     "Trajectory",
+    "Transmission",
     "__version__",
     "base_parameters",
     "clearance",

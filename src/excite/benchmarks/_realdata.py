@@ -16,18 +16,31 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import scipy.signal
 
 from ..errors import ConditionWarning
 from ..identification.dynamic import TorqueFilter, filtered_states, torque_noise
 from ..identification.identification import identify
 from ..identification.measurements import Measurements
+from ..identification.transmission import Transmission
 from ..model.base import BaseParameters, base_parameters
 from ..model.robot import Robot, load_robot
 
-__all__ = ["PANDA_LOG", "bench_real", "data_folder", "split", "time_slice"]
+__all__ = ["PANDA_LOG", "TX40", "bench_real", "data_folder", "split", "time_slice", "tx40_log"]
 
 #: The Panda log of Gaz et al. (2019), inside the data folder.
 PANDA_LOG = Path("panda_gaz2019") / "log.csv"
+
+#: The Stäubli TX40 log shipped with FIGAROH, inside the data folder (its README): motor
+#: side, 5 kHz, no time column, motor 6 coupled to joints 5 and 6.
+TX40 = Path("staubli_tx40")
+TX40_RATE = 5000.0
+TX40_RATIOS = (32.0, 32.0, 45.0, -48.0, 45.0, 32.0)
+TX40_COUPLING = {(5, 4): 32.0}
+#: The model's joint angles at the encoders' zeros.
+TX40_OFFSETS = (0.0, -np.pi / 2, np.pi / 2, 0.0, 0.0, 0.0)
+#: FIGAROH's training RMSE on the log (N m), and the cutoff of the reference torques (Hz).
+TX40_FIGAROH, TX40_REFERENCE_HZ = 2.99, 100.0
 
 #: The share of the log fitted; the rest is held out.
 FIT_SHARE = 0.6
@@ -69,6 +82,75 @@ def split(log: Measurements, *, first: bool = True) -> tuple[Measurements, Measu
 PANDA_PUBLISHED = (0.0534, 0.0478)
 
 
+def tx40_log(folder: Path) -> tuple[Robot, Transmission, Measurements, np.ndarray] | None:
+    """The TX40's robot, transmission, joint-side log and reference torques (the joint
+    torques low-passed at 100 Hz, 4th-order Butterworth forward and backward, as FIGAROH
+    filters them), or None when the data is absent. The two CSV files (positions,
+    torques) share their rows; the clock is k / 5 kHz."""
+    root = folder / TX40
+    urdf = root / "staubli_tx40_description" / "urdf" / "tx40_mdh_modified.urdf"
+    if not urdf.is_file():
+        return None
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # no acceleration limits in the URDF
+        robot = load_robot(urdf, package_dirs=[root])
+    transmission = Transmission.from_ratios(TX40_RATIOS, TX40_COUPLING)
+    q = np.loadtxt(root / "pos_read_data.csv", delimiter=",", skiprows=1)
+    tau = np.loadtxt(root / "curr_data.csv", delimiter=",", skiprows=1)
+    motor = Measurements(np.arange(len(q)) / TX40_RATE, q, None, tau)  # type: ignore[arg-type]
+    log = motor.to_joint_side(transmission, offsets=TX40_OFFSETS)
+    b, a = scipy.signal.butter(4, TX40_REFERENCE_HZ / (TX40_RATE / 2))
+    return robot, transmission, log, scipy.signal.filtfilt(b, a, log.torques, axis=0)
+
+
+def _rmse(ident: Any, log: Measurements, reference: np.ndarray) -> tuple[float, np.ndarray]:
+    """RMSE (N m) over all joints and samples, and per joint, of the torques ``ident``
+    predicts against ``reference`` (the samples within the filter's edges left out)."""
+    predicted = ident.torques(log)
+    rows = ~np.isnan(predicted).any(axis=1)
+    error = reference[rows] - predicted[rows]
+    return float(np.sqrt(np.mean(error**2))), np.sqrt(np.mean(error**2, axis=0))
+
+
+def _bench_tx40(folder: Path) -> bool:
+    """The TX40 rows of ``python -m excite.benchmarks real``."""
+    found = tx40_log(folder)
+    if found is None:
+        print(f"real TX40: skipped, no {TX40} under the data folder")
+        return False
+    robot, transmission, log, reference = found
+    base = base_parameters(robot)
+    cut = float(log.t[0] + FIT_SHARE * (log.t[-1] - log.t[0]))
+    fit, held = log.t < cut, log.t >= cut
+    print(
+        f"real TX40 log ({log.samples} samples at {TX40_RATE:g} Hz, {log.t[-1]:.1f} s, motor "
+        "side, coupled wrist): fit on the first 60 %, RMSE (N m) against the torques "
+        f"low-passed at {TX40_REFERENCE_HZ:g} Hz on both parts; FIGAROH's training RMSE "
+        f"{TX40_FIGAROH} N m"
+    )
+    print(f"{'model, options':<40} {'s':>5} {'fit':>6} {'held':>6} {'held per joint':>38}")
+    terms = {"friction": ("viscous", "coulomb", "offset"), "armature": True}
+    cases: list[tuple[str, dict[str, Any]]] = [
+        ("joint axes, sign(q̇) (0.2's model)", {**terms, "coulomb_share": 0}),
+        ("joint axes", terms),
+        ("motor axes, sign(u)", {**terms, "transmission": transmission, "coulomb_share": 0}),
+        ("motor axes (the defaults)", {**terms, "transmission": transmission}),
+        ("motor axes, physical", {**terms, "transmission": transmission, "physical": True}),
+    ]
+    for label, keywords in cases:
+        started = time.perf_counter()
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ConditionWarning)
+            ident = identify(robot, base, log.select(fit), model="dynamic", **keywords)
+        seconds = time.perf_counter() - started
+        on_fit, _ = _rmse(ident, log.select(fit), reference[fit])
+        on_held, joints = _rmse(ident, log.select(held), reference[held])
+        per_joint = " ".join(f"{e:.2f}" for e in joints)
+        print(f"{label:<40} {seconds:>5.1f} {on_fit:>6.2f} {on_held:>6.2f} {per_joint:>38}",
+              flush=True)  # fmt: skip
+    return True
+
+
 def bench_real() -> bool:
     """``python -m excite.benchmarks real``: identification from the real Panda log
     (Gaz et al. 2019), held out; ``False`` when the log is absent (skipped)."""
@@ -76,6 +158,7 @@ def bench_real() -> bool:
     if folder is None or not (folder / PANDA_LOG).is_file():
         print(f"real: skipped, no {PANDA_LOG} under EXCITE_DATA or ../shared/data")
         return False
+    _bench_tx40(folder)
     log = Measurements.from_csv(folder / PANDA_LOG)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # no acceleration limits in the URDF
@@ -96,6 +179,8 @@ def bench_real() -> bool:
         ("dynamic, FV FS, 20 Hz (0.1)", {"model": "dynamic", "friction": True,
                                          "filter": TorqueFilter(cutoff=20.0)}),
         ("dynamic, FV FS", {"model": "dynamic", "friction": True}),
+        ("dynamic, FV FS, sign(q̇) (0.2)", {"model": "dynamic", "friction": True,
+                                            "coulomb_share": 0}),
         ("dynamic, FV FS FO", {"model": "dynamic", "friction": fv_fs_fo}),
         ("dynamic, FV FS FO IA", {"model": "dynamic", "friction": fv_fs_fo, "armature": True}),
         ("dynamic, FV FS FO, WLS", {"model": "dynamic", "friction": fv_fs_fo, "weighted": True}),
@@ -119,7 +204,7 @@ def bench_real() -> bool:
     noise = np.random.default_rng(0).normal(size=tau.shape) * torque_noise(log)
     synthetic = Measurements(log.t[inner], q[inner], qd[inner], tau + noise)
     print("synthetic log on the same motion (the dynamic fit's torques + white noise):")
-    for label, keywords in (cases[1], cases[6]):
+    for label, keywords in (cases[1], cases[7]):
         _held_out(robot, base, synthetic, label, keywords, published=False)
     return True
 

@@ -1,7 +1,8 @@
 """Identification (section 6) from logs, simulated or real: the logs and their readers
 (:mod:`.measurements`, CSV layouts), the torque and energy models, joint terms beyond the
-rigid bodies, drive gains, least squares with σ and physical fits, the estimate written
-down, and the simulation that makes logs with known answers."""
+rigid bodies, transmissions (motor-side logs, coupled motors), drive gains, least squares
+with σ and physical fits, the estimate written down, and the simulation that makes logs
+with known answers."""
 
 from .._moved import forward
 from .dynamic import TorqueFilter
@@ -18,6 +19,7 @@ from .identification import (
 )
 from .measurements import Measurements
 from .simulation import Payload, simulate
+from .transmission import Transmission
 
 __all__ = [
     "MODELS",
@@ -28,6 +30,7 @@ __all__ = [
     "Prediction",
     "TorqueFilter",
     "TorqueResiduals",
+    "Transmission",
     "drive_gains",
     "dynamic_observations",
     "energy_observations",

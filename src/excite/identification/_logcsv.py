@@ -59,9 +59,15 @@ def _count(header: list[str], prefix: str) -> int:
     return n
 
 
-def _own_layout(path: Path, header: list[str]) -> dict[str, list[int]]:
-    """Column indices of excite's own header."""
-    if "t" not in header:
+def _own_layout(path: Path, header: list[str], timed: bool = True) -> dict[str, list[int]]:
+    """Column indices of excite's own header (``timed``: with its t column)."""
+    if not timed and "t" in header:
+        raise OptionError(
+            f"rate: given, but {path} has a 't' column; a log has one clock: drop rate= "
+            "to use the file's times",
+            argument="rate",
+        )
+    if timed and "t" not in header:
         raise DataError(
             f"{path}: no header with a 't' column (got {header[:4]}...); expected "
             "t, q1.., qd1.., tau1.. (or current1..), or pass columns= to map the file's own",
@@ -70,7 +76,9 @@ def _own_layout(path: Path, header: list[str]) -> dict[str, list[int]]:
     n = _count(header, "q")
     if n == 0:
         raise DataError(f"{path}: no position columns q1, q2, ...")
-    layout = {"t": [header.index("t")], "q": [header.index(f"q{j}") for j in range(1, n + 1)]}
+    layout = {"q": [header.index(f"q{j}") for j in range(1, n + 1)]}
+    if timed:
+        layout["t"] = [header.index("t")]
     for name in ("qd", "tau", "current"):
         count = _count(header, _PREFIX[name])
         if count == 0:
@@ -87,15 +95,21 @@ def _own_layout(path: Path, header: list[str]) -> dict[str, list[int]]:
 
 
 def _mapped_layout(
-    path: Path, columns: ColumnMap, header: list[str] | None, width: int
+    path: Path, columns: ColumnMap, header: list[str] | None, width: int, timed: bool = True
 ) -> dict[str, list[int]]:
-    """Column indices of a column map, checked against the file."""
+    """Column indices of a column map, checked against the file (``timed``: the map
+    names the time column)."""
     unknown = sorted(set(columns) - set(QUANTITIES))
     if unknown:
         raise OptionError(
             f"columns: unknown quantities {unknown}; accepted: {QUANTITIES}", argument="columns"
         )
-    for needed in ("t", "q"):
+    if not timed and "t" in columns:
+        raise OptionError(
+            "rate: given with columns['t']; a log has one clock: drop one of them",
+            argument="rate",
+        )
+    for needed in ("t", "q") if timed else ("q",):
         if needed not in columns:
             raise OptionError(f"columns: no {needed!r} entry", argument="columns")
     if "tau" not in columns and "current" not in columns:
@@ -158,6 +172,7 @@ def read_columns(
     columns: ColumnMap | None = None,
     *,
     header: bool | None = None,
+    timed: bool = True,
 ) -> tuple[dict[str, np.ndarray], list[int]]:
     """The quantities of a log's CSV file, and the file's line of each data row.
 
@@ -171,6 +186,8 @@ def read_columns(
     header
         Whether the first row is a header; None: it is when some cell of it is not a
         number.
+    timed
+        Whether the file has a time column (False: the caller's clock, ``rate=``).
 
     Returns
     -------
@@ -193,7 +210,7 @@ def read_columns(
                 f"{path}: no header; pass columns= (0-based indices) to say where t, q, tau are",
                 row=numbered[0][0],
             )
-        layout = _own_layout(path, names)
+        layout = _own_layout(path, names, timed)
     else:
         if not isinstance(columns, Mapping):
             raise OptionError(
@@ -201,7 +218,7 @@ def read_columns(
                 f"{type(columns).__name__}",
                 argument="columns",
             )
-        layout = _mapped_layout(path, columns, names, len(first))
+        layout = _mapped_layout(path, columns, names, len(first), timed)
     body = numbered[1:] if has_header else numbered
     width = len(first)
     used = sorted({j for ids in layout.values() for j in ids})  # other columns may be text
@@ -224,5 +241,6 @@ def read_columns(
                     column=label,
                 ) from None
     values = {name: data[:, ids] for name, ids in layout.items()}
-    values["t"] = values["t"][:, 0]
+    if timed:
+        values["t"] = values["t"][:, 0]
     return values, [number for number, _ in body]

@@ -24,7 +24,7 @@ from ..model.base import BaseParameters
 from ..model.regressor import torque_regressor
 from ..model.robot import Robot
 from .measurements import SAVGOL_WINDOW, Measurements, estimate_velocity
-from .terms import Column, as_columns, torque_columns
+from .terms import Column, TermAxes, as_columns, torque_columns
 
 __all__ = [
     "TorqueFilter",
@@ -225,14 +225,16 @@ def torque_rows(
     qdd: np.ndarray,
     *,
     friction: bool | Sequence[Column] = False,
+    axes: TermAxes | None = None,
 ) -> np.ndarray:
     """Rows of the torque model at (N, n) states, sample-major ((N n, b + k): row
     k n + j is joint j at sample k), then the term columns (:mod:`excite.identification.terms`;
-    ``friction=True``: q̇_j (FVj) and sign(q̇_j) (FSj) on every joint)."""
+    ``friction=True``: q̇_j (FVj) and sign(q̇_j) (FSj) on every joint; ``axes``: the
+    terms' axes and Coulomb scales)."""
     rows = torque_regressor(robot, q, qd, qdd)[:, list(base.indices)]
     columns = as_columns(friction, robot.n)
     if columns:
-        rows = np.hstack([rows, torque_columns(columns, qd, qdd)])
+        rows = np.hstack([rows, torque_columns(columns, qd, qdd, axes)])
     return rows
 
 
@@ -243,15 +245,17 @@ def dynamic_observations(
     *,
     friction: bool | Sequence[Column] = False,
     filter: TorqueFilter | None = None,
+    axes: TermAxes | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """W and Y of the torque model τ = Φ(q, q̇, q̈) β from a log (module docstring).
-    With ``friction``, the columns q̇_j (FVj) and sign(q̇_j) (FSj) are appended."""
+    With ``friction``, the columns q̇_j (FVj) and sign(q̇_j) (FSj) are appended (on
+    ``axes``, as :func:`torque_rows`)."""
     check_width(robot, meas)
     q, qd, qdd, tau, inner = filtered_states(meas, filter=filter)
     keep = usable_rows(meas, inner, filter)
     if keep.size * robot.n < base.count:
         raise DataError(f"the log holds {keep.size} usable samples: too few for the dynamic model")
-    rows = torque_rows(robot, base, q[keep], qd[keep], qdd[keep], friction=friction)
+    rows = torque_rows(robot, base, q[keep], qd[keep], qdd[keep], friction=friction, axes=axes)
     # a rotor inertia the robot's metadata records is known: its torque is not fitted
     return rows, (tau[keep] - armature_torques(robot, qdd[keep])).ravel()
 
@@ -263,13 +267,15 @@ def predicted_torques(
     estimate: np.ndarray,
     friction: bool | Sequence[Column],
     filter: TorqueFilter | None = None,
+    axes: TermAxes | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """The (N, n) torques ``estimate`` predicts at every sample of the log (filtered
     states as above; NaN rows within the edges) and the filtered measured torques."""
     check_width(robot, meas)
     q, qd, qdd, tau, inner = filtered_states(meas, filter=filter)
     out = np.full((meas.samples, robot.n), np.nan)
-    rows = torque_rows(robot, base, q[inner], qd[inner], qdd[inner], friction=friction)
+    rows = torque_rows(robot, base, q[inner], qd[inner], qdd[inner], friction=friction,
+                       axes=axes)  # fmt: skip
     out[inner] = (rows @ estimate).reshape(-1, robot.n) + armature_torques(robot, qdd[inner])
     return out, tau
 

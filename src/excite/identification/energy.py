@@ -38,7 +38,7 @@ from ..model.robot import Robot
 from ..motion.trajectory import Trajectory
 from .dynamic import check_width
 from .measurements import Measurements
-from .terms import Column, as_columns, energy_integrands, energy_states
+from .terms import Column, TermAxes, as_columns, energy_integrands, energy_states, on_axes
 
 __all__ = ["WindowsLike", "energy_observations", "window_times"]
 
@@ -163,13 +163,14 @@ def energy_observations(
     *,
     friction: bool | Sequence[Column] = False,
     shift: float = 0.0,
+    axes: TermAxes | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """W and Y of the energy model (eq. 9) from a log.
 
     Row i: y(i) = ∫ τᵀ q̇ over window i, and Δh between the states at its bounds
     (interpolated from the samples around them), then the term columns
     (:mod:`excite.identification.terms`; ``friction=True``: ∫ q̇_j² (FVj) and ∫ |q̇_j| (FSj) on every
-    joint).
+    joint; ``axes``: the terms' axes and Coulomb scales).
 
     Returns
     -------
@@ -195,7 +196,7 @@ def energy_observations(
     ends: list[np.ndarray] = []
     extra = []
     state = np.hstack([meas.q, meas.qd])
-    integrands = energy_integrands(columns, meas.qd) if columns else None
+    integrands = energy_integrands(columns, meas.qd, axes) if columns else None
     for i, span in enumerate(spans):
         y[i] = _integrate(meas, span, power)[0]
         starts.append(_at_bound(meas.t, state, span["a"], _around(meas.t, span["a"])))
@@ -208,8 +209,8 @@ def energy_observations(
     if robot.armature:  # known rotor inertias: their kinetic energy is not fitted
         y = y - 0.5 * ((b[:, n:] ** 2 - a[:, n:] ** 2) @ robot.rotor_inertias)
     if columns:
-        states = energy_states(columns, b[:, :n], b[:, n:]) - energy_states(
-            columns, a[:, :n], a[:, n:]
-        )
+        states = energy_states(
+            columns, on_axes(b[:, :n], axes), on_axes(b[:, n:], axes)
+        ) - energy_states(columns, on_axes(a[:, :n], axes), on_axes(a[:, n:], axes))
         w = np.hstack([w, np.array(extra) + states])
     return w, y

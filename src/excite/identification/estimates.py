@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import os
 import sys
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -19,7 +20,9 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover - Python 3.10
     import tomli as tomllib
 
-from ..errors import OptionError
+import numpy as np
+
+from ..errors import ExciteWarning, OptionError
 
 __all__ = ["FORMAT", "to_json", "write_metadata"]
 
@@ -41,7 +44,9 @@ def to_json(ident: Any, path: str | os.PathLike[str]) -> Path:
         "std": [float(v) for v in ident.std],
         "cond": float(ident.cond),
         "residual": float(ident.residual),
-        "terms": [[term, robot.joint_names[joint]] for term, joint in ident.terms],
+        "terms": [[term, _axis(ident, axis)] for term, axis in ident.terms],
+        "transmission": None if ident.transmission is None else ident.transmission.to_dict(),
+        "coulomb_velocity": None if ident.coulomb is None else [float(v) for v in ident.coulomb],
         "regrouped": ident.regrouped,
         "armature": armature(ident),
         "standard": None if ident.standard is None else [float(v) for v in ident.standard],
@@ -49,14 +54,40 @@ def to_json(ident: Any, path: str | os.PathLike[str]) -> Path:
     return _write(Path(path), json.dumps(document, indent=2) + "\n")
 
 
+def _axis(ident: Any, axis: int) -> str:
+    """A term's axis: its joint's name, or ``motor m`` (1-based) with a transmission."""
+    return f"motor {axis + 1}" if ident.transmission is not None else ident.robot.joint_names[axis]
+
+
 def armature(ident: Any) -> dict[str, float]:
-    """``{joint: Ia}`` of the rotor inertias identified on their own."""
+    """``{joint: Ia}`` of the rotor inertias identified on their own, as the joints feel
+    them. With a transmission, the motors' Ia_m reach the joints as Rᵀ diag(Ia) R: its
+    diagonal is the joints' armature (Pinocchio's ``model.armature`` is a vector), and
+    its off-diagonal terms, where a motor is coupled, are announced as left out."""
     robot = ident.robot
-    return {
-        robot.joint_names[joint]: float(ident.estimate[ident.names.index(f"IA{joint + 1}")])
-        for term, joint in ident.terms
-        if term == "armature"
-    }
+    found = {axis: float(ident.estimate[ident.names.index(name)])
+             for (term, axis), name in zip(ident.terms, ident.names[ident.base.count :],
+                                           strict=True)
+             if term == "armature"}  # fmt: skip
+    if ident.transmission is None:
+        return {robot.joint_names[joint]: value for joint, value in found.items()}
+    motors = np.zeros(robot.n)
+    motors[list(found)] = list(found.values())
+    reflected = ident.transmission.reflected_inertia(motors)
+    names = robot.joint_names
+    pairs = zip(*np.triu_indices(robot.n, 1), strict=True)
+    off = [f"[{names[i]}, {names[j]}] = {reflected[i, j]:.4g}"
+           for i, j in pairs if reflected[i, j] != 0.0]  # fmt: skip
+    if off:
+        warnings.warn(
+            f"{robot.name}: the coupled motors' rotor inertias reach the joints with "
+            f"off-diagonal terms {', '.join(off)} (kg m²), which a joint armature cannot "
+            "hold: only the diagonal is recorded",
+            ExciteWarning,
+            stacklevel=3,
+        )
+    joints = sorted({j for m in found for j in np.flatnonzero(ident.transmission.matrix[m])})
+    return {robot.joint_names[j]: float(reflected[j, j]) for j in joints}
 
 
 def write_metadata(ident: Any, path: str | os.PathLike[str]) -> Path:

@@ -31,14 +31,13 @@ from pathlib import Path
 import numpy as np
 
 from .._moved import forward
-from .._tolerances import CONSISTENT_GAP
 from ..errors import ExciteWarning, OptionError
 from ..model.base import BaseParameters
 from ..model.criteria import POOR_SCALED_CONDITION, poorly_conditioned
-from ..model.physical import consistent_fit
 from ..model.robot import Robot
 from . import estimates
 from ._lstsq import solve
+from .consistency import consistent_estimate
 from .dynamic import (
     TorqueFilter,
     correlation_factor,
@@ -48,7 +47,8 @@ from .dynamic import (
 )
 from .energy import WindowsLike, energy_observations
 from .measurements import Measurements
-from .terms import NONNEGATIVE, PREFIX, as_terms, regrouping, term_names
+from .terms import TermAxes, as_terms, coulomb_scales, regrouping, term_names
+from .transmission import Transmission, matrix_of, warn_motor_side
 
 __all__ = [
     "MODELS",
@@ -60,9 +60,8 @@ __all__ = [
     "identify",
 ]
 
-#: Weight of the ridge towards the URDF's parameters in the physical fit (relative
-#: to the normalised residual): breaks the ties of the parameters W does not see.
-_RIDGE = 1e-8
+#: identify's default coulomb_share (terms.coulomb_scales: chosen on the real logs).
+COULOMB_SHARE = 0.01
 
 #: windows="auto": rows per unknown, and fewest samples per window.
 AUTO_ROWS_PER_UNKNOWN = 4
@@ -146,6 +145,13 @@ class Identification:
     regrouped
         Terms regrouped with the base parameters, ``{"IA1": {"ZZR1": 1.0}}``: the
         identified ZZR1 is then ZZR1 + IA1.
+    transmission
+        The transmission whose motor axes carry the terms (``identify(transmission=)``;
+        terms then indexed by motor), or None: the joints' own.
+    coulomb
+        (n,) the velocity scales v_c of the smooth Coulomb friction F_s tanh(u / v_c) on
+        each axis (``identify(coulomb_share=)``), fixed at the fit and used on any log
+        predicted; None: sign(u).
     """
 
     estimate: np.ndarray
@@ -165,6 +171,13 @@ class Identification:
     filter: TorqueFilter | None = None
     terms: tuple[tuple[str, int], ...] = ()
     regrouped: dict[str, dict[str, float]] = field(default_factory=dict)
+    transmission: Transmission | None = None
+    coulomb: np.ndarray | None = None
+
+    @property
+    def _axes(self) -> TermAxes:
+        matrix = None if self.transmission is None else self.transmission.matrix
+        return TermAxes(matrix, self.coulomb)
 
     def predict(
         self, meas: Measurements, windows: WindowsLike | None = None, *, shift: float = 0.0
@@ -176,11 +189,22 @@ class Identification:
                     "windows: the energy model needs the windows of the log", argument="windows"
                 )
             w, y = energy_observations(
-                self.robot, self.base, meas, windows, friction=list(self.terms), shift=shift
+                self.robot,
+                self.base,
+                meas,
+                windows,
+                friction=list(self.terms),
+                shift=shift,
+                axes=self._axes,
             )
         else:
             w, y = dynamic_observations(
-                self.robot, self.base, meas, friction=list(self.terms), filter=self.filter
+                self.robot,
+                self.base,
+                meas,
+                friction=list(self.terms),
+                filter=self.filter,
+                axes=self._axes,
             )
         return Prediction(predicted=w @ self.estimate, measured=y)
 
@@ -192,7 +216,7 @@ class Identification:
         q, q̇ low-passed, q̈ their derivative); the rows within the filter's edges are NaN.
         """
         return predicted_torques(
-            self.robot, self.base, meas, self.estimate, list(self.terms), self.filter
+            self.robot, self.base, meas, self.estimate, list(self.terms), self.filter, self._axes
         )[0]
 
     def residuals(self, meas: Measurements, *, filtered: bool = False) -> TorqueResiduals:
@@ -200,7 +224,7 @@ class Identification:
         :meth:`torques` predicts, against its raw torques (default) or its torques
         filtered as the dynamic model filters them."""
         predicted, smooth = predicted_torques(
-            self.robot, self.base, meas, self.estimate, list(self.terms), self.filter
+            self.robot, self.base, meas, self.estimate, list(self.terms), self.filter, self._axes
         )
         rows = ~np.isnan(predicted).any(axis=1)
         measured = (smooth if filtered else meas.torques)[rows]
@@ -245,6 +269,8 @@ def identify(
     filter: TorqueFilter | None = None,
     armature: bool = False,
     weighted: bool = False,
+    transmission: Transmission | None = None,
+    coulomb_share: float = COULOMB_SHARE,
 ) -> Identification:
     """Identify the base parameters (and friction) from a log.
 
@@ -304,6 +330,20 @@ def identify(
         and backward, cut at ten times the motion's bandwidth, five rows per cutoff
         period, 0.1 s edges); also what :meth:`Identification.torques` uses on any
         model.
+    transmission
+        A :class:`~excite.identification.transmission.Transmission` (q_motor = R q): the
+        friction, offset and armature terms then act on the **motor** axes, one set per
+        motor (FVm1, FSm1, FOm1, IAm1, ...): a motor coupled to several joints (the
+        TX40's motor 6) gets its own, where joint-axis terms could not express it. The
+        log stays joint-side (:meth:`Measurements.to_joint_side` converts a motor-side
+        one); the estimates are motor-side: Fv_m in N m s/rad of the motor, Ia_m in kg m²
+        of the rotor (Rᵀ diag(Ia) R at the joints).
+    coulomb_share
+        Coulomb friction is F_s tanh(u / v_c), smooth through zero, with v_c this share
+        of each axis's peak |velocity| on the log (kept in ``Identification.coulomb`` for
+        the logs it predicts): a log at rest jitters about u = 0, where sign(u) would
+        jump by 2 F_s (:func:`~excite.identification.terms.coulomb_scales` gives the
+        figures that chose 1 %). 0 is sign(u), excite 0.2's model and ``simulate``'s.
     """
     if model is None and windows is not None:
         raise OptionError("windows: given without model; the default model is the dynamic "
@@ -319,7 +359,13 @@ def identify(
             argument="windows",
         )
     terms = as_terms(friction, armature)
-    columns, regrouped = regrouping(robot, base, terms) if terms else ([], {})
+    if meas.n == robot.n:
+        limits = robot.limits
+        warn_motor_side(meas.q, limits.q_min, limits.q_max, robot.joint_names, robot.joint_types)
+    axes = TermAxes(matrix_of(transmission, robot.n, robot.name))
+    if "coulomb" in terms:
+        axes = TermAxes(axes.matrix, coulomb_scales(meas.qd, axes, coulomb_share))
+    columns, regrouped = regrouping(robot, base, terms, axes=axes) if terms else ([], {})
     if isinstance(windows, str):
         if windows != "auto":
             raise OptionError(
@@ -330,10 +376,11 @@ def identify(
         span = float(meas.t[-1] - meas.t[0])
         windows = max(AUTO_SAMPLES / meas.rate, span / (AUTO_ROWS_PER_UNKNOWN * unknowns))
     if windows is not None and model == "energy":
-        w, y = energy_observations(robot, base, meas, windows, friction=columns, shift=shift)
+        w, y = energy_observations(robot, base, meas, windows, friction=columns, shift=shift,
+                                   axes=axes)  # fmt: skip
     else:
-        w, y = dynamic_observations(robot, base, meas, friction=columns, filter=filter)
-    names = [*base.names, *term_names(columns)]
+        w, y = dynamic_observations(robot, base, meas, friction=columns, filter=filter, axes=axes)
+    names = [*base.names, *term_names(columns, motor=transmission is not None)]
     fit = solve(w, y)
     scale = np.ones_like(y)
     if weighted:
@@ -354,11 +401,12 @@ def identify(
     plain = Identification(
         estimate=fit.x, std=fit.std, names=tuple(names), cond=fit.cond, residual=residual,
         W=w, Y=y, model=model, friction=bool(columns), robot=robot, base=base, filter=filter,
-        terms=tuple(columns), regrouped=regrouped,
+        terms=tuple(columns), regrouped=regrouped, transmission=transmission,
+        coulomb=axes.coulomb,
     )  # fmt: skip
     if not physical:
         return plain
-    standard, estimate, consistent = _physical(
+    standard, estimate, consistent = consistent_estimate(
         robot, base, w * scale[:, None], y * scale, fit.x, columns, regrouped
     )
     residual = float(np.linalg.norm(y - w @ estimate) / np.linalg.norm(y))
@@ -420,58 +468,6 @@ def _window_weights(
     variance = (squares[:, base.count :] @ sigma**2) / meas.rate
     floor = variance[variance > 0].min() if np.any(variance > 0) else 1.0
     return 1.0 / np.sqrt(np.maximum(variance, floor))
-
-
-def _physical(
-    robot: Robot,
-    base: BaseParameters,
-    w: np.ndarray,
-    y: np.ndarray,
-    plain: np.ndarray,
-    columns: Sequence[tuple[str, int]],
-    regrouped: dict[str, dict[str, float]],
-) -> tuple[np.ndarray, np.ndarray, bool]:
-    """The consistent fit (standard parameters, estimate) and whether ``plain`` was
-    already consistent (its closest consistent base parameters lie within
-    ``CONSISTENT_GAP`` of it).
-
-    A regrouped term (an armature that moves h as ZZR1 does) is a variable of its own
-    here, on the base columns it moves with (>= 0 for an armature): a rotor inertia
-    added to ZZ1 may break the rigid body's triangle inequalities, which the rotor
-    does not have to satisfy. The estimate regroups it again."""
-    n, b = robot.n, base.count
-    hidden = [np.array([c.get(name, 0.0) for name in base.names]) for c in regrouped.values()]
-    hidden_bounded = [name.startswith(PREFIX["armature"]) for name in regrouped]
-    bounded = np.array([term in NONNEGATIVE for term, _ in columns] + hidden_bounded, dtype=bool)
-    extra = w[:, b:]
-    if hidden:
-        extra = np.hstack([extra, w[:, :b] @ np.array(hidden).T])
-    prior = robot.standard_parameters
-    k = base.matrix
-    scale_y = max(float(np.linalg.norm(y)), 1e-300)
-    scale_x = max(float(np.linalg.norm(prior)), 1e-300)
-    # min ||(y - W K x - W_f f)/|y| ||² + 1e-8 ||(x - prior)/|prior| ||², f >= 0
-    fit = consistent_fit(
-        w[:, :b] @ k / scale_y,
-        y / scale_y,
-        n,
-        extra=extra / scale_y if extra.shape[1] else None,
-        nonnegative=bounded,
-        prior=prior,
-        ridge=_RIDGE / scale_x**2,
-    )
-    estimate = k @ fit.standard
-    own = fit.extra[: len(columns)]
-    for c, value in zip(hidden, fit.extra[len(columns) :], strict=True):
-        estimate = estimate + c * value  # regrouped again, as the base parameters are
-    if columns:
-        estimate = np.concatenate([estimate, own])
-    scale_b = max(float(np.linalg.norm(plain[:b])), 1e-300)
-    closest = consistent_fit(k / scale_b, plain[:b] / scale_b, n)
-    consistent = bool(np.sqrt(max(closest.objective, 0.0)) < CONSISTENT_GAP) and bool(
-        np.all(plain[b:][bounded[: len(columns)]] >= 0)
-    )
-    return fit.standard, estimate, consistent
 
 
 def validate(

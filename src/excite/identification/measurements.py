@@ -21,10 +21,11 @@ import scipy.interpolate
 import scipy.signal
 from numpy.typing import ArrayLike
 
-from .._checks import drive_gains_of, shown
+from .._checks import drive_gains_of, positive, shown
 from .._tolerances import UNIFORM_CLOCK_RTOL
 from ..errors import DataError, ExciteWarning, OptionError
 from ._logcsv import ColumnMap, read_columns
+from .transmission import Transmission, matrix_of
 
 __all__ = ["MIN_SAMPLES", "Measurements", "estimate_velocity"]
 
@@ -167,6 +168,32 @@ class Measurements:
         g = drive_gains_of(gains, self.n)
         return Measurements(self.t, self.q, self.qd, self.current * g, self.qd_estimated)
 
+    def to_joint_side(
+        self, transmission: Transmission, offsets: ArrayLike | None = None
+    ) -> Measurements:
+        """The joint-side log of a motor-side one: q = R⁻¹ q_motor + ``offsets``,
+        q̇ = R⁻¹ q̇_motor, τ = Rᵀ τ_motor (:class:`~excite.identification.transmission.
+        Transmission`; ``offsets`` (n,) the joint angles at the encoders' zeros, e.g.
+        the TX40's (0, -π/2, π/2, 0, 0, 0)). A log of motor currents is converted to motor
+        torques first (:meth:`to_torques`: the drive gains act on the motor side)."""
+        matrix_of(transmission, self.n, "the log")
+        if self.tau is None:
+            raise DataError(
+                "current: a log of motor currents; convert it to motor torques first "
+                "(log.to_torques(gains)), then to the joint side",
+                column="current",
+            )
+        shift = np.zeros(self.n) if offsets is None else _array(offsets, "offsets")
+        if shift.shape != (self.n,) or not np.isfinite(shift).all():
+            raise OptionError(
+                f"offsets: expected {self.n} finite joint angles, got {shown(offsets)}",
+                argument="offsets",
+            )
+        q = transmission.joint_positions(self.q) + shift
+        qd = transmission.joint_positions(self.qd)
+        return Measurements(self.t, q, qd, transmission.joint_torques(self.tau),
+                            self.qd_estimated)  # fmt: skip
+
     def select(self, keep: ArrayLike) -> Measurements:
         """The log restricted to some samples (a boolean mask or indices, in order)."""
         try:
@@ -272,6 +299,7 @@ class Measurements:
         *,
         columns: ColumnMap | None = None,
         header: bool | None = None,
+        rate: float | None = None,
     ) -> Measurements:
         """Read a log from CSV.
 
@@ -281,9 +309,15 @@ class Measurements:
         by 0-based index (with or without a header; ``header=None`` detects one: a
         first row with a cell that is not a number). Columns the map does not name
         are ignored. Without velocity columns, they are estimated
-        (:func:`estimate_velocity`) and ``qd_estimated`` is True.
+        (:func:`estimate_velocity`) and ``qd_estimated`` is True. ``rate`` (Hz) reads a
+        log without a time column (the Stäubli TX40's, at 5 kHz): t = k / rate from 0,
+        and a time column as well is an OptionError (which clock would be meant?).
         """
-        values, lines = read_columns(path, columns, header=header)
+        if rate is not None:
+            rate = positive(rate, "rate", "a positive sampling rate in Hz")
+        values, lines = read_columns(path, columns, header=header, timed=rate is None)
+        if rate is not None:
+            values["t"] = np.arange(len(lines)) / rate
         try:
             probe = cls(values["t"], values["q"], values["q"], values.get("tau"),
                         current=values.get("current"))  # fmt: skip

@@ -23,6 +23,7 @@ from ..motion.trajectory import Trajectory
 from .gains import payload_joint
 from .measurements import Measurements
 from .terms import term_torques
+from .transmission import Transmission, matrix_of
 
 __all__ = ["FRICTION_TERMS", "Payload", "friction_torques", "simulate"]
 
@@ -132,6 +133,7 @@ def simulate(
     *,
     gains: ArrayLike | None = None,
     payload: Payload | None = None,
+    transmission: Transmission | None = None,
 ) -> Measurements:
     """Measurements (t, q, q̇, τ) along a trajectory, as a perfect robot would log them.
 
@@ -155,6 +157,11 @@ def simulate(
     payload
         A :class:`Payload` fixed to a link: its torques Φ_k π_L are added (Φ_k the
         torque regressor's columns of the body that carries it).
+    transmission
+        A :class:`~excite.identification.transmission.Transmission`: the log is then the
+        **motor** side's (q_motor = R q, q̇_motor, τ_motor = R⁻ᵀ τ, or currents τ_motor / g),
+        as an arm that logs its motors writes it, and ``friction`` holds one value per
+        motor, acting on the motor axes (``identify(transmission=)``'s terms).
 
     Returns
     -------
@@ -174,7 +181,8 @@ def simulate(
     q = np.vstack([q, np.repeat(traj.q[-1:], REST_SAMPLES, axis=0)])
     qd = np.vstack([qd, np.zeros((REST_SAMPLES, robot.n))])
     qdd = np.vstack([qdd, np.zeros((REST_SAMPLES, robot.n))])
-    tau = robot.inverse_dynamics(q, qd, qdd) + term_torques(terms, qd, qdd)
+    axes = matrix_of(transmission, robot.n, robot.name)
+    tau = robot.inverse_dynamics(q, qd, qdd) + term_torques(terms, qd, qdd, axes)
     if payload is not None:
         if not isinstance(payload, Payload):
             raise OptionError(
@@ -185,11 +193,13 @@ def simulate(
         joint, params = payload.parameters(robot)
         columns = torque_regressor(robot, q, qd, qdd)[:, 10 * joint : 10 * joint + 10]
         tau = tau + (columns @ params).reshape(-1, robot.n)
+    if transmission is not None:  # what the motors' encoders and drives see
+        q, qd = transmission.motor_positions(q), transmission.motor_positions(qd)
+        tau = transmission.motor_torques(tau)
+    t = np.concatenate([moving, resting])
     if gains is not None:
-        g = drive_gains_of(gains, robot.n)
-        t = np.concatenate([moving, resting])
-        return Measurements(t, q, qd, None, current=tau / g)
-    return Measurements(np.concatenate([moving, resting]), q, qd, tau)
+        return Measurements(t, q, qd, None, current=tau / drive_gains_of(gains, robot.n))
+    return Measurements(t, q, qd, tau)
 
 
 #: Names excite 0.1 had here (DeprecationWarning, then the object from its new home).

@@ -20,11 +20,18 @@ an offset on a vertical prismatic joint as its mass does. :func:`regrouping` fin
 them numerically (as the base parameters are found, on random states) and they are
 regrouped like the base parameters: not identified on their own, their coefficient
 added to the base parameters they move with (``Identification.regrouped``).
+
+With a transmission (:mod:`excite.identification.transmission`, q_motor = R q) the terms
+act on the **motor** axes, where the rotors and their friction are: term g of motor m,
+on the motor's own velocity u_m = (R q̇)_m, reaches the joints as Rᵀ e_m g(u_m), and its
+energy column is the table's with u_m for q̇_j (named FVm1, IAm6, ...). The columns
+below take ``axes`` = R for that (None: the joints' own axes, R = I).
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -34,7 +41,7 @@ from ..model.base import BaseParameters
 from ..model.observation import base_rows
 from ..model.robot import Robot
 
-__all__ = ["PREFIX", "TERMS", "as_terms", "regrouping", "term_names"]
+__all__ = ["PREFIX", "TERMS", "TermAxes", "as_terms", "coulomb_scales", "regrouping", "term_names"]
 
 #: The terms, in the order their columns follow the base parameters'.
 TERMS = ("viscous", "coulomb", "offset", "armature")
@@ -90,13 +97,72 @@ def as_terms(
     return tuple(term for term in TERMS if term in chosen)
 
 
-def term_names(columns: Sequence[Column]) -> list[str]:
-    """``FV1``, ``IA3``, ... for (term, joint) columns."""
-    return [f"{PREFIX[term]}{joint + 1}" for term, joint in columns]
+def term_names(columns: Sequence[Column], motor: bool = False) -> list[str]:
+    """``FV1``, ``IA3``, ... for (term, joint) columns; ``FVm1``, ... on motor axes."""
+    side = "m" if motor else ""
+    return [f"{PREFIX[term]}{side}{joint + 1}" for term, joint in columns]
+
+
+@dataclass(frozen=True, eq=False)
+class TermAxes:
+    """The axes the terms act on, and how Coulomb friction switches on them.
+
+    Attributes
+    ----------
+    matrix
+        (n, n): row m is axis m's direction in joint velocities, u = matrix @ q̇ (a
+        transmission's R: the motors); None, the joints' own (R = I).
+    coulomb
+        (n,) velocity scales v_c of smooth Coulomb friction, F_s tanh(u / v_c) on each
+        axis (:func:`coulomb_scales`); None, or 0 on an axis: F_s sign(u).
+    """
+
+    matrix: np.ndarray | None = None
+    coulomb: np.ndarray | None = None
+
+    def project(self, values: np.ndarray) -> np.ndarray:
+        """(N, n) joint values (q, q̇, q̈) on the axes: ``values @ matrixᵀ``."""
+        return values if self.matrix is None else values @ self.matrix.T
+
+    def switch(self, u: np.ndarray, axis: int) -> np.ndarray:
+        """Coulomb's factor on ``axis`` at axis velocities u: tanh(u / v_c) or sign(u)."""
+        scale = 0.0 if self.coulomb is None else float(self.coulomb[axis])
+        return np.tanh(u / scale) if scale > 0 else np.sign(u)
+
+
+def on_axes(values: np.ndarray, axes: TermAxes | None) -> np.ndarray:
+    """(N, n) joint values on the terms' axes (the joints' own for None)."""
+    return values if axes is None else axes.project(values)
+
+
+def coulomb_scales(qd: np.ndarray, axes: TermAxes | None, share: float) -> np.ndarray | None:
+    """v_c of each axis: ``share`` of its peak |u| over the (N, n) joint velocities of
+    the fitted log (None for share 0: sign(u)). Measured on the real logs (``python -m
+    excite.benchmarks real``): on the TX40, whose motion rests 46 % of its held-out
+    part where the filtered velocity jitters about zero and sign(u) jumps by 2 F_s,
+    1 % of the peak (0.3-3 % alike) takes the held-out RMSE from 3.13 to 2.09 N m; on
+    the Panda, which hardly rests, it changes the held-out error by < 0.02 points."""
+    if (
+        isinstance(share, bool)
+        or not isinstance(share, (int, float, np.number))
+        or not (0 <= share < 1)
+    ):
+        raise OptionError(
+            f"coulomb_share: expected a share of the peak velocity in [0, 1), got {share!r}",
+            argument="coulomb_share",
+        )
+    if share == 0:
+        return None
+    return float(share) * np.abs(on_axes(qd, axes)).max(axis=0)
 
 
 def regrouping(
-    robot: Robot, base: BaseParameters, terms: Sequence[str], *, seed: int = 0
+    robot: Robot,
+    base: BaseParameters,
+    terms: Sequence[str],
+    *,
+    seed: int = 0,
+    axes: TermAxes | None = None,
 ) -> tuple[list[Column], dict[str, dict[str, float]]]:
     """The term columns identified on their own, and those regrouped with the base
     parameters: ``{"IA1": {"ZZR1": 1.0}}`` means that IA1 moves h exactly as ZZR1 does,
@@ -104,7 +170,7 @@ def regrouping(
 
     Decided on differences of h between random state pairs within the limits, by least
     squares of each state term's column (q_j, q̇_j²/2) on the base columns: a relative
-    residual below 1e-8 is a combination.
+    residual below 1e-8 is a combination. ``axes``: the terms' axes (module docstring).
     """
     rng = np.random.default_rng([seed, 11])
     q, qd = random_states(robot.limits, 2 * _PAIRS, rng)
@@ -117,11 +183,11 @@ def regrouping(
             if term not in STATE_TERMS:
                 columns.append((term, joint))
                 continue
-            value = q[:, joint] if term == "offset" else 0.5 * qd[:, joint] ** 2
-            dv = value[_PAIRS:] - value[:_PAIRS]
+            value = on_axes(q, axes) if term == "offset" else 0.5 * on_axes(qd, axes) ** 2
+            dv = value[_PAIRS:, joint] - value[:_PAIRS, joint]
             c, *_ = np.linalg.lstsq(dh, dv, rcond=None)
             if np.linalg.norm(dh @ c - dv) <= _DEPENDENT_RTOL * np.linalg.norm(dv):
-                name = term_names([(term, joint)])[0]
+                name = term_names([(term, joint)], axes is not None and axes.matrix is not None)[0]
                 regrouped[name] = {
                     base.names[i]: float(round(c[i], 12)) for i in np.flatnonzero(np.abs(c) > 1e-9)
                 }
@@ -140,29 +206,43 @@ def as_columns(friction: bool | Sequence[Column], n: int) -> list[Column]:
     return [(str(term), int(joint)) for term, joint in friction]
 
 
-def torque_columns(columns: Sequence[Column], qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
-    """The torque model's term columns at (N, n) states, sample-major rows (N n, k)."""
+def torque_columns(
+    columns: Sequence[Column], qd: np.ndarray, qdd: np.ndarray, axes: TermAxes | None = None
+) -> np.ndarray:
+    """The torque model's term columns at (N, n) states, sample-major rows (N n, k);
+    on ``axes`` (module docstring), axis m's column is Rᵀ e_m g(u_m) on each sample."""
     count, n = qd.shape
-    out = np.zeros((count * n, len(columns)))
+    u, a = on_axes(qd, axes), on_axes(qdd, axes)
+    out = np.zeros((count, n, len(columns)))
     for i, (term, j) in enumerate(columns):
-        out[j::n, i] = {
-            "viscous": qd[:, j],
-            "coulomb": np.sign(qd[:, j]),
-            "offset": np.ones(count),
-            "armature": qdd[:, j],
-        }[term]
-    return out
+        if term == "viscous":
+            value = u[:, j]
+        elif term == "coulomb":
+            value = (TermAxes() if axes is None else axes).switch(u[:, j], j)
+        elif term == "offset":
+            value = np.ones(count)
+        else:
+            value = a[:, j]
+        if axes is None or axes.matrix is None:
+            out[:, j, i] = value
+        else:
+            out[:, :, i] = value[:, None] * axes.matrix[j][None, :]
+    return out.reshape(count * n, len(columns))
 
 
-def energy_integrands(columns: Sequence[Column], qd: np.ndarray) -> np.ndarray:
-    """The integrands of the energy model's path terms (viscous q̇_j², Coulomb |q̇_j|),
-    (N, k); the state terms' columns are zero here (see :func:`energy_states`)."""
+def energy_integrands(
+    columns: Sequence[Column], qd: np.ndarray, axes: TermAxes | None = None
+) -> np.ndarray:
+    """The integrands of the energy model's path terms at (N, n) joint velocities, (N, k):
+    the terms' power g(u) u (viscous u², Coulomb |u| or u tanh(u / v_c)); the state
+    terms' columns are zero here (see :func:`energy_states`)."""
+    u = on_axes(qd, axes)
     out = np.zeros((qd.shape[0], len(columns)))
     for i, (term, j) in enumerate(columns):
         if term == "viscous":
-            out[:, i] = qd[:, j] ** 2
+            out[:, i] = u[:, j] ** 2
         elif term == "coulomb":
-            out[:, i] = np.abs(qd[:, j])
+            out[:, i] = u[:, j] * (TermAxes() if axes is None else axes).switch(u[:, j], j)
     return out
 
 
@@ -178,12 +258,19 @@ def energy_states(columns: Sequence[Column], q: np.ndarray, qd: np.ndarray) -> n
     return out
 
 
-def term_torques(terms: dict[str, np.ndarray], qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
-    """The torques of known terms ``{"FV": (n,), "FS": ..., "FO": ..., "IA": ...}``."""
+def term_torques(
+    terms: dict[str, np.ndarray], qd: np.ndarray, qdd: np.ndarray, axes: np.ndarray | None = None
+) -> np.ndarray:
+    """The joint torques of known terms ``{"FV": (n,), "FS": ..., "FO": ..., "IA": ...}``
+    (Coulomb's sign(u): a simulated robot's), on the joints or on the axes of a
+    transmission's matrix ``axes`` (then per motor, reaching the joints through Rᵀ)."""
+    u = qd if axes is None else qd @ axes.T
+    a = qdd if axes is None else qdd @ axes.T
     zero = np.zeros(qd.shape[1])
-    return (
-        terms.get("FV", zero) * qd
-        + terms.get("FS", zero) * np.sign(qd)
+    own = (
+        terms.get("FV", zero) * u
+        + terms.get("FS", zero) * np.sign(u)
         + terms.get("FO", zero)
-        + terms.get("IA", zero) * qdd
+        + terms.get("IA", zero) * a
     )
+    return own if axes is None else own @ axes
