@@ -142,6 +142,9 @@ def test_identify_options_and_gains(tmp_path, capsys, paper_robot, paper_base, p
         (["--windows", "soon"], "--windows: expected a number"),
         (["--gains", "1,two,3"], "--gains: expected a number"),
         (["--cutoff", "fast"], "--cutoff: expected a number"),
+        (["--rate", "5000"], "rate: given, but"),
+        (["--transmission", "nowhere.json"], "--transmission: cannot read nowhere.json"),
+        (["--coulomb-share", "2"], "coulomb_share: expected a share"),
     ],
 )
 def test_identify_option_errors(tmp_path, capsys, paper_robot, paper_trajectory, extra, message):
@@ -556,3 +559,36 @@ def test_check_a_ur5_motion_through_an_obstacle(tmp_path, capsys, ur5):
     out = capsys.readouterr().out
     assert "surroundings: no floor, post, clearance 0.01 m" in out
     assert "forearm_link - post: COLLISION" in out
+
+
+def test_identify_a_motor_side_log_without_a_time_column(tmp_path, capsys, paper_robot,
+                                                         paper_trajectory):  # fmt: skip
+    """A log as the TX40 writes it: motor angles and torques, no time column; the
+    transmission file gives the gears, the coupling and the encoder offsets."""
+    transmission = excite.Transmission.from_ratios([10.0, -20.0, 15.0], {(2, 1): 15.0})
+    offsets = [0.0, 0.1, -0.1]
+    friction = {"FV": [0.05, 0.02, 0.01], "FS": [0.02, 0.03, 0.01]}
+    motor = excite.simulate(paper_robot, paper_trajectory, rate=500.0, transmission=transmission,
+                            friction=friction)  # fmt: skip
+    q = motor.q - transmission.motor_positions(np.array(offsets))  # the encoders' own zeros
+    rows = ["m1,m2,m3,t1,t2,t3"] + [",".join(repr(float(v)) for v in [*a, *b])
+                                    for a, b in zip(q, motor.torques, strict=True)]  # fmt: skip
+    log = tmp_path / "motor.csv"
+    log.write_text("\n".join(rows) + "\n")
+    spec = tmp_path / "tx.json"
+    spec.write_text(json.dumps({"ratios": [10, -20, 15], "coupling": [[2, 1, 15]],
+                                "offsets": offsets}))  # fmt: skip
+    columns = json.dumps({"q": ["m1", "m2", "m3"], "tau": ["t1", "t2", "t3"]})
+    out = tmp_path / "estimate.json"
+    argv = ["identify", "gautier_khalil_3r", str(log), "--columns", columns, "--rate", "500",
+            "--transmission", str(spec), "--friction", "--out", str(out)]  # fmt: skip
+    assert main(argv) == 0
+    document = json.loads(out.read_text())
+    assert document["transmission"]["matrix"] == transmission.matrix.tolist()
+    estimate = dict(zip(document["names"], document["estimate"], strict=True))
+    # velocities estimated from the angles, smooth Coulomb against the simulated sign(u)
+    assert estimate["FVm1"] == pytest.approx(0.05, rel=0.05)
+    assert estimate["FSm3"] == pytest.approx(0.01, rel=0.1)
+    base = excite.base_parameters(paper_robot)
+    truth = dict(zip(base.names, base.values(paper_robot), strict=True))
+    assert estimate["ZZR1"] == pytest.approx(truth["ZZR1"], rel=1e-2)

@@ -39,14 +39,13 @@ from ._hints import (
     show_warning,
     surroundings_from,
 )
+from ._logs import add_log_options, gains_from, read_log, torque_filter, transmission_from
 from ._moved import forward
 from ._report import print_base, print_trajectory
 from ._version import __version__
 from .errors import ExciteError, ExciteWarning
 
 if TYPE_CHECKING:
-    from .identification.dynamic import TorqueFilter
-    from .identification.measurements import Measurements
     from .identification.simulation import Payload
     from .model.robot import Robot
     from .motion.trajectory import Trajectory
@@ -160,50 +159,6 @@ def _export(args) -> int:
     return 0
 
 
-def _read_log(path: str, args) -> Measurements:
-    """A log with the column map, header and resampling the arguments give."""
-    from .identification.measurements import Measurements
-
-    columns = None
-    if args.columns is not None:
-        text = args.columns
-        try:
-            if text.startswith("@"):
-                text = Path(text[1:]).read_text()
-            columns = json.loads(text)
-        except (OSError, json.JSONDecodeError) as exc:
-            raise UsageError(f"--columns: expected a JSON map or @file.json ({exc})") from None
-    header = {"auto": None, "yes": True, "no": False}[args.header]
-    log = Measurements.from_csv(path, columns=columns, header=header)
-    if args.resample is not None:
-        rate = None if args.resample == "median" else number(args.resample, "--resample")
-        log = log.resample(rate)
-    return log
-
-
-def _gains(text: str) -> list[float]:
-    """Gains from 'g1,g2,...' or a JSON file written by 'excite gains --out'."""
-    if Path(text).suffix == ".json":
-        try:
-            return [float(g) for g in json.loads(Path(text).read_text())["gains"]]
-        except (OSError, json.JSONDecodeError, KeyError, TypeError, ValueError) as exc:
-            raise UsageError(f"--gains: cannot read gains from {text} ({exc})") from None
-    return [number(g, "--gains") for g in text.split(",")]
-
-
-def _torque_filter(args) -> TorqueFilter:
-    from .identification.dynamic import TorqueFilter
-
-    cutoff: float | str | None
-    if args.cutoff == "auto":
-        cutoff = "auto"
-    elif args.cutoff == "none":
-        cutoff = math.inf
-    else:
-        cutoff = number(args.cutoff, "--cutoff")
-    return TorqueFilter(cutoff=cutoff, order=args.order, step=args.step, edge=args.edge)
-
-
 def _identify(args) -> int:
     from .identification.identification import identify
     from .model.base import base_parameters
@@ -216,9 +171,13 @@ def _identify(args) -> int:
         raise UsageError("--urdf: a URDF needs a physically consistent estimate: add --physical")
     robot = robot_from(args)
     base = base_parameters(robot)
-    log = _read_log(args.log, args)
+    log = read_log(args.log, args)
     if args.gains is not None:
-        log = log.to_torques(_gains(args.gains))
+        log = log.to_torques(gains_from(args.gains))
+    transmission = None
+    if args.transmission is not None:  # a motor-side log
+        transmission, offsets = transmission_from(args.transmission)
+        log = log.to_joint_side(transmission, offsets)
     windows: Trajectory | float | str | None = None
     if args.windows is not None:
         if args.windows == "auto":
@@ -230,8 +189,9 @@ def _identify(args) -> int:
     friction = False if args.friction is None else tuple(args.friction.split(","))
     ident = identify(
         robot, base, log, windows, friction=friction, model=args.model, shift=args.shift,
-        armature=args.armature, weighted=args.weighted, filter=_torque_filter(args),
-        physical=args.physical,
+        armature=args.armature, weighted=args.weighted, filter=torque_filter(args),
+        physical=args.physical, transmission=transmission,
+        coulomb_share=number(args.coulomb_share, "--coulomb-share"),
     )  # fmt: skip
     print(ident.table())
     for name, into in ident.regrouped.items():
@@ -296,7 +256,7 @@ def _simulate(args) -> int:
             if value is None:
                 raise UsageError(f"--friction: expected KEY=VALUES, got {item!r}")
             friction[key.strip()] = value
-    gains = None if args.gains is None else _gains(args.gains)
+    gains = None if args.gains is None else gains_from(args.gains)
     payload = None if args.payload is None else _payload(args.payload, robot)
     log = simulate(robot, traj, rate=args.rate, friction=friction, gains=gains, payload=payload)
     if args.noise_tau:
@@ -318,9 +278,9 @@ def _drive_gains(args) -> int:
     check_output(args.out, "--out")
     robot = robot_from(args)
     base = base_parameters(robot)
-    unloaded, loaded = _read_log(args.unloaded, args), _read_log(args.loaded, args)
+    unloaded, loaded = read_log(args.unloaded, args), read_log(args.loaded, args)
     result = drive_gains(robot, base, unloaded, loaded, payload_mass=args.payload_mass,
-                         payload_link=args.payload_link, filter=_torque_filter(args))  # fmt: skip
+                         payload_link=args.payload_link, filter=torque_filter(args))  # fmt: skip
     print(result.table())
     if args.out is not None:
         document = {
@@ -337,33 +297,6 @@ def _drive_gains(args) -> int:
             raise UsageError(f"--out: cannot write {args.out}: {exc}") from None
         print(f"wrote {args.out}")
     return 0
-
-
-def _log_options(parser: argparse.ArgumentParser) -> None:
-    """Reading a log, and the torque model's preprocessing."""
-    parser.add_argument(
-        "--columns",
-        default=None,
-        help='the file\'s own columns, JSON: \'{"t": "time", "q": ["q0", '
-        '...], "current": [...]}\' (names or 0-based indices) or @map.json',
-    )
-    parser.add_argument(
-        "--header",
-        choices=("auto", "yes", "no"),
-        default="auto",
-        help="whether the first row is a header (auto: detect)",
-    )
-    parser.add_argument(
-        "--resample", default=None, help="resample to a uniform clock: a rate in Hz, or 'median'"
-    )
-    parser.add_argument(
-        "--cutoff",
-        default="auto",
-        help="torque model low-pass (Hz), 'auto' (10x the motion's bandwidth) or 'none'",
-    )
-    parser.add_argument("--order", type=int, default=4, help="Butterworth order")
-    parser.add_argument("--step", type=int, default=None, help="keep every step-th row")
-    parser.add_argument("--edge", type=float, default=0.1, help="seconds left out at each end")
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -439,10 +372,16 @@ def _parser() -> argparse.ArgumentParser:
                        help="dynamic (default) or energy (with --windows)")  # fmt: skip
     ident.add_argument("--physical", action="store_true",
                        help="physically consistent estimate (needs cvxpy)")  # fmt: skip
+    ident.add_argument("--transmission", default=None, metavar="FILE.json",
+                       help="the log is motor-side: gear ratios, couplings and encoder "
+                            "offsets; the joint terms then act on the motor axes")  # fmt: skip
+    ident.add_argument("--coulomb-share", default="0.01",
+                       help="Coulomb friction F_s tanh(u / v_c), v_c this share of each "
+                            "axis's peak velocity (0: sign(u))")  # fmt: skip
     ident.add_argument("--out", default=None, help="estimate JSON to write")
     ident.add_argument("--urdf", default=None, help="identified URDF to write (with --physical)")
     add_robot_options(ident)
-    _log_options(ident)
+    add_log_options(ident)
     ident.set_defaults(run=_identify)
     gains = commands.add_parser("gains", help="drive gains from two current logs")
     gains.add_argument("robot")
@@ -452,7 +391,7 @@ def _parser() -> argparse.ArgumentParser:
     gains.add_argument("--payload-link", required=True, help="the link it is fixed to")
     gains.add_argument("--out", default=None, help="gains JSON to write")
     add_robot_options(gains)
-    _log_options(gains)
+    add_log_options(gains)
     gains.set_defaults(run=_drive_gains)
     return parser
 

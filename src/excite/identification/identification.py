@@ -363,8 +363,8 @@ def identify(
         limits = robot.limits
         warn_motor_side(meas.q, limits.q_min, limits.q_max, robot.joint_names, robot.joint_types)
     axes = TermAxes(matrix_of(transmission, robot.n, robot.name))
-    if "coulomb" in terms:
-        axes = TermAxes(axes.matrix, coulomb_scales(meas.qd, axes, coulomb_share))
+    scales = coulomb_scales(meas.qd, axes, coulomb_share)  # checks the share in any case
+    axes = TermAxes(axes.matrix, scales if "coulomb" in terms else None)
     columns, regrouped = regrouping(robot, base, terms, axes=axes) if terms else ([], {})
     if isinstance(windows, str):
         if windows != "auto":
