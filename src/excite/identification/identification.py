@@ -310,10 +310,10 @@ def identify(
         cutoff (``τ_j`` minus its low-pass), scaled by sqrt(f_N / (f_N - f_c)) for the
         share of white noise below the cutoff.
     model
-        ``"dynamic"`` (the default: τ = Y(q, q̇, q̈) β on every sample) or ``"energy"``
-        (the paper's, on the windows), the default since excite 0.3: it predicts the real
+        ``"dynamic"`` (τ = Y(q, q̇, q̈) β on every sample; the default since excite 0.3)
+        or ``"energy"`` (the paper's, on the windows): the dynamic model predicts the real
         Panda log's held-out torques 3.4-3.8 % off against the energy model's 18-25 %, and
-        its parameter error is 8-130x smaller on simulated logs (``python -m excite.
+        its parameter error is 8-400x smaller on simulated logs (``python -m excite.
         benchmarks dynamic``). ``windows`` without ``model`` is an OptionError (0.2
         defaulted to the energy model: no silent change).
     physical
