@@ -178,7 +178,6 @@ def test_robot_options_lock_and_limits(capsys):
 def test_round_trip_design_export_simulate_identify_urdf(tmp_path, capsys):
     """The README's round trip: design → export CSV → simulate → identify → URDF, for the
     dynamic model (both defaults)."""
-    pytest.importorskip("cvxpy")
     traj, csv_path, log = tmp_path / "traj.json", tmp_path / "traj.csv", tmp_path / "log.csv"
     estimate, urdf = tmp_path / "estimate.json", tmp_path / "identified.urdf"
     assert main(["design", "gautier_khalil_3r", "--rows", "20", "--out", str(traj)]) == 0

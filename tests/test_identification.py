@@ -149,7 +149,6 @@ def test_optimised_beats_random_under_noise(paper_robot, paper_base, paper_traje
 
 
 def test_physical_estimate_is_consistent(paper_robot, paper_base, paper_trajectory, paper_log):
-    pytest.importorskip("cvxpy")
     noisy = paper_log.with_noise(tau=0.02, relative=True, seed=3)
     ident = excite.identify(
         paper_robot, paper_base, noisy, paper_trajectory, physical=True, model="energy"

@@ -60,9 +60,7 @@ def test_the_notebooks_extra_runs_every_notebook():
         cell.source for path in NOTEBOOKS for cell in nbformat.read(path, as_version=4).cells
         if cell.cell_type == "code"
     )  # fmt: skip
-    needs = {"ipykernel", "nbclient", "nbformat"}
-    if "physical=True" in code:
-        needs.add("cvxpy")
+    needs = {"ipykernel", "nbclient", "nbformat"}  # cvxpy is a dependency of excite itself
     if "plot_" in code or "matplotlib" in code:
         needs.add("matplotlib")
     assert needs <= names, f"missing from the extra: {sorted(needs - names)}"

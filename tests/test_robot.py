@@ -521,8 +521,9 @@ def test_generated_urdf_matches_the_script(tmp_path, paper_robot):
     """
     import importlib.util
 
-    pytest.importorskip("cvxpy")
-    settings = pytest.importorskip("clarabel").DefaultSettings()  # cvxpy's CLARABEL defaults
+    import clarabel
+
+    settings = clarabel.DefaultSettings()  # cvxpy's CLARABEL defaults
     script = robots_dir() / "make_gautier_khalil_3r.py"
     if not script.is_file():  # the wheel ships the script too; a checkout has it in place
         pytest.fail(f"{script} is missing")

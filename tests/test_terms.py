@@ -68,7 +68,6 @@ def test_friction_offsets_and_armature_recovered(paper_robot, paper_base, paper_
 
 def test_physical_fit_keeps_offsets_free(paper_robot, paper_base, paper_trajectory, terms_log):
     """With physical=True, friction and armature are kept >= 0, offsets are not (FO2 < 0)."""
-    pytest.importorskip("cvxpy")
     ident = excite.identify(paper_robot, paper_base, terms_log, paper_trajectory,
                             friction=("viscous", "coulomb", "offset"), armature=True,
                             physical=True, model="energy")  # fmt: skip
