@@ -188,26 +188,27 @@ def test_round_trip_design_export_simulate_identify_urdf(tmp_path, capsys):
         "identify",
         "gautier_khalil_3r",
         str(log),
-        "--friction",
-        "--physical",
         "--out",
         str(estimate),
         "--urdf",
         str(urdf),
-    ]  # fmt: skip (the dynamic model, by default)
+    ]  # fmt: skip (the defaults: dynamic model, joint terms, physical)
     assert main(argv) == 0
     out = capsys.readouterr().out
     assert f"wrote {estimate}" in out and f"wrote {urdf}" in out
     document = json.loads(estimate.read_text())
-    assert document["names"][15:] == ["FV1", "FV2", "FV3", "FS1", "FS2", "FS3"]
+    assert document["names"][15:] == ["FV1", "FV2", "FV3", "FS1", "FS2", "FS3", "FO1", "FO2",
+                                      "FO3", "IA3"]  # fmt: skip
     paper_robot = excite.load_robot("gautier_khalil_3r")
-    truth = [*excite.base_parameters(paper_robot).values(paper_robot), 0.5, 0.8, 0.3, *[0.2] * 3]
+    truth = [*excite.base_parameters(paper_robot).values(paper_robot), 0.5, 0.8, 0.3, *[0.2] * 3,
+             *[0.0] * 4]  # fmt: skip
     # the inertial parameters are judged by the fit's own σ, which follows from the noise:
-    # within 4 σ. The friction terms within 10 %: the low-pass smears Coulomb friction's
-    # step where a velocity reverses, so FV and FS trade a bias of 5-7 σ (1-5 %; issue 20)
+    # within 4 σ. FV and FS within 10 % (measured 0.4-2.5 %: the smooth Coulomb term
+    # against the simulated sign(q̇)), the absent offsets and IA3 near zero
     error, std = np.subtract(document["estimate"], truth), np.array(document["std"])
     assert np.all(np.abs(error[:15]) < 4 * std[:15]), error / std
-    np.testing.assert_allclose(document["estimate"][15:], truth[15:], rtol=0.1)
+    np.testing.assert_allclose(document["estimate"][15:21], truth[15:21], rtol=0.1)
+    np.testing.assert_allclose(document["estimate"][21:], 0.0, atol=5e-3)
     robot = excite.load_robot(urdf, qdd_max=5.0)  # a URDF holds no acceleration limits
     assert robot.n == 3
 
@@ -218,7 +219,14 @@ def test_round_trip_design_export_simulate_identify_urdf(tmp_path, capsys):
         (["design", "gautier_khalil_3r", "--seed", "-1"], "seed: expected an integer >= 0"),
         (["design", "gautier_khalil_3r", "--out", "/missing/dir/t.json"], "--out: cannot write"),
         (["simulate", "t.json", "--out", "/missing/l.csv"], "--out: cannot write"),
-        (["identify", "gautier_khalil_3r", "l.csv", "--urdf", "x.urdf"], "add --physical"),
+        (
+            ["identify", "gautier_khalil_3r", "l.csv", "--urdf", "x.urdf", "--no-physical"],
+            "add --physical",
+        ),
+        (
+            ["identify", "gautier_khalil_3r", "l.csv", "--urdf", "x.urdf", "--model", "energy"],
+            "the energy model's default is unconstrained",
+        ),
         (["export", "t.json", "--csv", "/missing/x.csv"], "--csv: cannot write"),
     ],
 )

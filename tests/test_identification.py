@@ -9,6 +9,7 @@ import pytest
 import excite
 from excite.benchmarks.studies import random_points
 from excite.identification import energy_observations
+from excite.identification.identification import RIGID_FIT
 from excite.model.physical import pseudo_inertias
 
 FRICTION = {"FV": [0.5, 0.8, 0.3], "FS": [0.2, 0.4, 0.1]}
@@ -39,7 +40,9 @@ def test_energy_theorem(paper_robot, paper_base, paper_trajectory, paper_log):
 
 
 def test_noise_free_recovery_paper_robot(paper_robot, paper_base, paper_trajectory, paper_log):
-    ident = excite.identify(paper_robot, paper_base, paper_log, paper_trajectory, model="energy")
+    ident = excite.identify(
+        paper_robot, paper_base, paper_log, paper_trajectory, model="energy", **RIGID_FIT
+    )
     assert ident.names == paper_base.names
     assert relative_error(ident.estimate, paper_base.values(paper_robot)) < 1e-6
     # the states at the bounds are interpolated across the points, where the quintics'
@@ -52,7 +55,7 @@ def test_noise_free_recovery_paper_robot(paper_robot, paper_base, paper_trajecto
 def test_noise_free_recovery_ur5(ur5, ur5_trajectory):
     base = excite.base_parameters(ur5)
     log = excite.simulate(ur5, ur5_trajectory)
-    ident = excite.identify(ur5, base, log, ur5_trajectory, model="energy")
+    ident = excite.identify(ur5, base, log, ur5_trajectory, model="energy", **RIGID_FIT)
     assert relative_error(ident.estimate, base.values(ur5)) < 1e-6
 
 
@@ -60,7 +63,9 @@ def test_csv_round_trip(tmp_path, paper_robot, paper_base, paper_trajectory, pap
     log = excite.Measurements.from_csv(paper_log.to_csv(tmp_path / "log.csv"))
     assert not log.qd_estimated
     np.testing.assert_array_equal(log.tau, paper_log.tau)
-    ident = excite.identify(paper_robot, paper_base, log, paper_trajectory, model="energy")
+    ident = excite.identify(
+        paper_robot, paper_base, log, paper_trajectory, model="energy", **RIGID_FIT
+    )
     assert relative_error(ident.estimate, paper_base.values(paper_robot)) < 1e-6
 
 
@@ -70,16 +75,17 @@ def test_without_velocity_columns(tmp_path, paper_robot, paper_base, paper_traje
     assert "qd1" not in path.read_text().splitlines()[0]
     log = excite.Measurements.from_csv(path)
     assert log.qd_estimated
-    ident = excite.identify(paper_robot, paper_base, log, paper_trajectory, model="energy")
+    ident = excite.identify(
+        paper_robot, paper_base, log, paper_trajectory, model="energy", **RIGID_FIT
+    )
     assert relative_error(ident.estimate, paper_base.values(paper_robot)) < 1e-5
 
 
 def test_shifted_log_clock(paper_robot, paper_base, paper_trajectory, paper_log):
     """A real log starts at its own time: windows are shifted into its clock."""
     late = excite.Measurements(paper_log.t + 12.5, paper_log.q, paper_log.qd, paper_log.tau)
-    ident = excite.identify(
-        paper_robot, paper_base, late, paper_trajectory, shift=12.5, model="energy"
-    )
+    ident = excite.identify(paper_robot, paper_base, late, paper_trajectory, shift=12.5,
+                            model="energy", **RIGID_FIT)  # fmt: skip
     assert relative_error(ident.estimate, paper_base.values(paper_robot)) < 1e-6
     with pytest.raises(excite.DataError, match="outside the log"):
         excite.identify(paper_robot, paper_base, late, paper_trajectory, model="energy")
@@ -89,27 +95,31 @@ def test_friction_recovered(paper_robot, paper_base, paper_trajectory):
     log = excite.simulate(paper_robot, paper_trajectory, friction=FRICTION)
     # the simulated robot's Coulomb friction is sign(q̇): fitted with the same model
     ident = excite.identify(paper_robot, paper_base, log, paper_trajectory, friction=True,
-                            model="energy", coulomb_share=0)  # fmt: skip
+                            armature=False, physical=False, model="energy",
+                            coulomb_share=0)  # fmt: skip
     assert ident.names[15:] == ("FV1", "FV2", "FV3", "FS1", "FS2", "FS3")
     truth = np.concatenate([paper_base.values(paper_robot), FRICTION["FV"], FRICTION["FS"]])
     # the bound states are interpolated across the jerk's jumps: a bias of some 1e-6 of
     # ‖truth‖ per parameter, whose share of a small one depends on the design (FS3 off by
     # 2e-5 of its 0.1 with other BLAS kernels), so each is held to 1e-5 of ‖truth‖
     np.testing.assert_allclose(ident.estimate, truth, rtol=0, atol=1e-5 * np.linalg.norm(truth))
-    plain = excite.identify(paper_robot, paper_base, log, paper_trajectory, model="energy")
+    plain = excite.identify(paper_robot, paper_base, log, paper_trajectory, model="energy",
+                            **RIGID_FIT)  # fmt: skip
     assert plain.residual > 1e3 * ident.residual  # friction ignored shows in the residual
 
 
 def test_dynamic_model(paper_robot, paper_base, paper_log):
     """Filtered and decimated torque rows (documented tolerance 1e-5 noise-free)."""
-    ident = excite.identify(paper_robot, paper_base, paper_log, model="dynamic")
+    ident = excite.identify(paper_robot, paper_base, paper_log, model="dynamic", **RIGID_FIT)
     assert relative_error(ident.estimate, paper_base.values(paper_robot)) < 1e-5
     prediction = ident.predict(paper_log)
     assert prediction.residual < 1e-4
 
 
 def test_validation_on_another_trajectory(paper_robot, paper_base, paper_trajectory, paper_log):
-    ident = excite.identify(paper_robot, paper_base, paper_log, paper_trajectory, model="energy")
+    ident = excite.identify(
+        paper_robot, paper_base, paper_log, paper_trajectory, model="energy", **RIGID_FIT
+    )
     other = excite.exciting_trajectory(paper_robot, 20, base=paper_base, seed=5, model="energy")
     log = excite.simulate(paper_robot, other)
     prediction = ident.predict(log, other)
@@ -121,6 +131,7 @@ def test_validation_on_another_trajectory(paper_robot, paper_base, paper_traject
         log.with_noise(tau=0.05, relative=True, seed=1),
         other,
         model="energy",
+        **RIGID_FIT,
     )
     assert wrong.predict(paper_log, paper_trajectory).residual > 1e-4
 
@@ -128,7 +139,9 @@ def test_validation_on_another_trajectory(paper_robot, paper_base, paper_traject
 def test_torque_noise_and_sigma(paper_robot, paper_base, paper_trajectory, paper_log):
     """Estimates under torque noise stay within a few σ_X of the truth (section 6.3)."""
     noisy = paper_log.with_noise(tau=0.01, relative=True, seed=2)
-    ident = excite.identify(paper_robot, paper_base, noisy, paper_trajectory, model="energy")
+    ident = excite.identify(
+        paper_robot, paper_base, noisy, paper_trajectory, model="energy", **RIGID_FIT
+    )
     error = ident.estimate - paper_base.values(paper_robot)
     assert np.all(np.abs(error) < 5 * ident.std)
     assert np.all(ident.std > 0)
@@ -150,18 +163,41 @@ def test_optimised_beats_random_under_noise(paper_robot, paper_base, paper_traje
 
 def test_physical_estimate_is_consistent(paper_robot, paper_base, paper_trajectory, paper_log):
     noisy = paper_log.with_noise(tau=0.02, relative=True, seed=3)
-    ident = excite.identify(
-        paper_robot, paper_base, noisy, paper_trajectory, physical=True, model="energy"
-    )
+    rigid = {**RIGID_FIT, "physical": True}
+    ident = excite.identify(paper_robot, paper_base, noisy, paper_trajectory, model="energy",
+                            **rigid)  # fmt: skip
     eigen = np.linalg.eigvalsh(pseudo_inertias(ident.standard))
     assert eigen.min() >= -1e-9 * np.abs(eigen).max()
     np.testing.assert_allclose(ident.estimate, paper_base.project(ident.standard), atol=1e-12)
     assert ident.unconstrained is not None and isinstance(ident.consistent, bool)
-    clean = excite.identify(
-        paper_robot, paper_base, paper_log, paper_trajectory, physical=True, model="energy"
-    )
+    clean = excite.identify(paper_robot, paper_base, paper_log, paper_trajectory,
+                            model="energy", **rigid)  # fmt: skip
     assert clean.consistent  # the URDF's own inertials are rigid bodies
     assert relative_error(clean.estimate, paper_base.values(paper_robot)) < 1e-3
+
+
+def test_the_defaults_on_a_noise_free_log(paper_robot, paper_base, paper_trajectory, paper_log):
+    """The dynamic model's defaults on a log without friction: viscous, Coulomb and offset
+    terms per joint and the rotor inertia that does not regroup (IA3; IA1 and IA2 move
+    with ZZR1 and ZZR2), all estimated near zero; β back to 1e-4 (4e-5 measured: the
+    semidefinite program's solver tolerance, against 1e-6 for the plain fit); rigid
+    bodies. The energy model's defaults are 0.2's: its windows are too few for the terms."""
+    ident = excite.identify(paper_robot, paper_base, paper_log)
+    assert ident.model == "dynamic"
+    terms = (*(f"{p}{j}" for p in ("FV", "FS", "FO") for j in (1, 2, 3)), "IA3")
+    assert ident.names == (*paper_base.names, *terms)
+    assert ident.regrouped == {"IA1": {"ZZR1": 1.0}, "IA2": {"ZZR2": 1.0}}
+    assert relative_error(ident.estimate[:15], paper_base.values(paper_robot)) < 1e-4
+    scale = np.abs(paper_log.torques).max()
+    assert np.all(np.abs(ident.estimate[15:24]) < 1e-4 * scale)
+    assert ident.standard is not None
+    eigen = np.linalg.eigvalsh(pseudo_inertias(ident.standard))
+    assert eigen.min() >= -1e-9 * np.abs(eigen).max()
+    energy = excite.identify(paper_robot, paper_base, paper_log, paper_trajectory, model="energy")
+    plain = excite.identify(paper_robot, paper_base, paper_log, paper_trajectory, model="energy",
+                            **RIGID_FIT)  # fmt: skip
+    assert energy.names == paper_base.names and energy.standard is None
+    np.testing.assert_array_equal(energy.estimate, plain.estimate)
 
 
 def test_write_urdf_round_trip(tmp_path, paper_robot, ur5):
@@ -264,22 +300,21 @@ def test_noise_study_on_an_executor_is_the_serial_one(paper_robot, paper_base, p
 def test_windows_of_a_given_length(paper_robot, paper_base, paper_trajectory, paper_log):
     """A window length builds the windows from the log's own clock; any windows that
     cover the log identify the parameters of a noise-free log."""
-    ident = excite.identify(paper_robot, paper_base, paper_log, 0.5, model="energy")
+    ident = excite.identify(paper_robot, paper_base, paper_log, 0.5, model="energy", **RIGID_FIT)
     span = paper_log.t[-1] - paper_log.t[0]
     assert ident.W.shape[0] == int(np.floor(span / 0.5))
     # bounds between the points: no jerk jump inside the interpolation but on the way
     assert relative_error(ident.estimate, paper_base.values(paper_robot)) < 1e-5
     for bad in (0.0, -1.0, float("nan"), span):
         with pytest.raises(excite.OptionError, match="window length") as error:
-            excite.identify(paper_robot, paper_base, paper_log, bad, model="energy")
+            excite.identify(paper_robot, paper_base, paper_log, bad, model="energy", **RIGID_FIT)
         assert error.value.argument == "windows"
 
 
 def test_automatic_windows(paper_robot, paper_base, paper_log):
     """windows="auto": four rows per unknown, from the log alone."""
-    ident = excite.identify(
-        paper_robot, paper_base, paper_log, "auto", friction=True, model="energy"
-    )
+    ident = excite.identify(paper_robot, paper_base, paper_log, "auto", friction=True,
+                            armature=False, physical=False, model="energy")  # fmt: skip
     unknowns = paper_base.count + 2 * paper_robot.n
     assert 4 * unknowns - 1 <= ident.W.shape[0] <= 4 * unknowns
     assert relative_error(ident.estimate[:15], paper_base.values(paper_robot)) < 1e-5

@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 
 import excite
 from excite.experiment.interpolation import orient_velocities, rest_position
+from excite.identification.identification import RIGID_FIT
 from excite.motion.quintic import coefficients, segment_durations
 
 DENSE = 4001  # samples per segment for the dense checks
@@ -209,7 +210,7 @@ def test_paper_exciting_trajectory_within_limits(paper_robot, paper_base, paper_
     assert whole.shape == (traj.segments, paper_base.count)
     assert result.cond == pytest.approx(excite.condition_number(whole), rel=1e-12)
     log = excite.simulate(paper_robot, traj, rate=500.0)
-    ident = excite.identify(paper_robot, paper_base, log, traj, model="energy")
+    ident = excite.identify(paper_robot, paper_base, log, traj, model="energy", **RIGID_FIT)
     # 1.4e-6 at 500 Hz: identify interpolates the bound states across the points, where
     # the quintics' jerk jumps (the error falls as the sample step squared)
     assert ident.cond == pytest.approx(result.cond, rel=1e-5)

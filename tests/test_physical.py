@@ -12,7 +12,6 @@ from excite.model.physical import (
     bodies,
     consistent_fit,
     inconsistent_link,
-    log_cholesky,
     pseudo_inertias,
 )
 
@@ -68,26 +67,6 @@ def test_consistent_fit_projects_table_6(paper_robot, paper_base):
     np.testing.assert_allclose(achieved, paper_base.values(paper_robot), rtol=1e-5, atol=1e-6)
     gap = np.linalg.norm(achieved - target)
     assert fit.objective == pytest.approx(gap**2 + 1e-6 * fit.standard @ fit.standard, rel=1e-5)
-
-
-def test_log_cholesky_pseudo_inertias_and_their_derivatives():
-    """J(θ) = U Uᵀ is positive definite for any θ, its derivative matches central
-    differences, and a J gives its θ back."""
-    from excite.model.physical import _theta_of
-
-    theta = np.random.default_rng(0).normal(scale=0.5, size=(4, 10))
-    pseudo, derivative = log_cholesky(theta)
-    assert np.linalg.eigvalsh(pseudo).min() > 0
-    step = 1e-6
-    for k in range(10):
-        up, down = theta.copy(), theta.copy()
-        up[:, k] += step
-        down[:, k] -= step
-        central = (log_cholesky(up)[0] - log_cholesky(down)[0]) / (2 * step)
-        np.testing.assert_allclose(derivative[:, k], central, rtol=0,
-                                   atol=1e-7 * np.abs(pseudo).max())  # fmt: skip
-    for j in range(4):
-        np.testing.assert_allclose(_theta_of(pseudo[j]), theta[j], atol=1e-12)
 
 
 def test_write_urdf_refuses_inconsistent_links(tmp_path, paper_robot):

@@ -11,6 +11,7 @@ import excite
 from excite.experiment.excitation import optimize_excitation
 from excite.experiment.precision import NoiseModel, expected_error, momentum, noise_model
 from excite.experiment.problem import build_problem
+from excite.identification.identification import RIGID_FIT
 from excite.identification.measurements import Measurements, estimate_velocity
 from excite.model.limits import rest_position
 from excite.model.observation import observation_matrix
@@ -111,7 +112,9 @@ def test_expected_error_predicts_identify(paper_robot, paper_base, paper_traject
             log = clean.with_noise(tau=0.02, relative=True, seed=draw)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", excite.ConditionWarning)
-            ident = excite.identify(paper_robot, paper_base, log, traj, model="energy")
+            ident = excite.identify(
+                paper_robot, paper_base, log, traj, model="energy", **RIGID_FIT
+            )  # the model of excite.precision
         errors.append(np.linalg.norm(ident.estimate - truth) / np.linalg.norm(truth))
     measured = float(np.sqrt(np.mean(np.square(errors))))
     assert 0.75 < predicted / measured < 1.33, (predicted, measured)

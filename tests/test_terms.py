@@ -10,6 +10,7 @@ import pytest
 
 import excite
 from excite.identification.dynamic import TorqueFilter, filtered_states, torque_rows
+from excite.identification.identification import RIGID_FIT
 from excite.identification.terms import TermAxes, as_terms, regrouping
 
 TERMS = {"FV": [0.5, 0.8, 0.3], "FS": [0.2, 0.4, 0.1], "FO": [0.3, -0.7, 0.25],
@@ -54,7 +55,7 @@ def test_friction_offsets_and_armature_recovered(paper_robot, paper_base, paper_
     ident = excite.identify(paper_robot, paper_base, log, windows, model=model,
                             friction=("viscous", "coulomb", "offset"), armature=True,
                             filter=TorqueFilter(cutoff=math.inf, derivative=0.005),
-                            coulomb_share=0)  # sign(q̇), as simulated  # fmt: skip
+                            coulomb_share=0, physical=False)  # sign(q̇), as simulated  # fmt: skip
     beta = paper_base.values(paper_robot).copy()
     beta[paper_base.names.index("ZZR1")] += TERMS["IA"][0]
     beta[paper_base.names.index("ZZR2")] += TERMS["IA"][1]
@@ -101,7 +102,7 @@ def test_weighted_least_squares_under_unequal_noise(paper_robot, paper_base, pap
         log = excite.Measurements(clean.t, clean.q, clean.qd, clean.tau + noise)
         for weighted in (False, True):
             ident = excite.identify(paper_robot, paper_base, log, windows, model=model,
-                                    weighted=weighted)  # fmt: skip
+                                    weighted=weighted, **RIGID_FIT)  # fmt: skip
             errors[weighted].append(np.linalg.norm(ident.estimate - truth) / np.linalg.norm(truth))
     assert np.median(errors[True]) < 0.85 * np.median(errors[False])
 
@@ -127,7 +128,8 @@ def test_armature_json_and_metadata_round_trip(tmp_path, paper_robot, paper_base
 
     ident = excite.identify(paper_robot, paper_base, terms_log, model="dynamic",
                             friction=("viscous", "coulomb", "offset"), armature=True,
-                            filter=TorqueFilter(cutoff=math.inf), coulomb_share=0)  # fmt: skip
+                            filter=TorqueFilter(cutoff=math.inf), coulomb_share=0,
+                            physical=False)  # fmt: skip
     document = json.loads(ident.to_json(tmp_path / "estimate.json").read_text())
     assert document["format"] == "excite.identification/1"
     assert document["regrouped"] == {"IA1": {"ZZR1": 1.0}, "IA2": {"ZZR2": 1.0}}
@@ -166,7 +168,9 @@ def test_negative_friction_is_announced(paper_robot, paper_base, paper_trajector
     """Torques logged with the wrong sign of friction: FV fitted negative, far beyond σ."""
     log = excite.simulate(paper_robot, paper_trajectory, rate=500.0, friction={"FV": -0.5})
     with pytest.warns(excite.ExciteWarning, match=r"FV1 = -0\.5 .*negative beyond 3 σ"):
-        excite.identify(paper_robot, paper_base, log, model="dynamic", friction=True)
+        excite.identify(
+            paper_robot, paper_base, log, model="dynamic", friction=True, physical=False
+        )  # the plain fit warns; the physical one keeps FV >= 0
 
 
 def test_an_ill_conditioned_fit_is_announced(paper_robot, paper_base):
@@ -180,11 +184,15 @@ def test_an_ill_conditioned_fit_is_announced(paper_robot, paper_base):
     traj = excite.interpolate(paper_robot, [small], [np.zeros(3)])
     log = excite.simulate(paper_robot, traj, rate=200.0)
     with pytest.warns(excite.ConditionWarning, match="columns scaled") as record:
-        excite.identify(paper_robot, paper_base, log, model="dynamic")
+        excite.identify(paper_robot, paper_base, log, model="dynamic", **RIGID_FIT)
     message = str(record[0].message)
     assert f"above {POOR_SCALED_CONDITION:g}" in message
     cond = float(re.search(r"columns scaled, = ([0-9.e+]+)", message).group(1))
     assert cond > 100 * POOR_SCALED_CONDITION
+    # with the default joint terms too (offsets, armatures) the motion leaves some
+    # unknowns unseen altogether: an error, not an estimate
+    with pytest.raises(excite.DataError, match="rank-deficient"):
+        excite.identify(paper_robot, paper_base, log, model="dynamic")
 
 
 @pytest.mark.parametrize("model", ["energy", "dynamic"])
@@ -203,7 +211,7 @@ def test_a_recorded_armature_is_taken_out_of_the_fit(tmp_path, paper_robot, pape
     traj = _retarget(paper_trajectory, robot)
     log = excite.simulate(robot, traj, rate=1000.0)
     windows = traj if model == "energy" else None
-    ident = excite.identify(robot, paper_base, log, windows, model=model,
+    ident = excite.identify(robot, paper_base, log, windows, model=model, **RIGID_FIT,
                             filter=TorqueFilter(cutoff=math.inf, derivative=0.005))  # fmt: skip
     truth = paper_base.values(paper_robot)
     np.testing.assert_allclose(ident.estimate, truth, rtol=0, atol=1e-5 * np.abs(truth).max())
@@ -232,13 +240,14 @@ def test_smooth_coulomb_friction_recovered(paper_robot, paper_base, paper_trajec
     log = excite.Measurements(clean.t, clean.q, clean.qd, tau)
     windows = paper_trajectory if model == "energy" else None
     ident = excite.identify(paper_robot, paper_base, log, windows, model=model, friction=True,
+                            armature=False, physical=False,
                             filter=TorqueFilter(cutoff=math.inf, derivative=0.005))  # fmt: skip
     np.testing.assert_allclose(ident.coulomb, scales, rtol=1e-12)
     truth = np.concatenate([paper_base.values(paper_robot), fv, fs])
     assert np.max(np.abs(ident.estimate - truth)) < 1e-6 * np.max(np.abs(truth))
     sign = excite.identify(paper_robot, paper_base, log, windows, model=model, friction=True,
-                           filter=TorqueFilter(cutoff=math.inf, derivative=0.005),
-                           coulomb_share=0)  # fmt: skip
+                           armature=False, physical=False, coulomb_share=0,
+                           filter=TorqueFilter(cutoff=math.inf, derivative=0.005))  # fmt: skip
     assert sign.coulomb is None
     assert sign.residual > 30 * ident.residual
     # another log is predicted with the fit's own scales, not its own peak's

@@ -23,7 +23,7 @@ MOTOR_TERMS = {"FV": [0.05, 0.02, 0.01], "FS": [0.02, 0.03, 0.01], "FO": [0.03, 
 ALL_TERMS = ("viscous", "coulomb", "offset")
 EXACT = TorqueFilter(cutoff=math.inf, derivative=0.005)
 #: The simulated robot's Coulomb friction is sign(u): fitted with the same model.
-SIGN = {"filter": EXACT, "coulomb_share": 0}
+SIGN = {"filter": EXACT, "coulomb_share": 0, "physical": False}
 
 
 @pytest.fixture(scope="module")

@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 import excite
+from excite.identification.identification import RIGID_FIT
 
 
 def test_import_excite_imports_neither_meshcat_nor_matplotlib():
@@ -562,7 +563,8 @@ def test_plots(paper_robot, paper_base, paper_trajectory):
     fig = excite.plot_condition_vs_rows([15, 30], [1, 2], [3, 4], [5, 6], [1, 1])
     assert fig.axes[0].get_xscale() == "log"
     log = excite.simulate(paper_robot, paper_trajectory, rate=200.0)
-    ident = excite.identify(paper_robot, paper_base, log, paper_trajectory, model="energy")
+    ident = excite.identify(paper_robot, paper_base, log, paper_trajectory, model="energy",
+                            **RIGID_FIT)  # fmt: skip
     fig = excite.plot_identification(ident, paper_base.values(paper_robot))
     assert [t.get_text() for t in fig.axes[1].get_xticklabels()] == list(paper_base.names)
     assert fig.axes[1].get_ylabel() == "(estimate - truth) / σ"

@@ -167,8 +167,11 @@ def _identify(args) -> int:
 
     check_output(args.out, "--out")
     check_output(args.urdf, "--urdf")
-    if args.urdf is not None and not args.physical:
-        raise UsageError("--urdf: a URDF needs a physically consistent estimate: add --physical")
+    if args.urdf is not None and not (
+        args.physical or (args.physical is None and args.model != "energy")
+    ):
+        raise UsageError("--urdf: a URDF needs a physically consistent estimate: add "
+                         "--physical (the energy model's default is unconstrained)")  # fmt: skip
     robot = robot_from(args)
     base = base_parameters(robot)
     log = read_log(args.log, args)
@@ -186,7 +189,9 @@ def _identify(args) -> int:
             windows = Trajectory.from_json(args.windows)
         else:
             windows = number(args.windows, "--windows")
-    friction = False if args.friction is None else tuple(args.friction.split(","))
+    friction: bool | tuple[str, ...] | None = None  # identify's default for the model
+    if args.friction is not None:
+        friction = False if args.friction == "none" else tuple(args.friction.split(","))
     ident = identify(
         robot, base, log, windows, friction=friction, model=args.model, shift=args.shift,
         armature=args.armature, weighted=args.weighted, filter=torque_filter(args),
@@ -361,17 +366,20 @@ def _parser() -> argparse.ArgumentParser:
                             "length in seconds, or 'auto'")  # fmt: skip
     ident.add_argument("--shift", type=float, default=0.0, help="window times + shift")
     ident.add_argument("--friction", nargs="?", const="viscous,coulomb", default=None,
-                       help="joint terms, comma-separated from viscous, coulomb, offset "
-                            "(alone: viscous,coulomb)")  # fmt: skip
-    ident.add_argument("--armature", action="store_true", help="rotor inertias (IAj)")
+                       help="joint terms, comma-separated from viscous, coulomb, offset, "
+                            "or 'none' (default: all three for the dynamic model, none for "
+                            "the energy model; alone: viscous,coulomb)")  # fmt: skip
+    ident.add_argument("--armature", action=argparse.BooleanOptionalAction, default=None,
+                       help="rotor inertias (IAj; default: on for the dynamic model)")  # fmt: skip
     ident.add_argument("--weighted", action="store_true", help="weighted least squares")
     ident.add_argument("--gains", default=None,
                        help="the log holds currents: drive gains g1,g2,... or the JSON of "
                             "'excite gains --out'")  # fmt: skip
     ident.add_argument("--model", choices=MODELS, default=None,
                        help="dynamic (default) or energy (with --windows)")  # fmt: skip
-    ident.add_argument("--physical", action="store_true",
-                       help="physically consistent estimate (needs cvxpy)")  # fmt: skip
+    ident.add_argument("--physical", action=argparse.BooleanOptionalAction, default=None,
+                       help="physically consistent estimate (default: on for the dynamic "
+                            "model)")  # fmt: skip
     ident.add_argument("--transmission", default=None, metavar="FILE.json",
                        help="the log is motor-side: gear ratios, couplings and encoder "
                             "offsets; the joint terms then act on the motor axes")  # fmt: skip

@@ -38,7 +38,7 @@ import scipy.linalg
 from ..experiment.design import exciting_trajectory
 from ..experiment.excitation import optimize_excitation
 from ..experiment.interpolation import interpolate
-from ..identification.identification import identify
+from ..identification.identification import RIGID_FIT, identify
 from ..identification.simulation import simulate
 from ..model import paper as published
 from ..model.base import base_parameters, sample_rows
@@ -309,7 +309,7 @@ def _noise_free(timed: bool) -> tuple[str, str, str]:
     traj, _ = _paper_trajectory()
     log = simulate(robot, traj, rate=1000.0)
     started = time.perf_counter()
-    ident = identify(robot, base, log, traj, model="energy")
+    ident = identify(robot, base, log, traj, model="energy", **RIGID_FIT)
     seconds = time.perf_counter() - started
     truth = base.values(robot)
     error = np.linalg.norm(ident.estimate - truth) / np.linalg.norm(truth)
@@ -327,7 +327,7 @@ ROWS = (
     Row("paper robot, r = 30: Cond(W), seeds 0-9 (min / median / max)", _seeds, False),
     Row(
         "paper robot, r = 30: exciting trajectory, sections 4 + 5 (seed 0), "
-        "Cond of the W identify gets",
+        "Cond of the rigid bodies' W identify gets",
         _sections_4_5,
         True,
         (2.2, 1.0, 1.45),
@@ -342,7 +342,8 @@ ROWS = (
         (2.9, 1.02),
     ),
     Row(
-        "noise-free identification, simulated 1 kHz log of the r = 30 trajectory",
+        "noise-free identification (rigid bodies alone), simulated 1 kHz log of the r = 30 "
+        "trajectory",
         _noise_free,
         False,
     ),

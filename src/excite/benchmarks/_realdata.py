@@ -129,14 +129,15 @@ def _bench_tx40(folder: Path) -> bool:
         f"{TX40_FIGAROH} N m"
     )
     print(f"{'model, options':<40} {'s':>5} {'fit':>6} {'held':>6} {'held per joint':>38}")
-    terms = {"friction": ("viscous", "coulomb", "offset"), "armature": True}
+    plain = {"armature": True, "physical": False}
     cases: list[tuple[str, dict[str, Any]]] = [
-        ("joint axes, sign(q̇) (0.2's model)", {**terms, "coulomb_share": 0}),
-        ("joint axes", terms),
-        ("motor axes, sign(u)", {**terms, "transmission": transmission, "coulomb_share": 0}),
-        ("motor axes (the defaults)", {**terms, "transmission": transmission}),
-        ("motor axes, physical", {**terms, "transmission": transmission, "physical": True}),
-    ]
+        ("joint axes, FV FS FO IA, sign(q̇) (0.2)", {**plain, "coulomb_share": 0}),
+        ("joint axes, FV FS FO IA", plain),
+        ("motor axes, FV FS FO IA, sign(u)", {**plain, "transmission": transmission,
+                                              "coulomb_share": 0}),
+        ("motor axes, FV FS FO IA", {**plain, "transmission": transmission}),
+        ("motor axes, the defaults (+ physical)", {"transmission": transmission}),
+    ]  # fmt: skip
     for label, keywords in cases:
         started = time.perf_counter()
         with warnings.catch_warnings():
@@ -175,36 +176,36 @@ def bench_real() -> bool:
         f"{'published':>9}"
     )
     fv_fs_fo = ("viscous", "coulomb", "offset")
+    bare = {"model": "dynamic", "armature": False, "physical": False}
+    energy = {"model": "energy", "windows": "auto", "armature": False, "physical": False}
     cases: list[tuple[str, dict[str, Any]]] = [
-        ("dynamic, FV FS, 20 Hz (0.1)", {"model": "dynamic", "friction": True,
+        ("dynamic, the defaults", {}),
+        ("dynamic, no terms (0.2's defaults)", {**bare, "friction": False}),
+        ("dynamic, FV FS, 20 Hz (0.1)", {**bare, "friction": True,
                                          "filter": TorqueFilter(cutoff=20.0)}),
-        ("dynamic, FV FS", {"model": "dynamic", "friction": True}),
-        ("dynamic, FV FS, sign(q̇) (0.2)", {"model": "dynamic", "friction": True,
-                                            "coulomb_share": 0}),
-        ("dynamic, FV FS FO", {"model": "dynamic", "friction": fv_fs_fo}),
-        ("dynamic, FV FS FO IA", {"model": "dynamic", "friction": fv_fs_fo, "armature": True}),
-        ("dynamic, FV FS FO, WLS", {"model": "dynamic", "friction": fv_fs_fo, "weighted": True}),
-        ("dynamic, FV FS FO, physical", {"model": "dynamic", "friction": fv_fs_fo,
-                                         "physical": True}),
-        ("energy, auto windows, FV FS", {"model": "energy", "windows": "auto",
-                                         "friction": True}),
-        ("energy, 0.1 s windows, FV FS", {"model": "energy", "windows": 0.1, "friction": True}),
-        ("energy, auto windows, FV FS FO", {"model": "energy", "windows": "auto",
-                                            "friction": fv_fs_fo}),
-        ("energy, auto windows, FV FS, WLS", {"model": "energy", "windows": "auto",
-                                              "friction": True, "weighted": True}),
+        ("dynamic, FV FS", {**bare, "friction": True}),
+        ("dynamic, FV FS, sign(q̇) (0.2)", {**bare, "friction": True, "coulomb_share": 0}),
+        ("dynamic, FV FS FO", {**bare, "friction": fv_fs_fo}),
+        ("dynamic, FV FS FO IA", {**bare, "friction": fv_fs_fo, "armature": True}),
+        ("dynamic, FV FS FO, WLS", {**bare, "friction": fv_fs_fo, "weighted": True}),
+        ("dynamic, FV FS FO, physical", {**bare, "friction": fv_fs_fo, "physical": True}),
+        ("energy, auto windows, FV FS", {**energy, "friction": True}),
+        ("energy, 0.1 s windows, FV FS", {**energy, "windows": 0.1, "friction": True}),
+        ("energy, auto windows, FV FS FO", {**energy, "friction": fv_fs_fo}),
+        ("energy, auto windows, FV FS, WLS", {**energy, "friction": True, "weighted": True}),
     ]  # fmt: skip
     for label, keywords in cases:
         _held_out(robot, base, log, label, keywords)
     # the same motion, torques from the dynamic fit plus white noise at the levels
     # estimated from the log: the model is exact, what is left is information
-    dyn = identify(robot, base, log, model="dynamic", friction=True)
+    dyn = identify(robot, base, log, model="dynamic", friction=True, armature=False,
+                   physical=False)  # fmt: skip
     q, qd, _, _, inner = filtered_states(log)
     tau = dyn.torques(log)[inner]
     noise = np.random.default_rng(0).normal(size=tau.shape) * torque_noise(log)
     synthetic = Measurements(log.t[inner], q[inner], qd[inner], tau + noise)
     print("synthetic log on the same motion (the dynamic fit's torques + white noise):")
-    for label, keywords in (cases[1], cases[7]):
+    for label, keywords in (cases[3], cases[9]):
         _held_out(robot, base, synthetic, label, keywords, published=False)
     return True
 

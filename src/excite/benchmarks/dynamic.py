@@ -13,8 +13,9 @@ benchmark; their cost is the ``safe`` benchmark's):
   :data:`RANDOM_DRAWS` of them (seeds 0, 1, ...): the baseline is their median error (one
   draw's differs from another's by ~15 %: the UR5's 0.99e-3 and 1.16e-3 at 60 s).
 
-Each is simulated at 1 kHz and identified with both models under 2 % torque noise
-(relative to each joint's peak), 20 draws, the median relative error of β reported **at
+Each is simulated at 1 kHz and identified with both models (``identify``'s defaults)
+under 2 % torque noise (relative to each joint's peak), 20 draws, the median relative
+error of β reported **at
 the budget**: a path of T seconds has its error scaled by √(T / budget), the law of an
 experiment repeated or cut (its information grows in proportion to its length), so that a
 design that ends up shorter or longer than the budget, or random points that last longer,
@@ -77,23 +78,32 @@ def _random_trajectory(robot: Robot, rows: int, limits: Limits, seed: int) -> Tr
     raise LimitError(f"{robot.name}: no random trajectory within the limits in 200 draws")
 
 
-def _errors(robot: Robot, base: Any, traj: Trajectory, truth: np.ndarray) -> dict[str, float]:
-    """Median relative parameter error over the noise draws, per (noise, model)."""
+def _errors(
+    robot: Robot, base: Any, traj: Trajectory, truth: np.ndarray, cases: tuple[str, ...] = ()
+) -> dict[str, float]:
+    """Median relative error of β over the noise draws, per (noise, model), identified
+    with ``identify``'s defaults (joint terms, physically consistent: what a user gets;
+    the simulated robot has no friction, so the terms are estimated near zero): noise
+    ``tau`` on the torques, ``q`` on the positions (velocities then estimated); ``cases``
+    limits them (all four by default)."""
     clean = simulate(robot, traj, rate=DESIGN_RATE)
+    wanted = cases or ("tau/energy", "tau/dynamic", "q/energy", "q/dynamic")
     out: dict[str, list[float]] = {}
     for draw in range(DESIGN_DRAWS):
-        torque = clean.with_noise(tau=TORQUE_NOISE, relative=True, seed=draw)
-        noisy = clean.with_noise(q=POSITION_NOISE, seed=draw)
-        position = Measurements(noisy.t, noisy.q, estimate_velocity(noisy.t, noisy.q), noisy.tau,
-                                True)  # fmt: skip
-        for noise, log in (("tau", torque), ("q", position)):
-            for model in ("energy", "dynamic"):
-                windows = traj if model == "energy" else None
-                with warnings.catch_warnings():
-                    warnings.simplefilter("ignore")  # poorly conditioned random designs
-                    ident = identify(robot, base, log, windows, model=model)
-                error = np.linalg.norm(ident.estimate - truth) / np.linalg.norm(truth)
-                out.setdefault(f"{noise}/{model}", []).append(float(error))
+        logs = {"tau": clean.with_noise(tau=TORQUE_NOISE, relative=True, seed=draw)}
+        if any(case.startswith("q/") for case in wanted):
+            noisy = clean.with_noise(q=POSITION_NOISE, seed=draw)
+            logs["q"] = Measurements(noisy.t, noisy.q, estimate_velocity(noisy.t, noisy.q),
+                                     noisy.tau, True)  # fmt: skip
+        for case in wanted:
+            noise, model = case.split("/")
+            windows = traj if model == "energy" else None
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")  # poorly conditioned random designs
+                ident = identify(robot, base, logs[noise], windows, model=model)
+            estimate = ident.estimate[: base.count]
+            error = np.linalg.norm(estimate - truth) / np.linalg.norm(truth)
+            out.setdefault(case, []).append(float(error))
     return {key: float(np.median(values)) for key, values in out.items()}
 
 
@@ -136,11 +146,11 @@ def bench_dynamic(robots: tuple[tuple[str, dict[str, Any]], ...] = DYNAMIC_ROBOT
         randoms = [
             _random_trajectory(robot, rows, limits, seed=seed) for seed in range(RANDOM_DRAWS)
         ]
-        each = [_at_budget(_errors(robot, base, r, truth), r.duration) for r in randoms]
+        each = [_at_budget(_errors(robot, base, r, truth, CASES), r.duration) for r in randoms]
         theirs = {case: float(np.median([e[case] for e in each])) for case in each[0]}
         span = np.median([r.duration for r in randoms])
         for model, (traj, seconds) in designs.items():
-            ours = _at_budget(_errors(robot, base, traj, truth), traj.duration)
+            ours = _at_budget(_errors(robot, base, traj, truth, CASES), traj.duration)
             record = traj.excitation
             cost = seconds / designs["energy"][1]
             print(

@@ -1,4 +1,5 @@
-"""Least squares by SVD with the statistics of section 6.3 (private).
+"""Least squares by SVD with the statistics of section 6.3 (private), and the weights
+of weighted least squares.
 
 Never the normal equations: the solution and σ_X come from the SVD of W.
 """
@@ -11,7 +12,12 @@ import numpy as np
 import scipy.linalg
 
 from ..errors import DataError
+from ..model.base import BaseParameters
 from ..model.criteria import _from_singular_values, rank_deficient
+from ..model.robot import Robot
+from .dynamic import TorqueFilter, torque_noise
+from .energy import WindowsLike, energy_observations
+from .measurements import Measurements
 
 
 @dataclass(frozen=True)
@@ -52,3 +58,30 @@ def solve(w: np.ndarray, y: np.ndarray, sigma: float | None = None) -> Solution:
     residual = float(np.linalg.norm(rho) / norm_y) if norm_y > 0 else 0.0
     cond = _from_singular_values(s, "svd")
     return Solution(x=x, std=std, sigma=sigma, residual=residual, cond=cond)
+
+
+def joint_weights(residual: np.ndarray, n: int, parameters: int) -> np.ndarray:
+    """1/σ_j for each sample-major row, σ_j from joint j's residual (Gautier's WLS)."""
+    rows = residual.size
+    per_joint = residual.reshape(-1, n)
+    dof = per_joint.shape[0] - parameters / n
+    sigma = np.sqrt(np.sum(per_joint**2, axis=0) / max(dof, 1.0))
+    sigma = np.where(sigma > 0, sigma, sigma[sigma > 0].min() if np.any(sigma > 0) else 1.0)
+    return np.tile(1.0 / sigma, rows // n)
+
+
+def window_weights(
+    robot: Robot,
+    base: BaseParameters,
+    meas: Measurements,
+    windows: WindowsLike,
+    shift: float,
+    filter: TorqueFilter | None,
+) -> np.ndarray:
+    """1/sqrt(var y_i) per window, var y_i = Δt Σ_j σ_j² ∫ q̇_j² dt (see identify)."""
+    sigma = torque_noise(meas, filter)
+    squares, _ = energy_observations(robot, base, meas, windows, shift=shift,
+                                     friction=[("viscous", j) for j in range(robot.n)])  # fmt: skip
+    variance = (squares[:, base.count :] @ sigma**2) / meas.rate
+    floor = variance[variance > 0].min() if np.any(variance > 0) else 1.0
+    return 1.0 / np.sqrt(np.maximum(variance, floor))

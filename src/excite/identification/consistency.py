@@ -1,22 +1,25 @@
 """The physically consistent fit of :func:`~excite.identification.identification.identify`
 (``physical=True``): least squares over standard parameters whose every link's
 pseudo-inertia is positive semidefinite (Wensing, Kim & Slotine 2017), with the joint
-terms that must be >= 0 kept so, solved by :func:`excite.model.physical.consistent_fit`.
+terms that must be >= 0 kept so, solved by :func:`excite.model.physical.consistent_fit`;
+and, for the unconstrained fit, the announcement of such terms fitted below zero.
 """
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Sequence
 
 import numpy as np
 
 from .._tolerances import CONSISTENT_GAP
+from ..errors import ExciteWarning
 from ..model.base import BaseParameters
 from ..model.physical import consistent_fit
 from ..model.robot import Robot
 from .terms import NONNEGATIVE, PREFIX
 
-__all__ = ["RIDGE", "consistent_estimate"]
+__all__ = ["IMPLAUSIBLE_SIGMAS", "RIDGE", "announce_negative_terms", "consistent_estimate"]
 
 #: Weight of the ridge towards the URDF's parameters in the physical fit (relative
 #: to the normalised residual): breaks the ties of the parameters W does not see.
@@ -73,3 +76,28 @@ def consistent_estimate(
         np.all(plain[b:][bounded[: len(columns)]] >= 0)
     )
     return fit.standard, estimate, consistent
+
+
+#: A friction or armature estimate this many σ below zero is announced.
+IMPLAUSIBLE_SIGMAS = 3.0
+
+
+def announce_negative_terms(
+    names: Sequence[str], x: np.ndarray, std: np.ndarray, robot: str
+) -> None:
+    """Warn about friction and rotor-inertia estimates that are negative beyond
+    ``IMPLAUSIBLE_SIGMAS`` σ (noise alone rarely puts them there)."""
+    bad = [
+        f"{name} = {value:.4g} (σ {sigma:.2g})"
+        for name, value, sigma in zip(names, x, std, strict=True)
+        if name[:2] in ("FV", "FS", "IA") and value < -IMPLAUSIBLE_SIGMAS * np.nan_to_num(sigma)
+    ]
+    if bad:
+        warnings.warn(
+            f"{robot}: {', '.join(bad)}: negative beyond {IMPLAUSIBLE_SIGMAS:g} σ, where "
+            "friction and rotor inertia are >= 0; check the signs of the velocities and "
+            "torques, the velocity estimate and filter, the friction model (offsets?), or "
+            "constrain the fit with physical=True",
+            ExciteWarning,
+            stacklevel=3,
+        )

@@ -27,23 +27,23 @@ import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from .._moved import forward
-from ..errors import ExciteWarning, OptionError
+from ..errors import OptionError
 from ..model.base import BaseParameters
 from ..model.criteria import POOR_SCALED_CONDITION, poorly_conditioned
 from ..model.robot import Robot
 from . import estimates
-from ._lstsq import solve
-from .consistency import consistent_estimate
+from ._lstsq import joint_weights, solve, window_weights
+from .consistency import announce_negative_terms, consistent_estimate
 from .dynamic import (
     TorqueFilter,
     correlation_factor,
     dynamic_observations,
     predicted_torques,
-    torque_noise,
 )
 from .energy import WindowsLike, energy_observations
 from .measurements import Measurements
@@ -52,6 +52,7 @@ from .transmission import Transmission, matrix_of, warn_motor_side
 
 __all__ = [
     "MODELS",
+    "RIGID_FIT",
     "Identification",
     "Prediction",
     "TorqueResiduals",
@@ -60,6 +61,11 @@ __all__ = [
     "identify",
 ]
 
+#: identify's default joint terms (its docstring: chosen on the real logs).
+DEFAULT_TERMS = ("viscous", "coulomb", "offset")
+#: identify's keywords for excite 0.2's fit, the rigid bodies alone and unconstrained:
+#: ``identify(robot, base, log, **RIGID_FIT)``, for logs known to be free of friction.
+RIGID_FIT: dict[str, Any] = {"friction": False, "armature": False, "physical": False}
 #: identify's default coulomb_share (terms.coulomb_scales: chosen on the real logs).
 COULOMB_SHARE = 0.01
 
@@ -262,17 +268,41 @@ def identify(
     meas: Measurements,
     windows: WindowsLike | str | None = None,
     *,
-    friction: bool | str | Sequence[str] = False,
+    friction: bool | str | Sequence[str] | None = None,
     model: str | None = None,
-    physical: bool = False,
+    physical: bool | None = None,
     shift: float = 0.0,
     filter: TorqueFilter | None = None,
-    armature: bool = False,
+    armature: bool | None = None,
     weighted: bool = False,
     transmission: Transmission | None = None,
     coulomb_share: float = COULOMB_SHARE,
 ) -> Identification:
     """Identify the base parameters (and friction) from a log.
+
+    The dynamic model's defaults (since excite 0.3) are the fit that predicted held-out
+    torques best on the real logs (``python -m excite.benchmarks real``; Panda: fitted on
+    60 %, the other 40 % predicted, both ways; TX40: RMSE on the last 40 %, with its
+    transmission):
+
+    =====================  ===============  =========
+    terms                  Panda held out   TX40 N m
+    =====================  ===============  =========
+    none                   4.72 %, 4.42 %   11.52
+    FV FS                  3.75 %, 3.40 %   2.23
+    FV FS FO               3.67 %, 3.36 %   2.30
+    FV FS FO IA            3.66 %, 3.36 %   2.09
+    FV FS FO IA, physical  3.68 %, 3.33 %   2.09
+    =====================  ===============  =========
+
+    (weighted least squares never did better). On these splits of one motion the physical
+    fit is a wash; it is the default for motions the fit has not seen: on a 7-DOF arm's
+    two logs, the issue that set these defaults measured 9.02 % and 37.69 % predicting
+    one from the other with 0.2's defaults, 3.06 % and 5.43 % with FV FS FO and
+    ``physical=True``. The energy model keeps 0.2's defaults
+    (no terms, unconstrained): its rows are the windows, as few as the points (r ≥ b),
+    and ten more unknowns would outnumber them. ``RIGID_FIT`` (``friction=False,
+    armature=False, physical=False``) is 0.2's fit.
 
     Parameters
     ----------
@@ -293,12 +323,13 @@ def identify(
     friction
         Joint terms identified with the base parameters (:mod:`excite.identification.terms`):
         ``True`` is viscous and Coulomb friction per joint (FVj, FSj), or name them:
-        ``("viscous", "coulomb", "offset")`` (FOj, a constant torque per joint).
+        ``("viscous", "coulomb", "offset")`` (FOj, a constant torque per joint; the
+        dynamic model's default), ``False`` (the energy model's default) none.
     armature
         Also identify the rotor inertia of each joint (IAj, torque Ia_j q̈_j). A term
         that moves the energy exactly as base parameters do (the armature of a first
-        vertical axis, as ZZR1) is regrouped with them (``Identification.regrouped``)
-        rather than identified.
+        vertical axis, as ZZR1) is regrouped with them (``Identification.regrouped``).
+        The dynamic model's default.
     weighted
         Weighted least squares (rows divided by their noise's σ; the estimates' σ then
         follow from the weighted fit). Dynamic model: each joint's σ_j from the
@@ -317,8 +348,8 @@ def identify(
         benchmarks dynamic``). ``windows`` without ``model`` is an OptionError (0.2
         defaulted to the energy model: no silent change).
     physical
-        Constrain the estimate to physically consistent rigid bodies (needs cvxpy,
-        ``pip install "excite[physical]"``): min ||Y - W K X|| over standard
+        Constrain the estimate to physically consistent rigid bodies (the dynamic
+        model's default; not the energy model's): min ||Y - W K X|| over standard
         parameters X with every pseudo-inertia positive semidefinite (and viscous,
         Coulomb and armature terms >= 0; offsets free), ties broken by a 1e-8 ridge
         towards the URDF's parameters.
@@ -358,7 +389,10 @@ def identify(
             "length in seconds or 'auto' (or model='dynamic')",
             argument="windows",
         )
-    terms = as_terms(friction, armature)
+    dynamic = model == "dynamic"  # the defaults above
+    friction = (DEFAULT_TERMS if dynamic else False) if friction is None else friction
+    physical = dynamic if physical is None else physical
+    terms = as_terms(friction, dynamic if armature is None else armature)
     if meas.n == robot.n:
         limits = robot.limits
         warn_motor_side(meas.q, limits.q_min, limits.q_max, robot.joint_names, robot.joint_types)
@@ -385,10 +419,10 @@ def identify(
     scale = np.ones_like(y)
     if weighted:
         if model == "dynamic":
-            scale = _joint_weights(y - w @ fit.x, robot.n, w.shape[1])
+            scale = joint_weights(y - w @ fit.x, robot.n, w.shape[1])
         else:
             assert windows is not None
-            scale = _window_weights(robot, base, meas, windows, shift, filter)
+            scale = window_weights(robot, base, meas, windows, shift, filter)
         fit = solve(w * scale[:, None], y * scale)
     if model == "dynamic":  # neighbouring filtered rows share their noise
         fit = dataclasses.replace(fit, std=fit.std * correlation_factor(meas, filter))
@@ -397,7 +431,7 @@ def identify(
                        scaled=True, threshold=POOR_SCALED_CONDITION, stacklevel=3,
                        hint="a richer trajectory, or fewer joint terms")  # fmt: skip
     if not physical:
-        _implausible(names, fit.x, fit.std, robot.name)
+        announce_negative_terms(names, fit.x, fit.std, robot.name)
     plain = Identification(
         estimate=fit.x, std=fit.std, names=tuple(names), cond=fit.cond, residual=residual,
         W=w, Y=y, model=model, friction=bool(columns), robot=robot, base=base, filter=filter,
@@ -418,56 +452,6 @@ def identify(
         consistent=consistent,
         unconstrained=fit.x,
     )
-
-
-#: A friction or armature estimate this many σ below zero is announced.
-IMPLAUSIBLE_SIGMAS = 3.0
-
-
-def _implausible(names: Sequence[str], x: np.ndarray, std: np.ndarray, robot: str) -> None:
-    """Warn about friction and rotor-inertia estimates that are negative beyond
-    ``IMPLAUSIBLE_SIGMAS`` σ (noise alone rarely puts them there)."""
-    bad = [
-        f"{name} = {value:.4g} (σ {sigma:.2g})"
-        for name, value, sigma in zip(names, x, std, strict=True)
-        if name[:2] in ("FV", "FS", "IA") and value < -IMPLAUSIBLE_SIGMAS * np.nan_to_num(sigma)
-    ]
-    if bad:
-        warnings.warn(
-            f"{robot}: {', '.join(bad)}: negative beyond {IMPLAUSIBLE_SIGMAS:g} σ, where "
-            "friction and rotor inertia are >= 0; check the signs of the velocities and "
-            "torques, the velocity estimate and filter, the friction model (offsets?), or "
-            "constrain the fit with physical=True",
-            ExciteWarning,
-            stacklevel=3,
-        )
-
-
-def _joint_weights(residual: np.ndarray, n: int, parameters: int) -> np.ndarray:
-    """1/σ_j for each sample-major row, σ_j from joint j's residual (Gautier's WLS)."""
-    rows = residual.size
-    per_joint = residual.reshape(-1, n)
-    dof = per_joint.shape[0] - parameters / n
-    sigma = np.sqrt(np.sum(per_joint**2, axis=0) / max(dof, 1.0))
-    sigma = np.where(sigma > 0, sigma, sigma[sigma > 0].min() if np.any(sigma > 0) else 1.0)
-    return np.tile(1.0 / sigma, rows // n)
-
-
-def _window_weights(
-    robot: Robot,
-    base: BaseParameters,
-    meas: Measurements,
-    windows: WindowsLike,
-    shift: float,
-    filter: TorqueFilter | None,
-) -> np.ndarray:
-    """1/sqrt(var y_i) per window, var y_i = Δt Σ_j σ_j² ∫ q̇_j² dt (see identify)."""
-    sigma = torque_noise(meas, filter)
-    squares, _ = energy_observations(robot, base, meas, windows, shift=shift,
-                                     friction=[("viscous", j) for j in range(robot.n)])  # fmt: skip
-    variance = (squares[:, base.count :] @ sigma**2) / meas.rate
-    floor = variance[variance > 0].min() if np.any(variance > 0) else 1.0
-    return 1.0 / np.sqrt(np.maximum(variance, floor))
 
 
 def validate(

@@ -9,8 +9,7 @@ of a rigid body exactly when its pseudo-inertia
 is positive semidefinite. This module owns that map in both directions
 (:func:`pseudo_inertias`, :data:`PSEUDO_TO_STANDARD`), the split of a link into mass,
 centre of mass and inertia about it (:func:`bodies`), the semidefinite least squares
-over consistent bodies (:func:`consistent_fit`, a semidefinite program with cvxpy, or
-log-Cholesky parameters with scipy) used by
+over consistent bodies (:func:`consistent_fit`, a semidefinite program with cvxpy) used by
 ``identify(physical=True)`` and by ``robots/make_gautier_khalil_3r.py``, and
 :func:`write_urdf`, which writes consistent parameters back into a URDF.
 """
@@ -31,12 +30,10 @@ from . import _urdf
 from .robot import Robot
 
 __all__ = [
-    "FIT_METHODS",
     "PSEUDO_TO_STANDARD",
     "ConsistentFit",
     "bodies",
     "consistent_fit",
-    "log_cholesky",
     "pseudo_inertias",
     "write_urdf",
 ]
@@ -150,10 +147,6 @@ class ConsistentFit:
     objective: float
 
 
-#: The methods of :func:`consistent_fit`.
-FIT_METHODS = ("sdp", "log-cholesky")
-
-
 def consistent_fit(
     a: ArrayLike,
     y: ArrayLike,
@@ -164,178 +157,18 @@ def consistent_fit(
     prior: ArrayLike | None = None,
     ridge: float = 0.0,
     margin: float = 0.0,
-    method: str = "sdp",
 ) -> ConsistentFit:
     """min ||A x + E f - y||² + ridge ||x - prior||² over rigid bodies x (and f >= 0
-    where ``nonnegative``).
+    where ``nonnegative``): a semidefinite program, every link's pseudo-inertia J ⪰
+    ``margin`` 1, solved by cvxpy with CLARABEL (a global optimum).
 
-    ``method="sdp"`` (the default) solves the convex semidefinite program with cvxpy
-    (CLARABEL): every link's pseudo-inertia J ⪰ ``margin`` 1, a global optimum.
-    ``method="log-cholesky"`` (scipy only) parametrises each J = U Uᵀ, U = e^α [[e^d1,
-    s12, s13, t1], [0, e^d2, s23, t2], [0, 0, e^d3, t3], [0, 0, 0, 1]] (Rucker & Wensing
-    2022): every θ is a rigid body, and :func:`scipy.optimize.least_squares` (trust-region
-    reflective, the exact Jacobian through J(θ), on the QR-reduced rows) solves an
-    unconstrained problem from the prior's θ. Measured on the real Panda log's fit
-    (2198 rows, 70 + 28 unknowns): the SDP 0.53 s, the log-Cholesky fit 4.5 s and an
-    objective 0.36 % above the SDP's: the optimum has links on the cone's boundary (J
-    singular), which θ reaches only as some d → -∞, so the iterations crawl there.
-    Hence the SDP's place as the default, and cvxpy's among excite's dependencies.
-
-    Parameters
-    ----------
-    a
-        (m, 10n) columns of the standard parameters x (e.g. W K).
-    y
-        (m,) observations.
-    links
-        n, the number of links.
-    extra
-        (m, k) columns of extra unknowns f (friction coefficients ...), or None.
-    nonnegative
-        (k,) which of f are kept >= 0 (default all).
-    prior, ridge
-        A ridge towards ``prior`` (default zero; the log-Cholesky fit also starts from
-        it, moved inside the rigid bodies when it is not one) that makes the solution
-        unique (the parameters that A does not see would otherwise be free).
-    margin
-        ``sdp``: every pseudo-inertia is at least ``margin`` times the identity (0:
-        positive semidefinite; a positive margin leaves room, in SI units).
-    method
-        ``"sdp"`` or ``"log-cholesky"`` (above).
-
-    Raises
-    ------
-    OptionError
-        An unknown method, or a margin with the log-Cholesky fit.
-    DataError
-        The solver fails or ends without an optimal solution.
-    """
-    if method not in FIT_METHODS:
-        raise OptionError(f"method: unknown {method!r}; accepted: {FIT_METHODS}",
-                          argument="method")  # fmt: skip
-    if method == "sdp":
-        return _sdp_fit(a, y, links, extra=extra, nonnegative=nonnegative, prior=prior,
-                        ridge=ridge, margin=margin)  # fmt: skip
-    if margin:
-        raise OptionError("margin: only the semidefinite program takes one (method='sdp')",
-                          argument="margin")  # fmt: skip
-    return _log_cholesky_fit(a, y, links, extra, nonnegative, prior, ridge)
-
-
-def log_cholesky(theta: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
-    """(n, 4, 4) pseudo-inertias J(θ) = U Uᵀ of (n, 10) log-Cholesky parameters θ = (α,
-    d1, d2, d3, s12, s23, s13, t1, t2, t3) (:func:`consistent_fit`), and ∂J/∂θ (n, 10,
-    4, 4)."""
-    t = np.atleast_2d(np.asarray(theta, dtype=float))
-    n = t.shape[0]
-    v = np.zeros((n, 4, 4))
-    dv = np.zeros((n, 10, 4, 4))  # ∂V/∂θ_k, V = U e^-α
-    for k, i in enumerate((0, 1, 2)):  # the log-diagonal
-        v[:, i, i] = np.exp(t[:, 1 + k])
-        dv[:, 1 + k, i, i] = v[:, i, i]
-    for k, (i, j) in enumerate(((0, 1), (1, 2), (0, 2), (0, 3), (1, 3), (2, 3))):
-        v[:, i, j] = t[:, 4 + k]
-        dv[:, 4 + k, i, j] = 1.0
-    v[:, 3, 3] = 1.0
-    scale = np.exp(2.0 * t[:, 0])[:, None, None]
-    pseudo = scale * (v @ v.transpose(0, 2, 1))
-    product = dv @ v.transpose(0, 2, 1)[:, None]  # ∂V Vᵀ, then + its transpose
-    d_pseudo = scale[:, None] * (product + product.transpose(0, 1, 3, 2))
-    d_pseudo[:, 0] = 2.0 * pseudo
-    return pseudo, d_pseudo
-
-
-def _theta_of(pseudo: np.ndarray) -> np.ndarray:
-    """θ with J(θ) = ``pseudo`` (4, 4) positive definite: U = E L E, L the Cholesky
-    factor of E J E (E the exchange matrix: U Uᵀ with U upper triangular)."""
-    exchange = np.eye(4)[::-1]
-    u = exchange @ np.linalg.cholesky(exchange @ pseudo @ exchange) @ exchange
-    alpha = np.log(u[3, 3])
-    v = u / u[3, 3]
-    return np.array([alpha, *np.log(np.diag(v)[:3]), v[0, 1], v[1, 2], v[0, 2], *v[:3, 3]])
-
-
-def _start(prior: np.ndarray, links: int) -> np.ndarray:
-    """(n, 10) θ of the prior's bodies; a link that is not a rigid body (or one on its
-    boundary) is moved inside, J + δ 1 with δ 1e-6 of its largest entry (at least 1e-9)."""
-    out = np.zeros((links, 10))
-    for k, pseudo in enumerate(pseudo_inertias(prior)):
-        lowest = float(np.linalg.eigvalsh(pseudo).min())
-        delta = max(1e-6 * float(np.abs(pseudo).max()), 1e-9)
-        if lowest < delta:
-            pseudo = pseudo + (delta - min(lowest, 0.0)) * np.eye(4)
-        out[k] = _theta_of(pseudo)
-    return out
-
-
-def _log_cholesky_fit(
-    a: ArrayLike,
-    y: ArrayLike,
-    links: int,
-    extra: ArrayLike | None,
-    nonnegative: ArrayLike | None,
-    prior: ArrayLike | None,
-    ridge: float,
-) -> ConsistentFit:
-    import scipy.linalg
-    import scipy.optimize
-
-    a, y = np.asarray(a, dtype=float), np.asarray(y, dtype=float)
-    e = np.zeros((y.size, 0)) if extra is None else np.asarray(extra, dtype=float)
-    k, p = e.shape[1], 10 * links
-    centre = np.zeros(p) if prior is None else np.asarray(prior, dtype=float)
-    # ||[A E] z - y||² = ||R z - Qᵀ y||² + (||y||² - ||Qᵀ y||²): the QR-reduced rows
-    q, r = scipy.linalg.qr(np.hstack([a, e]), mode="economic")
-    c = q.T @ y
-    rest = max(float(y @ y - c @ c), 0.0)
-    weight = np.sqrt(ridge)
-    mask = np.ones(k, bool) if nonnegative is None else np.asarray(nonnegative, bool)
-    lower = np.r_[np.full(p, -np.inf), np.where(mask, 0.0, -np.inf)]
-
-    def standard(theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        j, dj = log_cholesky(theta.reshape(links, 10))
-        x = (j.reshape(links, 16) @ PSEUDO_TO_STANDARD.T).ravel()
-        dx = dj.reshape(links, 10, 16) @ PSEUDO_TO_STANDARD.T  # (n, θ_k, x)
-        return x, scipy.linalg.block_diag(*dx.transpose(0, 2, 1))
-
-    def residual(z: np.ndarray) -> np.ndarray:
-        x, _ = standard(z[:p])
-        return np.r_[r[:, :p] @ x + r[:, p:] @ z[p:] - c, weight * (x - centre)]
-
-    def jacobian(z: np.ndarray) -> np.ndarray:
-        _, dx = standard(z[:p])
-        top = np.hstack([r[:, :p] @ dx, r[:, p:]])
-        return np.vstack([top, np.hstack([weight * dx, np.zeros((p, k))])])
-
-    theta = _start(centre, links).ravel()
-    x0, _ = standard(theta)
-    f0: np.ndarray = np.zeros(k)
-    if k:
-        free = np.linalg.lstsq(r[:, p:], c - r[:, :p] @ x0, rcond=None)[0]
-        f0 = np.asarray(np.where(mask, np.maximum(free, 0.0), free), dtype=float)
-    solution = scipy.optimize.least_squares(
-        residual, np.r_[theta, f0], jac=jacobian, bounds=(lower, np.inf), method="trf",
-        max_nfev=5000,
-    )  # fmt: skip
-    if solution.status <= 0:
-        raise DataError(f"the log-Cholesky fit failed: {solution.message}")
-    x, _ = standard(solution.x[:p])
-    return ConsistentFit(standard=x, extra=solution.x[p:],
-                         objective=float(2.0 * solution.cost + rest))  # fmt: skip
-
-
-def _sdp_fit(
-    a: ArrayLike,
-    y: ArrayLike,
-    links: int,
-    *,
-    extra: ArrayLike | None = None,
-    nonnegative: ArrayLike | None = None,
-    prior: ArrayLike | None = None,
-    ridge: float = 0.0,
-    margin: float = 0.0,
-) -> ConsistentFit:
-    """The semidefinite program of :func:`consistent_fit` (cvxpy, CLARABEL).
+    Why not the log-Cholesky parameters of Rucker & Wensing (2022), J = U Uᵀ with U's
+    diagonal e^d, rigid by construction and solved by scipy's least squares: measured at
+    commit 2af2425 (that fit, an exact Jacobian, the QR-reduced rows), the real Panda
+    log's fit takes it 4.5 s for an objective 0.36 % above the program's (0.53 s), and
+    the projection of Table 6 72k evaluations (48 s) for +0.09 %: the optimum has links
+    on the cone's boundary (J singular, which matters most when consistency is what the
+    fit adds), reached only as some d → -∞, where the iterations crawl.
 
     Parameters
     ----------
@@ -368,7 +201,7 @@ def _sdp_fit(
     except ImportError:
         raise OptionError(
             "physically consistent fits need cvxpy, a dependency of excite that is "
-            "missing here: pip install cvxpy (or method='log-cholesky', scipy only)",
+            "missing here: pip install cvxpy",
             argument="physical",
         ) from None
     a = np.asarray(a, dtype=float)
