@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 import scipy.signal
 
-from ..errors import ConditionWarning
+from ..errors import ExciteWarning
 from ..identification.dynamic import TorqueFilter, filtered_states, torque_noise
 from ..identification.identification import identify
 from ..identification.measurements import Measurements
@@ -141,7 +141,7 @@ def _bench_tx40(folder: Path) -> bool:
     for label, keywords in cases:
         started = time.perf_counter()
         with warnings.catch_warnings():
-            warnings.simplefilter("ignore", ConditionWarning)
+            warnings.simplefilter("ignore", ExciteWarning)  # Cond, negative terms: the table says
             ident = identify(robot, base, log.select(fit), model="dynamic", **keywords)
         seconds = time.perf_counter() - started
         on_fit, _ = _rmse(ident, log.select(fit), reference[fit])
@@ -224,7 +224,7 @@ def _held_out(
         fit, held = split(log, first=first)
         started = time.perf_counter()
         with warnings.catch_warnings():
-            warnings.simplefilter("ignore", ConditionWarning)
+            warnings.simplefilter("ignore", ExciteWarning)  # Cond, negative terms: the table says
             ident = identify(robot, base, fit, **keywords)
         seconds = time.perf_counter() - started
         residuals = ident.residuals(held)
