@@ -43,6 +43,7 @@ if TYPE_CHECKING:  # what the names below resolve to, for type checkers and read
     from .identification.measurements import Measurements
     from .identification.simulation import simulate
     from .identification.transmission import Transmission
+    from .identification.validation import cross_validate
     from .model.base import BaseParameters, base_parameters
     from .model.criteria import condition_number, scaling
     from .model.limits import Limits
@@ -87,6 +88,7 @@ _HOMES = {
     "load_robot": "model.robot",
     "simulate": "identification.simulation",
     "Transmission": "identification.transmission",
+    "cross_validate": "identification.validation",
     "noise_study": "benchmarks.studies",
     "Trajectory": "motion.trajectory",
     "export_html": "view.viz",
@@ -175,6 +177,7 @@ __all__ = [
     "base_parameters",
     "clearance",
     "condition_number",
+    "cross_validate",
     "drive_gains",
     "energy_regressor",
     "exciting_trajectory",

@@ -24,7 +24,7 @@ __all__ = ["MOVED_MODULES", "OldPaths", "forward", "install"]
 #: Module paths of 0.2 and where the modules are now.
 MOVED_MODULES = {
     "excite._logcsv": "excite.identification._logcsv",
-    "excite._lstsq": "excite.identification._lstsq",
+    "excite._lstsq": "excite.identification.fits",
     "excite._measured": "excite.benchmarks._measured",
     "excite._poly": "excite.motion._poly",
     "excite._realdata": "excite.benchmarks._realdata",

@@ -6,6 +6,7 @@
     excite export traj.json --csv out.csv --rate 1000  samples for a robot controller
     excite export traj.json --html replay.html         standalone replay page
     excite identify ROBOT log.csv --windows traj.json  estimates with σ (section 6.3)
+    excite cross-validate ROBOT a.csv b.csv            fit on each, predict the others
     excite gains ROBOT unloaded.csv loaded.csv --payload-mass 2 --payload-link L --out g.json
 
 ROBOT is anything :func:`excite.load_robot` accepts. Bad arguments and bad input give
@@ -22,7 +23,7 @@ import sys
 import warnings
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, NoReturn
+from typing import TYPE_CHECKING, Any, NoReturn
 
 from ._hints import (
     UsageError,
@@ -46,7 +47,9 @@ from ._version import __version__
 from .errors import ExciteError, ExciteWarning
 
 if TYPE_CHECKING:
+    from .identification.measurements import Measurements
     from .identification.simulation import Payload
+    from .identification.transmission import Transmission
     from .model.robot import Robot
     from .motion.trajectory import Trajectory
 
@@ -159,6 +162,45 @@ def _export(args) -> int:
     return 0
 
 
+def _fit_log(path: str, args) -> tuple[Transmission | None, Measurements]:
+    """A log to fit: read, currents to torques (--gains), motor side to joint side
+    (--transmission, whose matrix the fit then takes)."""
+    log = read_log(path, args)
+    if args.gains is not None:
+        log = log.to_torques(gains_from(args.gains))
+    if args.transmission is None:
+        return None, log
+    transmission, offsets = transmission_from(args.transmission)
+    return transmission, log.to_joint_side(transmission, offsets)
+
+
+def _fit_keywords(args) -> dict[str, Any]:
+    """identify's keywords from the fit's flags (shared by identify and cross-validate)."""
+    friction: bool | tuple[str, ...] | None = None  # identify's default for the model
+    if args.friction is not None:
+        friction = False if args.friction == "none" else tuple(args.friction.split(","))
+    return {"friction": friction, "model": args.model, "armature": args.armature,
+            "weighted": args.weighted, "filter": torque_filter(args),
+            "physical": args.physical,
+            "coulomb_share": number(args.coulomb_share, "--coulomb-share")}  # fmt: skip
+
+
+def _cross_validate(args) -> int:
+    from .identification.validation import cross_validate
+    from .model.base import base_parameters
+
+    robot = robot_from(args)
+    base = base_parameters(robot)
+    fitted = [_fit_log(path, args) for path in args.logs]
+    keywords = _fit_keywords(args)
+    if args.model == "energy":
+        keywords["windows"] = "auto"  # each log's own (the trajectory's belong to one log)
+    result = cross_validate(robot, base, [log for _, log in fitted], folds=args.folds,
+                            transmission=fitted[0][0], **keywords)  # fmt: skip
+    print(result.table())
+    return 0
+
+
 def _identify(args) -> int:
     from .identification.identification import identify
     from .model.base import base_parameters
@@ -174,13 +216,7 @@ def _identify(args) -> int:
                          "--physical (the energy model's default is unconstrained)")  # fmt: skip
     robot = robot_from(args)
     base = base_parameters(robot)
-    log = read_log(args.log, args)
-    if args.gains is not None:
-        log = log.to_torques(gains_from(args.gains))
-    transmission = None
-    if args.transmission is not None:  # a motor-side log
-        transmission, offsets = transmission_from(args.transmission)
-        log = log.to_joint_side(transmission, offsets)
+    transmission, log = _fit_log(args.log, args)
     windows: Trajectory | float | str | None = None
     if args.windows is not None:
         if args.windows == "auto":
@@ -189,15 +225,8 @@ def _identify(args) -> int:
             windows = Trajectory.from_json(args.windows)
         else:
             windows = number(args.windows, "--windows")
-    friction: bool | tuple[str, ...] | None = None  # identify's default for the model
-    if args.friction is not None:
-        friction = False if args.friction == "none" else tuple(args.friction.split(","))
-    ident = identify(
-        robot, base, log, windows, friction=friction, model=args.model, shift=args.shift,
-        armature=args.armature, weighted=args.weighted, filter=torque_filter(args),
-        physical=args.physical, transmission=transmission,
-        coulomb_share=number(args.coulomb_share, "--coulomb-share"),
-    )  # fmt: skip
+    ident = identify(robot, base, log, windows, shift=args.shift, transmission=transmission,
+                     **_fit_keywords(args))  # fmt: skip
     print(ident.table())
     for name, into in ident.regrouped.items():
         print(f"{name} regrouped: " + ", ".join(f"{k} includes {c:g} {name}" for k, c in
@@ -304,6 +333,31 @@ def _drive_gains(args) -> int:
     return 0
 
 
+def _fit_options(parser: argparse.ArgumentParser) -> None:
+    """The fit's flags (identify, cross-validate)."""
+    parser.add_argument("--friction", nargs="?", const="viscous,coulomb", default=None,
+                        help="joint terms, comma-separated from viscous, coulomb, offset, "
+                             "or 'none' (default: all three for the dynamic model, none for "
+                             "the energy model; alone: viscous,coulomb)")  # fmt: skip
+    parser.add_argument("--armature", action=argparse.BooleanOptionalAction, default=None,
+                        help="rotor inertias (IAj; default: on for the dynamic model)")  # fmt: skip
+    parser.add_argument("--weighted", action="store_true", help="weighted least squares")
+    parser.add_argument("--gains", default=None,
+                        help="the log holds currents: drive gains g1,g2,... or the JSON of "
+                             "'excite gains --out'")  # fmt: skip
+    parser.add_argument("--model", choices=MODELS, default=None,
+                        help="dynamic (default) or energy (with --windows)")  # fmt: skip
+    parser.add_argument("--physical", action=argparse.BooleanOptionalAction, default=None,
+                        help="physically consistent estimate (default: on for the dynamic "
+                             "model)")  # fmt: skip
+    parser.add_argument("--transmission", default=None, metavar="FILE.json",
+                        help="the log is motor-side: gear ratios, couplings and encoder "
+                             "offsets; the joint terms then act on the motor axes")  # fmt: skip
+    parser.add_argument("--coulomb-share", default="0.01",
+                        help="Coulomb friction F_s tanh(u / v_c), v_c this share of each "
+                             "axis's peak velocity (0: sign(u))")  # fmt: skip
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="excite", description="Exciting trajectories and identification.")
     parser.add_argument("--version", action="version", version=f"excite {__version__}")
@@ -365,32 +419,22 @@ def _parser() -> argparse.ArgumentParser:
                        help="energy model: the trajectory JSON that was run, a window "
                             "length in seconds, or 'auto'")  # fmt: skip
     ident.add_argument("--shift", type=float, default=0.0, help="window times + shift")
-    ident.add_argument("--friction", nargs="?", const="viscous,coulomb", default=None,
-                       help="joint terms, comma-separated from viscous, coulomb, offset, "
-                            "or 'none' (default: all three for the dynamic model, none for "
-                            "the energy model; alone: viscous,coulomb)")  # fmt: skip
-    ident.add_argument("--armature", action=argparse.BooleanOptionalAction, default=None,
-                       help="rotor inertias (IAj; default: on for the dynamic model)")  # fmt: skip
-    ident.add_argument("--weighted", action="store_true", help="weighted least squares")
-    ident.add_argument("--gains", default=None,
-                       help="the log holds currents: drive gains g1,g2,... or the JSON of "
-                            "'excite gains --out'")  # fmt: skip
-    ident.add_argument("--model", choices=MODELS, default=None,
-                       help="dynamic (default) or energy (with --windows)")  # fmt: skip
-    ident.add_argument("--physical", action=argparse.BooleanOptionalAction, default=None,
-                       help="physically consistent estimate (default: on for the dynamic "
-                            "model)")  # fmt: skip
-    ident.add_argument("--transmission", default=None, metavar="FILE.json",
-                       help="the log is motor-side: gear ratios, couplings and encoder "
-                            "offsets; the joint terms then act on the motor axes")  # fmt: skip
-    ident.add_argument("--coulomb-share", default="0.01",
-                       help="Coulomb friction F_s tanh(u / v_c), v_c this share of each "
-                            "axis's peak velocity (0: sign(u))")  # fmt: skip
+    _fit_options(ident)
     ident.add_argument("--out", default=None, help="estimate JSON to write")
     ident.add_argument("--urdf", default=None, help="identified URDF to write (with --physical)")
     add_robot_options(ident)
     add_log_options(ident)
     ident.set_defaults(run=_identify)
+    cross = commands.add_parser("cross-validate",
+                                help="fit on each log (or fold), predict the others")  # fmt: skip
+    cross.add_argument("robot")
+    cross.add_argument("logs", nargs="+", help="logs of different motions (CSV, as identify)")
+    cross.add_argument("--folds", type=int, default=None,
+                       help="cut one log into this many pieces in time instead")  # fmt: skip
+    _fit_options(cross)
+    add_robot_options(cross)
+    add_log_options(cross)
+    cross.set_defaults(run=_cross_validate)
     gains = commands.add_parser("gains", help="drive gains from two current logs")
     gains.add_argument("robot")
     gains.add_argument("unloaded", help="current log without the payload")

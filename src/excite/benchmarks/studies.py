@@ -19,7 +19,7 @@ from .._checks import as_executor
 from .._tolerances import NEGLIGIBLE_RTOL
 from ..errors import OptionError
 from ..experiment.excitation import ExcitationResult, optimize_excitation
-from ..identification._lstsq import solve
+from ..identification.fits import solve
 from ..model import paper as published
 from ..model._sampling import random_states
 from ..model.base import BaseParameters, base_parameters

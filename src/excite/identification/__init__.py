@@ -1,8 +1,8 @@
 """Identification (section 6) from logs, simulated or real: the logs and their readers
 (:mod:`.measurements`, CSV layouts), the torque and energy models, joint terms beyond the
 rigid bodies, transmissions (motor-side logs, coupled motors), drive gains, least squares
-with σ and physical fits, the estimate written down, and the simulation that makes logs
-with known answers."""
+with σ and physical fits, cross-validation on other logs, the estimate written down, and
+the simulation that makes logs with known answers."""
 
 from .._moved import forward
 from .dynamic import TorqueFilter
@@ -20,9 +20,11 @@ from .identification import (
 from .measurements import Measurements
 from .simulation import Payload, simulate
 from .transmission import Transmission
+from .validation import CrossValidation, cross_validate
 
 __all__ = [
     "MODELS",
+    "CrossValidation",
     "DriveGains",
     "Identification",
     "Measurements",
@@ -31,6 +33,7 @@ __all__ = [
     "TorqueFilter",
     "TorqueResiduals",
     "Transmission",
+    "cross_validate",
     "drive_gains",
     "dynamic_observations",
     "energy_observations",

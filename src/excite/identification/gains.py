@@ -53,7 +53,6 @@ from .._checks import positive
 from ..errors import DataError, ExciteWarning, OptionError
 from ..model.base import BaseParameters
 from ..model.robot import Robot
-from ._lstsq import solve
 from .dynamic import (
     TorqueFilter,
     armature_torques,
@@ -63,6 +62,7 @@ from .dynamic import (
     torque_rows,
     usable_rows,
 )
+from .fits import solve
 from .measurements import Measurements
 
 __all__ = ["GAIN_RTOL", "DriveGains", "drive_gains", "payload_joint"]

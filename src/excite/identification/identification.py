@@ -37,8 +37,6 @@ from ..model.base import BaseParameters
 from ..model.criteria import POOR_SCALED_CONDITION, poorly_conditioned
 from ..model.robot import Robot
 from . import estimates
-from ._lstsq import joint_weights, solve, window_weights
-from .consistency import announce_negative_terms, consistent_estimate
 from .dynamic import (
     TorqueFilter,
     correlation_factor,
@@ -46,6 +44,13 @@ from .dynamic import (
     predicted_torques,
 )
 from .energy import WindowsLike, energy_observations
+from .fits import (
+    announce_negative_terms,
+    consistent_estimate,
+    joint_weights,
+    solve,
+    window_weights,
+)
 from .measurements import Measurements
 from .terms import TermAxes, as_terms, coulomb_scales, regrouping, term_names
 from .transmission import Transmission, matrix_of, warn_motor_side
@@ -104,12 +109,16 @@ class TorqueResiduals:
         Samples compared (those away from the filter's edges).
     filtered
         Whether τ is the filtered torque rather than the raw one.
+    rmse, overall_rmse
+        (n,) sqrt(mean((τ_j - τ̂_j)²)) per joint, and over all joints and samples (N m).
     """
 
     per_joint: np.ndarray
     overall: float
     samples: int
     filtered: bool
+    rmse: np.ndarray
+    overall_rmse: float
 
 
 @dataclass(frozen=True, eq=False)
@@ -240,6 +249,8 @@ class Identification:
             overall=float(np.linalg.norm(error) / np.linalg.norm(measured)),
             samples=int(rows.sum()),
             filtered=filtered,
+            rmse=np.sqrt(np.mean(error**2, axis=0)),
+            overall_rmse=float(np.sqrt(np.mean(error**2))),
         )
 
     def to_json(self, path: str | os.PathLike[str]) -> Path:

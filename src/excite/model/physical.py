@@ -17,6 +17,7 @@ over consistent bodies (:func:`consistent_fit`, a semidefinite program with cvxp
 from __future__ import annotations
 
 import os
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -160,7 +161,9 @@ def consistent_fit(
 ) -> ConsistentFit:
     """min ||A x + E f - y||² + ridge ||x - prior||² over rigid bodies x (and f >= 0
     where ``nonnegative``): a semidefinite program, every link's pseudo-inertia J ⪰
-    ``margin`` 1, solved by cvxpy with CLARABEL (a global optimum).
+    ``margin`` 1, solved by cvxpy with CLARABEL (a global optimum; one that meets only
+    CLARABEL's reduced tolerances, "optimal inaccurate", is accepted: on real logs the
+    full ones are sometimes out of reach by rounding).
 
     Why not the log-Cholesky parameters of Rucker & Wensing (2022), J = U Uᵀ with U's
     diagonal e^d, rigid by construction and solved by scipy's least squares: measured at
@@ -224,7 +227,11 @@ def consistent_fit(
         objective = objective + ridge * cp.sum_squares(x - centre)
     problem = cp.Problem(cp.Minimize(objective), constraints)
     try:
-        problem.solve(solver=cp.CLARABEL)
+        with warnings.catch_warnings():
+            # cvxpy's "Solution may be inaccurate" (CLARABEL's reduced tolerances, met):
+            # such an optimum is accepted, as the docstring says, without cvxpy's words
+            warnings.filterwarnings("ignore", "Solution may be inaccurate", UserWarning)
+            problem.solve(solver=cp.CLARABEL)
     except cp.error.SolverError as exc:
         raise DataError(f"the semidefinite program failed: {exc}") from None
     if problem.status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE):
