@@ -79,13 +79,18 @@ def _random_trajectory(robot: Robot, rows: int, limits: Limits, seed: int) -> Tr
 
 
 def _errors(
-    robot: Robot, base: Any, traj: Trajectory, truth: np.ndarray, cases: tuple[str, ...] = ()
+    robot: Robot,
+    base: Any,
+    traj: Trajectory,
+    truth: np.ndarray,
+    cases: tuple[str, ...] = (),
+    **options: Any,
 ) -> dict[str, float]:
     """Median relative error of β over the noise draws, per (noise, model), identified
     with ``identify``'s defaults (joint terms, physically consistent: what a user gets;
-    the simulated robot has no friction, so the terms are estimated near zero): noise
-    ``tau`` on the torques, ``q`` on the positions (velocities then estimated); ``cases``
-    limits them (all four by default)."""
+    the simulated robot has no friction, so the terms are estimated near zero) or
+    ``options``: noise ``tau`` on the torques, ``q`` on the positions (velocities then
+    estimated); ``cases`` limits them (all four by default)."""
     clean = simulate(robot, traj, rate=DESIGN_RATE)
     wanted = cases or ("tau/energy", "tau/dynamic", "q/energy", "q/dynamic")
     out: dict[str, list[float]] = {}
@@ -100,7 +105,7 @@ def _errors(
             windows = traj if model == "energy" else None
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")  # poorly conditioned random designs
-                ident = identify(robot, base, logs[noise], windows, model=model)
+                ident = identify(robot, base, logs[noise], windows, model=model, **options)
             estimate = ident.estimate[: base.count]
             error = np.linalg.norm(estimate - truth) / np.linalg.norm(truth)
             out.setdefault(case, []).append(float(error))

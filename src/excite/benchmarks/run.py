@@ -83,6 +83,7 @@ from ..experiment.design import exciting_trajectory
 from ..experiment.excitation import optimize_excitation
 from ..experiment.interpolation import interpolate
 from ..experiment.problem import build_problem
+from ..identification.identification import RIGID_FIT
 from ..model import paper as published
 from ..model._sampling import random_states
 from ..model.base import base_parameters, sample_rows
@@ -333,8 +334,10 @@ DESIGN_ROBOTS: tuple[tuple[str, dict[str, Any], int | None], ...] = (
 
 def bench_design(criteria: tuple[str, ...] = ("frobenius", "noise")) -> None:
     """exciting_trajectory on five robots with each criterion, judged by the
-    identification it gives, beside random points with the same rows within the same
-    limits (those of the first criterion's design)."""
+    identification it gives (the rigid bodies' least squares, ``RIGID_FIT``: the
+    paper's and 0.2's; ``dynamic`` judges with identify's defaults), beside random
+    points with the same rows within the same limits (those of the first criterion's
+    design)."""
     print(
         f"exciting_trajectory (seed 0, default options but the criterion) against random "
         f"points with the same rows within the same limits; median relative error of β "
@@ -370,10 +373,10 @@ def bench_design(criteria: tuple[str, ...] = ("frobenius", "noise")) -> None:
             assert record is not None and traj.design_limits is not None
             if random is None:
                 random = _random_trajectory(robot, r, traj.design_limits, seed=0)
-                theirs = _errors(robot, base, random, truth)
+                theirs = _errors(robot, base, random, truth, **RIGID_FIT)
             check = traj.check_limits()
             torque = traj.peak_torques(robot).ratio.max()
-            ours = _errors(robot, base, traj, truth)
+            ours = _errors(robot, base, traj, truth, **RIGID_FIT)
             ratios = " ".join(
                 f"{ours[case]:>6.3g} {ours[case] / theirs[case]:>4.2f}x" for case in DESIGN_CASES
             )
