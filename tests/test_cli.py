@@ -599,3 +599,22 @@ def test_identify_a_motor_side_log_without_a_time_column(tmp_path, capsys, paper
     base = excite.base_parameters(paper_robot)
     truth = dict(zip(base.names, base.values(paper_robot), strict=True))
     assert estimate["ZZR1"] == pytest.approx(truth["ZZR1"], rel=1e-2)
+
+
+def test_gains_of_motor_side_logs_from_the_command_line(tmp_path, capsys, paper_robot,
+                                                        paper_trajectory):  # fmt: skip
+    from excite.identification.simulation import Payload
+
+    transmission = excite.Transmission.from_ratios([10.0, -20.0, 15.0], {(2, 1): 15.0})
+    spec = tmp_path / "tx.json"
+    spec.write_text(json.dumps(transmission.to_dict()))
+    paths = []
+    for name, extra in (("unloaded", {}), ("loaded", {"payload": Payload("link3", 2.0)})):
+        log = excite.simulate(paper_robot, paper_trajectory, rate=500.0, gains=[0.4, 0.25, 0.12],
+                              transmission=transmission, **extra)  # fmt: skip
+        paths.append(str(log.to_csv(tmp_path / f"{name}.csv")))
+    out = tmp_path / "gains.json"
+    assert main(["gains", "gautier_khalil_3r", *paths, "--payload-mass", "2", "--payload-link",
+                 "link3", "--transmission", str(spec), "--out", str(out)]) == 0  # fmt: skip
+    np.testing.assert_allclose(json.loads(out.read_text())["gains"], [0.4, 0.25, 0.12],
+                               rtol=2e-3)  # fmt: skip

@@ -144,3 +144,26 @@ def test_identify_refuses_currents_without_gains(paper_robot, paper_base, curren
 
 def test_payload_joint(paper_robot):
     assert payload_joint(paper_robot, "link2") == 1
+
+
+def test_drive_gains_of_a_motor_side_log(paper_robot, paper_base, paper_trajectory):
+    """A coupled transmission (motor 3 turns with joints 2 and 3), motor-side angles and
+    currents, friction on the motor axes: each motor's gain back to 1e-6 noise-free, and
+    the converted log is the joint-side torque log."""
+    tx = excite.Transmission.from_ratios([10.0, -20.0, 15.0], {(2, 1): 15.0})
+    gains = np.array([0.4, 0.25, 0.12])  # N m of the motor per unit of current
+    friction = {"FV": [0.005, 0.002, 0.001], "FS": [0.02, 0.03, 0.01]}
+    logs = [excite.simulate(paper_robot, paper_trajectory, rate=1000.0, friction=friction,
+                            gains=gains, transmission=tx, **extra)
+            for extra in ({}, {"payload": PAYLOAD})]  # fmt: skip
+    result = drive_gains(paper_robot, paper_base, *logs, payload_mass=2.0, payload_link="link3",
+                         filter=NO_FILTER, transmission=tx)  # fmt: skip
+    np.testing.assert_allclose(result.gains, gains, rtol=1e-6)
+    joint = logs[0].to_torques(result.gains).to_joint_side(tx)
+    plain = excite.simulate(paper_robot, paper_trajectory, rate=1000.0, friction=friction,
+                            transmission=tx).to_joint_side(tx)  # fmt: skip
+    np.testing.assert_allclose(joint.torques, plain.torques, rtol=0,
+                               atol=1e-5 * np.abs(plain.torques).max())  # fmt: skip
+    with pytest.raises(excite.OptionError, match="offsets: expected 3"):
+        drive_gains(paper_robot, paper_base, *logs, payload_mass=2.0, payload_link="link3",
+                    transmission=tx, offsets=[0.0])  # fmt: skip

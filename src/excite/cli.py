@@ -313,8 +313,12 @@ def _drive_gains(args) -> int:
     robot = robot_from(args)
     base = base_parameters(robot)
     unloaded, loaded = read_log(args.unloaded, args), read_log(args.loaded, args)
+    transmission, offsets = (None, None)
+    if args.transmission is not None:  # motor-side logs: each motor's gain
+        transmission, offsets = transmission_from(args.transmission)
     result = drive_gains(robot, base, unloaded, loaded, payload_mass=args.payload_mass,
-                         payload_link=args.payload_link, filter=torque_filter(args))  # fmt: skip
+                         payload_link=args.payload_link, filter=torque_filter(args),
+                         transmission=transmission, offsets=offsets)  # fmt: skip
     print(result.table())
     if args.out is not None:
         document = {
@@ -441,6 +445,8 @@ def _parser() -> argparse.ArgumentParser:
     gains.add_argument("loaded", help="current log with the payload")
     gains.add_argument("--payload-mass", type=float, required=True, help="kg")
     gains.add_argument("--payload-link", required=True, help="the link it is fixed to")
+    gains.add_argument("--transmission", default=None, metavar="FILE.json",
+                       help="motor-side logs (as identify's): each motor's gain")  # fmt: skip
     gains.add_argument("--out", default=None, help="gains JSON to write")
     add_robot_options(gains)
     add_log_options(gains)

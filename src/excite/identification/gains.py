@@ -48,6 +48,7 @@ import numpy as np
 import pinocchio as pin
 import scipy.linalg
 import scipy.optimize
+from numpy.typing import ArrayLike
 
 from .._checks import positive
 from ..errors import DataError, ExciteWarning, OptionError
@@ -64,6 +65,8 @@ from .dynamic import (
 )
 from .fits import solve
 from .measurements import Measurements
+from .terms import TermAxes
+from .transmission import Transmission, matrix_of
 
 __all__ = ["GAIN_RTOL", "DriveGains", "drive_gains", "payload_joint"]
 
@@ -131,17 +134,37 @@ def payload_joint(robot: Robot, link: str) -> int:
 
 
 def _rows(
-    robot: Robot, base: BaseParameters, log: Measurements, label: str, filter: TorqueFilter | None
+    robot: Robot,
+    base: BaseParameters,
+    log: Measurements,
+    label: str,
+    filter: TorqueFilter | None,
+    transmission: Transmission | None,
+    offsets: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Filtered, decimated rows of the torque model (base columns, then friction), the
-    currents and the known rotor inertias' torques (``Robot.armature``), sample-major."""
+    currents and the known rotor inertias' torques (``Robot.armature``), sample-major.
+    With a transmission the log is the motors' (angles and currents): the rows are made
+    on the joint states and brought to the motor side, R⁻ᵀ per sample, with the friction
+    on the motor axes, so that each current meets its own motor's torque."""
     check_width(robot, log)
     if log.current is None:
         raise DataError(f"{label}: the log holds no motor currents", column="current")
+    if transmission is not None:
+        q = transmission.joint_positions(log.q) + offsets
+        log = Measurements(log.t, q, transmission.joint_positions(log.qd), None,
+                           log.qd_estimated, current=log.current)  # fmt: skip
     q, qd, qdd, current, inner = filtered_states(log, log.current, filter)
     keep = usable_rows(log, inner, filter)
-    rows = torque_rows(robot, base, q[keep], qd[keep], qdd[keep], friction=True)
-    return rows, current[keep].ravel(), armature_torques(robot, qdd[keep]).ravel()
+    axes = None if transmission is None else TermAxes(transmission.matrix)
+    rows = torque_rows(robot, base, q[keep], qd[keep], qdd[keep], friction=True, axes=axes)
+    known = armature_torques(robot, qdd[keep])
+    if transmission is not None:  # τ_motor = R⁻ᵀ τ, block by block
+        n = robot.n
+        blocks = rows.reshape(-1, n, rows.shape[1])
+        rows = np.linalg.solve(transmission.matrix.T, blocks).reshape(rows.shape)
+        known = transmission.motor_torques(known)
+    return rows, current[keep].ravel(), known.ravel()
 
 
 def drive_gains(
@@ -153,6 +176,8 @@ def drive_gains(
     payload_mass: float,
     payload_link: str,
     filter: TorqueFilter | None = None,
+    transmission: Transmission | None = None,
+    offsets: ArrayLike | None = None,
 ) -> DriveGains:
     """The drive gains from two current logs, the second with a payload of known mass
     rigidly fixed to ``payload_link`` (its centre of mass and inertia unknown).
@@ -160,6 +185,13 @@ def drive_gains(
     See the module docstring for the method and its assumptions; ``filter`` is the
     preprocessing of both logs (:class:`~excite.identification.dynamic.TorqueFilter`). Then
     ``log.to_torques(result.gains)`` is a torque log for :func:`~excite.identify`.
+
+    With a ``transmission`` (:class:`~excite.identification.transmission.Transmission`),
+    both logs are the motors' (encoder angles, motor currents; ``offsets`` the joint
+    angles at the encoders' zeros, as :meth:`Measurements.to_joint_side`): each gain is
+    its motor's (τ_motor = g ⊙ i), the friction acts on the motor axes, and
+    ``log.to_torques(gains).to_joint_side(transmission, offsets)`` is then the joint-side
+    torque log.
 
     Raises
     ------
@@ -171,8 +203,13 @@ def drive_gains(
     payload_mass = positive(payload_mass, "payload_mass", "a positive mass in kg")
     k = payload_joint(robot, payload_link)
     n, b = robot.n, base.count
-    a_u, i_u, ia_u = _rows(robot, base, unloaded, "unloaded", filter)
-    a_l, i_l, ia_l = _rows(robot, base, loaded, "loaded", filter)
+    matrix_of(transmission, n, robot.name)
+    shift = np.zeros(n) if offsets is None else np.asarray(offsets, dtype=float)
+    if shift.shape != (n,) or not np.isfinite(shift).all():
+        raise OptionError(f"offsets: expected {n} finite joint angles, got {offsets!r}",
+                          argument="offsets")  # fmt: skip
+    a_u, i_u, ia_u = _rows(robot, base, unloaded, "unloaded", filter, transmission, shift)
+    a_l, i_l, ia_l = _rows(robot, base, loaded, "loaded", filter, transmission, shift)
     # the payload's base contribution K π_L: its mass column, and a basis of the others'
     body = base.matrix[:, 10 * k : 10 * k + 10]
     mass_column = body[:, 9]
