@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import scipy.linalg
 from numpy.typing import ArrayLike
 
 from .._tolerances import PSD_RTOL
@@ -209,13 +210,23 @@ def consistent_fit(
         ) from None
     a = np.asarray(a, dtype=float)
     y = np.asarray(y, dtype=float)
+    e = np.zeros((y.size, 0)) if extra is None else np.asarray(extra, dtype=float)
+    # ||[A E] z - y||² = ||R z - Qᵀ y||² + (||y||² - ||Qᵀ y||²): the program sees the
+    # 10n + k rows of R, not the log's m (20k samples: 11 s -> well under a second)
+    p = a.shape[1]
+    if y.size > p + e.shape[1]:
+        q, r = scipy.linalg.qr(np.hstack([a, e]), mode="economic")
+        c = q.T @ y
+        rest = max(float(y @ y - c @ c), 0.0)
+        a, e, y = r[:, :p], r[:, p:], c
+    else:
+        rest = 0.0
     blocks = [cp.Variable((4, 4), symmetric=True) for _ in range(links)]
     x = cp.hstack([PSEUDO_TO_STANDARD @ cp.reshape(j, (16,), order="F") for j in blocks])
     constraints: list[Any] = [j >> margin * np.eye(4) for j in blocks]
     model = a @ x
     f = None
-    if extra is not None:
-        e = np.asarray(extra, dtype=float)
+    if e.shape[1]:
         f = cp.Variable(e.shape[1])
         mask = np.ones(e.shape[1], bool) if nonnegative is None else np.asarray(nonnegative, bool)
         if mask.any():
@@ -239,7 +250,7 @@ def consistent_fit(
     return ConsistentFit(
         standard=np.asarray(x.value, dtype=float),
         extra=np.zeros(0) if f is None else np.asarray(f.value, dtype=float),
-        objective=float(problem.value),
+        objective=float(problem.value) + rest,
     )
 
 
