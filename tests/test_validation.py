@@ -67,6 +67,9 @@ def test_bad_cross_validations(paper_robot, paper_base, two_motions, logs, keywo
     chosen = {"one": [log], "two": two_motions, "still": [log, still], "none": [log, "log.csv"]}
     with pytest.raises(error, match=match):
         excite.cross_validate(paper_robot, paper_base, chosen[logs], **keywords)
+    if logs == "still":  # and identify itself says so, before any least squares
+        with pytest.raises(excite.DataError, match="the log: every joint is still"):
+            excite.identify(paper_robot, paper_base, still)
 
 
 def test_the_command_line_cross_validates(tmp_path, capsys, two_motions):

@@ -51,7 +51,7 @@ from .fits import (
     solve,
     window_weights,
 )
-from .measurements import Measurements
+from .measurements import Measurements, check_moving
 from .terms import TermAxes, as_terms, coulomb_scales, regrouping, term_names
 from .transmission import Transmission, matrix_of, warn_motor_side
 
@@ -404,6 +404,7 @@ def identify(
     friction = (DEFAULT_TERMS if dynamic else False) if friction is None else friction
     physical = dynamic if physical is None else physical
     terms = as_terms(friction, dynamic if armature is None else armature)
+    check_moving(meas)
     if meas.n == robot.n:
         limits = robot.limits
         warn_motor_side(meas.q, limits.q_min, limits.q_max, robot.joint_names, robot.joint_types)

@@ -27,10 +27,12 @@ from ..errors import DataError, ExciteWarning, OptionError
 from ._logcsv import ColumnMap, read_columns
 from .transmission import Transmission, matrix_of
 
-__all__ = ["MIN_SAMPLES", "Measurements", "estimate_velocity"]
+__all__ = ["MIN_SAMPLES", "STILL", "Measurements", "check_moving", "estimate_velocity"]
 
 #: Fewest samples a log may have.
 MIN_SAMPLES = 8
+#: A log whose joints all move less than this (rad or m, peak to peak) is still.
+STILL = 1e-6
 
 #: Savitzky-Golay differentiator: window (s) and polynomial order (see estimate_velocity).
 SAVGOL_WINDOW = 0.011
@@ -380,6 +382,14 @@ class Measurements:
             out[name] = value + rng.normal(size=value.shape) * sigma
         return Measurements(self.t, out["q"], out["qd"], out["tau"], self.qd_estimated,
                             current=out["current"])  # fmt: skip
+
+
+def check_moving(meas: Measurements, label: str = "the log") -> None:
+    """A DataError when every joint of ``meas`` is still (peak to peak below ``STILL``):
+    such a log identifies nothing, and saying so beats a rank-deficient W."""
+    if np.all(np.ptp(meas.q, axis=0) < STILL):
+        raise DataError(f"{label}: every joint is still (peak to peak < {STILL:g}); a log "
+                        "without motion identifies nothing", column="q")  # fmt: skip
 
 
 def _array(value: object, name: str) -> np.ndarray:

@@ -23,12 +23,9 @@ from ..errors import DataError, OptionError
 from ..model.base import BaseParameters
 from ..model.robot import Robot
 from .identification import Identification, TorqueResiduals, identify
-from .measurements import Measurements
+from .measurements import Measurements, check_moving
 
 __all__ = ["CrossValidation", "HeldOut", "cross_validate"]
-
-#: A log whose joints all move less than this (rad or m, peak to peak) is still.
-STILL = 1e-6
 
 
 @dataclass(frozen=True, eq=False)
@@ -177,9 +174,7 @@ def cross_validate(
             )
         labels = [f"log {k + 1}" for k in range(len(many))]
     for label, log in zip(labels, many, strict=True):
-        if log.n == robot.n and np.all(np.ptp(log.q, axis=0) < STILL):
-            raise DataError(f"{label}: every joint is still (peak to peak < {STILL:g}); "
-                            "a log without motion identifies nothing", column="q")  # fmt: skip
+        check_moving(log, label)
     fits = []
     for label, log in zip(labels, many, strict=True):
         try:
