@@ -171,6 +171,9 @@ def test_negative_friction_is_announced(paper_robot, paper_base, paper_trajector
         excite.identify(
             paper_robot, paper_base, log, model="dynamic", friction=True, physical=False
         )  # the plain fit warns; the physical one keeps FV >= 0
+    held = excite.identify(paper_robot, paper_base, log, model="dynamic", friction=True)
+    assert held.consistent is False  # the unconstrained FV < 0 was no physical robot
+    assert np.all(held.estimate[15:18] >= -1e-9)
 
 
 def test_an_ill_conditioned_fit_is_announced(paper_robot, paper_base):

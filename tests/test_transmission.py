@@ -81,6 +81,9 @@ def test_a_bad_matrix_is_refused(matrix, match):
         ([10.0, 20.0], {(1, 1): 3.0}, "not an off-diagonal"),
         ([10.0, 20.0], {(2, 0): 3.0}, "not an off-diagonal"),
         ([10.0, 20.0], {"wrist": 3.0}, "pairs of 0-based"),
+        ([10.0, 20.0], {(1, 0): "a"}, "pairs of 0-based integer indices and numbers"),
+        ([10.0, 20.0], {(1, 0.7): 3.0}, "pairs of 0-based integer indices"),
+        ([10.0, 20.0], [[1, 0, 3.0]], r"expected \{\(motor, joint\): value\}"),
         ([[10.0]], None, "one ratio per joint"),
     ],
 )
@@ -236,3 +239,30 @@ def test_a_motor_side_log_given_as_joint_side_is_announced(paper_robot, paper_ba
     with warnings.catch_warnings():
         warnings.simplefilter("error", excite.ExciteWarning)
         excite.identify(paper_robot, paper_base, motor.to_joint_side(coupled))
+
+
+def test_review_cases_are_clear_errors(paper_robot, paper_base, paper_trajectory, coupled):
+    """A log of another width with a transmission (the width is named, not numpy's
+    matmul), offsets that are no numbers, gains' offsets without a transmission."""
+    from excite.identification.gains import drive_gains
+
+    log = excite.simulate(paper_robot, paper_trajectory, rate=200.0)
+    narrow = excite.Measurements(log.t, log.q[:, :2], log.qd[:, :2], log.torques[:, :2])
+    with pytest.raises(excite.DataError, match="the log has 2 joints, the robot 3"):
+        excite.identify(paper_robot, paper_base, narrow, transmission=coupled)
+    with pytest.raises(excite.OptionError, match="offsets: expected 3 finite"):
+        log.to_joint_side(coupled, offsets=["a", "b", "c"])
+    with pytest.raises(excite.OptionError, match="offsets: the encoders' zeros"):
+        drive_gains(paper_robot, paper_base, log, log, payload_mass=1.0, payload_link="link3",
+                    offsets=[0.0, 0.0, 0.0])  # fmt: skip
+
+
+def test_a_regrouped_rotor_inertia_keeps_a_rigid_robot_consistent(paper_robot, paper_base,
+                                                                   paper_trajectory):  # fmt: skip
+    """Rotor inertias inside ZZR1, ZZR2 (regrouped): the unconstrained estimate is still
+    that of rigid bodies plus rotors, so ``consistent`` holds."""
+    log = excite.simulate(paper_robot, paper_trajectory, rate=1000.0,
+                          friction={"IA": [0.05, 0.08, 0.02]})  # fmt: skip
+    ident = excite.identify(paper_robot, paper_base, log, filter=EXACT)
+    assert set(ident.regrouped) == {"IA1", "IA2"}
+    assert ident.consistent

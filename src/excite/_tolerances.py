@@ -89,9 +89,11 @@ Physical consistency
 * ``PSD_RTOL`` (relative, 1e-12): an inertia about the centre of mass whose smallest
   eigenvalue is above ``-PSD_RTOL`` times its largest entry (at least 1) is positive
   semidefinite; the solver's output of a consistent body rounds to ~1e-15 below 0.
-* ``CONSISTENT_GAP`` (relative, 1e-6): an estimate is physically consistent when the
+* ``CONSISTENT_GAP`` (relative, 1e-4): an estimate is physically consistent when the
   closest consistent base parameters lie within this share of its norm; the
-  semidefinite solver (CLARABEL) converges to ~1e-8.
+  semidefinite solver (CLARABEL) converges to ~1e-8 in the squared objective, a
+  distance of ~1e-4 where the closest point is not unique (a rotor inertia regrouped
+  into ZZ: measured 2e-5 on the paper robot's exactly consistent estimate).
 
 Reports
 -------
@@ -131,7 +133,7 @@ CLOCK_RTOL = 1e-9
 UNIFORM_CLOCK_RTOL = 1e-6
 AXIS_SQUARE = float(np.finfo(float).tiny)
 PSD_RTOL = 1e-12
-CONSISTENT_GAP = 1e-6
+CONSISTENT_GAP = 1e-4
 NEGLIGIBLE_RTOL = 1e-9
 INERT_RTOL = 1e-10
 FD_STEP_Q = 1e-5

@@ -156,10 +156,13 @@ def bench_real() -> bool:
     """``python -m excite.benchmarks real``: identification from the real Panda log
     (Gaz et al. 2019), held out; ``False`` when the log is absent (skipped)."""
     folder = data_folder()
-    if folder is None or not (folder / PANDA_LOG).is_file():
-        print(f"real: skipped, no {PANDA_LOG} under EXCITE_DATA or ../shared/data")
+    if folder is None:
+        print("real: skipped, no data folder (EXCITE_DATA or ../shared/data)")
         return False
-    _bench_tx40(folder)
+    ran = _bench_tx40(folder)
+    if not (folder / PANDA_LOG).is_file():
+        print(f"real Panda: skipped, no {PANDA_LOG} under the data folder")
+        return ran
     log = Measurements.from_csv(folder / PANDA_LOG)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # no acceleration limits in the URDF

@@ -229,7 +229,7 @@ def torque_rows(
 ) -> np.ndarray:
     """Rows of the torque model at (N, n) states, sample-major ((N n, b + k): row
     k n + j is joint j at sample k), then the term columns (:mod:`excite.identification.terms`;
-    ``friction=True``: q̇_j (FVj) and sign(q̇_j) (FSj) on every joint; ``axes``: the
+    ``friction=True``: q̇_j (FVj) and s(q̇_j) (FSj, :mod:`.terms`) on every joint; ``axes``: the
     terms' axes and Coulomb scales)."""
     rows = torque_regressor(robot, q, qd, qdd)[:, list(base.indices)]
     columns = as_columns(friction, robot.n)
@@ -248,7 +248,7 @@ def dynamic_observations(
     axes: TermAxes | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """W and Y of the torque model τ = Φ(q, q̇, q̈) β from a log (module docstring).
-    With ``friction``, the columns q̇_j (FVj) and sign(q̇_j) (FSj) are appended (on
+    With ``friction``, the columns q̇_j (FVj) and s(q̇_j) (FSj) are appended (on
     ``axes``, as :func:`torque_rows`)."""
     check_width(robot, meas)
     q, qd, qdd, tau, inner = filtered_states(meas, filter=filter)

@@ -2,7 +2,7 @@
 
 For each window [t_a, t_b] of the log,
 
-    y = ∫ τᵀ q̇ dt = Δh(q, q̇) β   (+ Σ_j FV_j ∫ q̇_j² dt + FS_j ∫ |q̇_j| dt with friction)
+    y = ∫ τᵀ q̇ dt = Δh(q, q̇) β   (+ Σ_j FV_j ∫ q̇_j² dt + FS_j ∫ q̇_j s(q̇_j) dt with friction)
 
 with β the base parameters and FV, FS the viscous and Coulomb friction coefficients
 (Gautier & Khalil 1988b).
@@ -169,8 +169,9 @@ def energy_observations(
 
     Row i: y(i) = ∫ τᵀ q̇ over window i, and Δh between the states at its bounds
     (interpolated from the samples around them), then the term columns
-    (:mod:`excite.identification.terms`; ``friction=True``: ∫ q̇_j² (FVj) and ∫ |q̇_j| (FSj) on every
-    joint; ``axes``: the terms' axes and Coulomb scales).
+    (:mod:`excite.identification.terms`; ``friction=True``: ∫ q̇_j² (FVj) and
+    ∫ q̇_j s(q̇_j) (FSj, s the terms' Coulomb switch) on every joint; ``axes``: the terms'
+    axes and Coulomb scales).
 
     Returns
     -------

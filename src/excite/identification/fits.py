@@ -159,9 +159,19 @@ def consistent_estimate(
     if columns:
         estimate = np.concatenate([estimate, own])
     scale_b = max(float(np.linalg.norm(plain[:b])), 1e-300)
-    closest = consistent_fit(k / scale_b, plain[:b] / scale_b, n)
+    # rigid bodies plus the regrouped rotor inertias (>= 0), as in the fit above: a
+    # rotor's inertia inside ZZ does not have to meet a body's triangle inequalities
+    closest = consistent_fit(
+        k / scale_b,
+        plain[:b] / scale_b,
+        n,
+        extra=np.array(hidden).T / scale_b if hidden else None,
+        nonnegative=np.array(hidden_bounded, dtype=bool) if hidden else None,
+    )
+    terms = plain[b:][bounded[: len(columns)]]  # >= 0 up to the same relative gap
+    floor = -CONSISTENT_GAP * max(1.0, float(np.abs(plain[b:]).max(initial=0.0)))
     consistent = bool(np.sqrt(max(closest.objective, 0.0)) < CONSISTENT_GAP) and bool(
-        np.all(plain[b:][bounded[: len(columns)]] >= 0)
+        np.all(terms >= floor)
     )
     return fit.standard, estimate, consistent
 

@@ -204,7 +204,13 @@ def drive_gains(
     k = payload_joint(robot, payload_link)
     n, b = robot.n, base.count
     matrix_of(transmission, n, robot.name)
-    shift = np.zeros(n) if offsets is None else np.asarray(offsets, dtype=float)
+    if offsets is not None and transmission is None:
+        raise OptionError("offsets: the encoders' zeros of motor-side logs, given with a "
+                          "transmission", argument="offsets")  # fmt: skip
+    try:
+        shift = np.zeros(n) if offsets is None else np.asarray(offsets, dtype=float)
+    except (TypeError, ValueError):
+        shift = np.full(n + 1, np.nan)  # refused below
     if shift.shape != (n,) or not np.isfinite(shift).all():
         raise OptionError(f"offsets: expected {n} finite joint angles, got {offsets!r}",
                           argument="offsets")  # fmt: skip
@@ -254,7 +260,10 @@ def drive_gains(
     std = std * max(correlation_factor(unloaded, filter), correlation_factor(loaded, filter))
     scale = 1.0 / gains[joint]
     x = scipy.linalg.lstsq(theta * scale[:, None], current - scale * known)[0]
-    weak = [name for name, g, e in zip(robot.joint_names, gains, std, strict=True)
+    names = (
+        robot.joint_names if transmission is None else tuple(f"motor {m + 1}" for m in range(n))
+    )  # a transmission's gains are its motors'
+    weak = [name for name, g, e in zip(names, gains, std, strict=True)
             if not e <= GAIN_RTOL * abs(g)]  # fmt: skip
     if weak:
         warnings.warn(
@@ -267,7 +276,7 @@ def drive_gains(
     return DriveGains(
         gains=gains,
         std=std,
-        joint_names=robot.joint_names,
+        joint_names=names,
         parameters=x[: b + 2 * n],
         residual=float(np.linalg.norm(rho) / np.linalg.norm(current)),
         cond=first.cond,

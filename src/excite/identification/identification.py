@@ -2,7 +2,7 @@
 
 The energy model (eq. 1-10): for each window [t_a, t_b] of the log,
 
-    y = ∫ τᵀ q̇ dt = Δh(q, q̇) β   (+ Σ_j FV_j ∫ q̇_j² dt + FS_j ∫ |q̇_j| dt with friction)
+    y = ∫ τᵀ q̇ dt = Δh(q, q̇) β   (+ Σ_j FV_j ∫ q̇_j² dt + FS_j ∫ q̇_j s(q̇_j) dt with friction)
 
 with β the base parameters and FV, FS the viscous and Coulomb friction coefficients
 (Gautier & Khalil 1988b). :func:`identify` stacks these rows into Y = W β and solves
@@ -12,7 +12,8 @@ bounds are :mod:`excite.identification.energy`'s.
 
 Beyond the paper: ``model="dynamic"`` identifies from the rows of the torque model
 τ = Φ(q, q̇, q̈) β instead (after a zero-phase low-pass filter and decimation), and
-``physical=True`` solves the least squares over standard parameters with every link's
+``physical=True`` (the dynamic model's default, with viscous, smooth Coulomb and offset
+terms and rotor inertias) solves the least squares over standard parameters with every link's
 pseudo-inertia positive semidefinite (Wensing, Kim & Slotine 2017), a semidefinite
 program solved with cvxpy (:mod:`excite.model.physical`, whose
 :func:`~excite.model.physical.write_urdf` writes such parameters back into a copy of the
@@ -39,6 +40,7 @@ from ..model.robot import Robot
 from . import estimates
 from .dynamic import (
     TorqueFilter,
+    check_width,
     correlation_factor,
     dynamic_observations,
     predicted_torques,
@@ -128,7 +130,8 @@ class Identification:
     Attributes
     ----------
     estimate
-        β̂ (b values), then FV1.. FVn, FS1.. FSn with friction.
+        β̂ (b values), then the joint terms (``names``: FV1.., FS1.., FO1.., IA3, or
+        FVm1.. on a transmission's motor axes).
     std
         σ_X of each estimate (section 6.3), from the unconstrained least squares, with
         σ̂ = ||ρ|| / sqrt(r - b) estimated from the residual; NaN when there are exactly
@@ -404,10 +407,10 @@ def identify(
     friction = (DEFAULT_TERMS if dynamic else False) if friction is None else friction
     physical = dynamic if physical is None else physical
     terms = as_terms(friction, dynamic if armature is None else armature)
+    check_width(robot, meas)
     check_moving(meas)
-    if meas.n == robot.n:
-        limits = robot.limits
-        warn_motor_side(meas.q, limits.q_min, limits.q_max, robot.joint_names, robot.joint_types)
+    limits = robot.limits
+    warn_motor_side(meas.q, limits.q_min, limits.q_max, robot.joint_names, robot.joint_types)
     axes = TermAxes(matrix_of(transmission, robot.n, robot.name))
     scales = coulomb_scales(meas.qd, axes, coulomb_share)  # checks the share in any case
     axes = TermAxes(axes.matrix, scales if "coulomb" in terms else None)

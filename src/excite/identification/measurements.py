@@ -176,8 +176,9 @@ class Measurements:
         """The joint-side log of a motor-side one: q = R⁻¹ q_motor + ``offsets``,
         q̇ = R⁻¹ q̇_motor, τ = Rᵀ τ_motor (:class:`~excite.identification.transmission.
         Transmission`; ``offsets`` (n,) the joint angles at the encoders' zeros, e.g.
-        the TX40's (0, -π/2, π/2, 0, 0, 0)). A log of motor currents is converted to motor
-        torques first (:meth:`to_torques`: the drive gains act on the motor side)."""
+        the TX40's (0, -π/2, π/2, 0, 0, 0)). A log of motor currents must be converted to
+        motor torques first (:meth:`to_torques`: the drive gains act on the motor side);
+        a log with both keeps its torques only."""
         matrix_of(transmission, self.n, "the log")
         if self.tau is None:
             raise DataError(
@@ -185,7 +186,10 @@ class Measurements:
                 "(log.to_torques(gains)), then to the joint side",
                 column="current",
             )
-        shift = np.zeros(self.n) if offsets is None else _array(offsets, "offsets")
+        try:
+            shift = np.zeros(self.n) if offsets is None else np.asarray(offsets, dtype=float)
+        except (TypeError, ValueError):
+            shift = np.full(self.n + 1, np.nan)  # refused below
         if shift.shape != (self.n,) or not np.isfinite(shift).all():
             raise OptionError(
                 f"offsets: expected {self.n} finite joint angles, got {shown(offsets)}",

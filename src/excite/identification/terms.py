@@ -6,10 +6,14 @@ Each term adds one unknown per joint j, linear in both identification models:
 term          name    torque model, joint j's row  energy model, one window
 ============  ======  ===========================  ==================================
 viscous       FVj     q̇_j                          ∫ q̇_j² dt
-coulomb       FSj     sign(q̇_j)                    ∫ |q̇_j| dt
+coulomb       FSj     s(q̇_j)                       ∫ q̇_j s(q̇_j) dt
 offset        FOj     1                            Δq_j  (∫ q̇_j dt)
 armature      IAj     q̈_j                          Δ(q̇_j² / 2)
 ============  ======  ===========================  ==================================
+
+with s(v) = tanh(v / v_c), smooth Coulomb friction (v_c from :func:`coulomb_scales`,
+``identify``'s default), or sign(v) (0.2's, ``coulomb_share=0``; the energy column is
+then ∫ |q̇_j| dt).
 
 (Gautier & Khalil 1988b for friction; the offset is a constant torque, e.g. a torque
 sensor's bias or an unmodelled constant load; the armature Ia_j is the rotor inertia

@@ -113,12 +113,23 @@ class Transmission:
                 argument="ratios",
             )
         matrix = np.diag(n)
+        if coupling is not None and not isinstance(coupling, Mapping):
+            raise OptionError(
+                "coupling: expected {(motor, joint): value} (0-based indices), got "
+                f"{type(coupling).__name__}",
+                argument="coupling",
+            )
         for key, value in (coupling or {}).items():
             try:
-                m, j = (int(i) for i in key)
+                m, j = key
+                if not all(isinstance(i, (int, np.integer)) and not isinstance(i, bool)
+                           for i in (m, j)):  # fmt: skip
+                    raise TypeError
+                value = float(value)
             except (TypeError, ValueError):
                 raise OptionError(
-                    f"coupling: keys are (motor, joint) pairs of 0-based indices, got {key!r}",
+                    "coupling: expected (motor, joint) pairs of 0-based integer indices and "
+                    f"numbers, got {key!r}: {value!r}",
                     argument="coupling",
                 ) from None
             if not (0 <= m < n.size and 0 <= j < n.size) or m == j:
