@@ -108,9 +108,9 @@ def exciting_trajectory(
     the path, the velocities' signs kept; ``max_duration`` is then a term of the first
     optimisation) or ``"energy"`` (the paper's). At a 60 s budget (``python -m
     excite.benchmarks dynamic``) each model's design gives its own model the lowest error:
-    the dynamic design 0.32-0.42x random points' error with the dynamic model on Panda,
-    xArm7, UR10 and UR5 (the energy design 0.66-0.94x), the energy design 0.05-0.08x with
-    the energy model.
+    the dynamic design 0.30-0.43x random points' error with the dynamic model (identify's
+    defaults) on Panda, UR10, UR5 and xArm7 (the energy design 0.72-0.98x), the energy
+    design 0.05-0.08x with the energy model.
 
     ``feasibility="penalty"`` first tries to bring an overshooting optimum inside the
     limits without shrinking them: warm-started from it, L-BFGS minimises f + μ P
