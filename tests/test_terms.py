@@ -13,6 +13,8 @@ from excite.identification.dynamic import TorqueFilter, filtered_states, torque_
 from excite.identification.identification import RIGID_FIT
 from excite.identification.terms import TermAxes, as_terms, regrouping
 
+#: The plain fit's keywords but the terms (given by each test).
+RIGID_FIT_TERMS = {"armature": False, "physical": False}
 TERMS = {"FV": [0.5, 0.8, 0.3], "FS": [0.2, 0.4, 0.1], "FO": [0.3, -0.7, 0.25],
          "IA": [0.05, 0.08, 0.02]}  # fmt: skip
 
@@ -267,3 +269,30 @@ def test_smooth_coulomb_friction_recovered(paper_robot, paper_base, paper_trajec
 def test_a_bad_coulomb_share_is_refused(paper_robot, paper_base, terms_log, share):
     with pytest.raises(excite.OptionError, match="coulomb_share: expected a share"):
         excite.identify(paper_robot, paper_base, terms_log, friction=True, coulomb_share=share)
+
+
+@pytest.mark.parametrize(("model", "rate"), [("energy", 4000.0), ("dynamic", 1000.0)])
+def test_a_stribeck_bump_recovered(paper_robot, paper_base, paper_trajectory, model, rate):
+    """Friction F_c s(q̇) + F_B s(q̇) e^-(q̇/v_s)², s = tanh(q̇ / v_c), with identify's own
+    scales (v_c 1 %, v_s 20 % of each joint's peak): FV, FS, FB and β back to 3e-6 of the
+    largest (1.2e-6 measured: the energy model's bound states across the jerk's jumps)."""
+    from excite.identification.terms import STRIBECK_SHARE
+
+    clean = excite.simulate(paper_robot, paper_trajectory, rate=rate)
+    peak = np.abs(clean.qd).max(axis=0)
+    switch = np.tanh(clean.qd / (0.01 * peak))
+    fv, fs, fb = np.array(TERMS["FV"]), np.array(TERMS["FS"]), np.array([0.3, 0.5, 0.2])
+    bump = switch * np.exp(-((clean.qd / (STRIBECK_SHARE * peak)) ** 2))
+    tau = clean.torques + fv * clean.qd + fs * switch + fb * bump
+    log = excite.Measurements(clean.t, clean.q, clean.qd, tau)
+    windows = paper_trajectory if model == "energy" else None
+    ident = excite.identify(paper_robot, paper_base, log, windows, model=model,
+                            friction=("viscous", "coulomb", "stribeck"), **RIGID_FIT_TERMS,
+                            filter=TorqueFilter(cutoff=math.inf, derivative=0.005))  # fmt: skip
+    assert ident.names[15:] == ("FV1", "FV2", "FV3", "FS1", "FS2", "FS3", "FB1", "FB2", "FB3")
+    np.testing.assert_allclose(ident.stribeck, STRIBECK_SHARE * peak, rtol=1e-12)
+    truth = np.concatenate([paper_base.values(paper_robot), fv, fs, fb])
+    assert np.max(np.abs(ident.estimate - truth)) < 3e-6 * np.max(np.abs(truth))
+    predicted = ident.torques(log)
+    rows = ~np.isnan(predicted).any(axis=1)
+    assert np.max(np.abs(predicted[rows] - tau[rows])) < 1e-3 * np.abs(tau).max()

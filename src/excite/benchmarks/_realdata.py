@@ -42,6 +42,9 @@ TX40_OFFSETS = (0.0, -np.pi / 2, np.pi / 2, 0.0, 0.0, 0.0)
 #: FIGAROH's training RMSE on the log (N m), and the cutoff of the reference torques (Hz).
 TX40_FIGAROH, TX40_REFERENCE_HZ = 2.99, 100.0
 
+#: The default terms with the Stribeck bump (excite.identification.terms).
+STRIBECK_TERMS = ("viscous", "coulomb", "stribeck", "offset")
+
 #: The share of the log fitted; the rest is held out.
 FIT_SHARE = 0.6
 
@@ -137,6 +140,8 @@ def _bench_tx40(folder: Path) -> bool:
                                               "coulomb_share": 0}),
         ("motor axes, FV FS FO IA", {**plain, "transmission": transmission}),
         ("motor axes, the defaults (+ physical)", {"transmission": transmission}),
+        ("motor axes, the defaults + Stribeck", {"transmission": transmission,
+                                                 "friction": STRIBECK_TERMS}),
     ]  # fmt: skip
     for label, keywords in cases:
         started = time.perf_counter()
@@ -183,6 +188,7 @@ def bench_real() -> bool:
     energy = {"model": "energy", "windows": "auto", "armature": False, "physical": False}
     cases: list[tuple[str, dict[str, Any]]] = [
         ("dynamic, the defaults", {}),
+        ("dynamic, the defaults + Stribeck", {"friction": STRIBECK_TERMS}),
         ("dynamic, no terms (0.2's defaults)", {**bare, "friction": False}),
         ("dynamic, FV FS, 20 Hz (0.1)", {**bare, "friction": True,
                                          "filter": TorqueFilter(cutoff=20.0)}),
@@ -208,7 +214,7 @@ def bench_real() -> bool:
     noise = np.random.default_rng(0).normal(size=tau.shape) * torque_noise(log)
     synthetic = Measurements(log.t[inner], q[inner], qd[inner], tau + noise)
     print("synthetic log on the same motion (the dynamic fit's torques + white noise):")
-    for label, keywords in (cases[3], cases[9]):
+    for label, keywords in (cases[4], cases[10]):
         _held_out(robot, base, synthetic, label, keywords, published=False)
     return True
 

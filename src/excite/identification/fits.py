@@ -188,7 +188,8 @@ def announce_negative_terms(
     bad = [
         f"{name} = {value:.4g} (σ {sigma:.2g})"
         for name, value, sigma in zip(names, x, std, strict=True)
-        if name[:2] in ("FV", "FS", "IA") and value < -IMPLAUSIBLE_SIGMAS * np.nan_to_num(sigma)
+        if name[:2] in ("FV", "FS", "IA", "FB")
+        and value < -IMPLAUSIBLE_SIGMAS * np.nan_to_num(sigma)
     ]
     if bad:
         warnings.warn(

@@ -54,7 +54,7 @@ from .fits import (
     window_weights,
 )
 from .measurements import Measurements, check_moving
-from .terms import TermAxes, as_terms, coulomb_scales, regrouping, term_names
+from .terms import TermAxes, as_terms, regrouping, term_axes, term_names
 from .transmission import Transmission, matrix_of, warn_motor_side
 
 __all__ = [
@@ -169,7 +169,7 @@ class Identification:
     coulomb
         (n,) the velocity scales v_c of the smooth Coulomb friction F_s tanh(u / v_c) on
         each axis (``identify(coulomb_share=)``), fixed at the fit and used on any log
-        predicted; None: sign(u).
+        predicted; None: sign(u). ``stribeck``: the Stribeck term's velocities v_s.
     """
 
     estimate: np.ndarray
@@ -191,11 +191,12 @@ class Identification:
     regrouped: dict[str, dict[str, float]] = field(default_factory=dict)
     transmission: Transmission | None = None
     coulomb: np.ndarray | None = None
+    stribeck: np.ndarray | None = None
 
     @property
     def _axes(self) -> TermAxes:
         matrix = None if self.transmission is None else self.transmission.matrix
-        return TermAxes(matrix, self.coulomb)
+        return TermAxes(matrix, self.coulomb, self.stribeck)
 
     def predict(
         self, meas: Measurements, windows: WindowsLike | None = None, *, shift: float = 0.0
@@ -411,9 +412,8 @@ def identify(
     check_moving(meas)
     limits = robot.limits
     warn_motor_side(meas.q, limits.q_min, limits.q_max, robot.joint_names, robot.joint_types)
-    axes = TermAxes(matrix_of(transmission, robot.n, robot.name))
-    scales = coulomb_scales(meas.qd, axes, coulomb_share)  # checks the share in any case
-    axes = TermAxes(axes.matrix, scales if "coulomb" in terms else None)
+    axes = term_axes(meas.qd, matrix_of(transmission, robot.n, robot.name), terms,
+                     coulomb_share)  # fmt: skip
     columns, regrouped = regrouping(robot, base, terms, axes=axes) if terms else ([], {})
     if isinstance(windows, str):
         if windows != "auto":
@@ -451,7 +451,7 @@ def identify(
         estimate=fit.x, std=fit.std, names=tuple(names), cond=fit.cond, residual=residual,
         W=w, Y=y, model=model, friction=bool(columns), robot=robot, base=base, filter=filter,
         terms=tuple(columns), regrouped=regrouped, transmission=transmission,
-        coulomb=axes.coulomb,
+        coulomb=axes.coulomb, stribeck=axes.stribeck,
     )  # fmt: skip
     if not physical:
         return plain

@@ -9,11 +9,15 @@ viscous       FVj     q̇_j                          ∫ q̇_j² dt
 coulomb       FSj     s(q̇_j)                       ∫ q̇_j s(q̇_j) dt
 offset        FOj     1                            Δq_j  (∫ q̇_j dt)
 armature      IAj     q̈_j                          Δ(q̇_j² / 2)
+stribeck      FBj     s(q̇_j) e^-(q̇_j/v_s)²         ∫ q̇_j s(q̇_j) e^-(q̇_j/v_s)² dt
 ============  ======  ===========================  ==================================
 
 with s(v) = tanh(v / v_c), smooth Coulomb friction (v_c from :func:`coulomb_scales`,
 ``identify``'s default), or sign(v) (0.2's, ``coulomb_share=0``; the energy column is
-then ∫ |q̇_j| dt).
+then ∫ |q̇_j| dt). The Stribeck term (``friction=(..., "stribeck")``, not a default) is
+the breakaway bump F_B = F_static - F_Coulomb, linear once its velocity v_s is fixed:
+``STRIBECK_SHARE`` of each axis's peak velocity, the best of a grid of 2-20 % on the TX40
+log (held-out RMSE 2.09 -> 2.01 N m; the Panda's ±0.02 points), hence no default.
 
 (Gautier & Khalil 1988b for friction; the offset is a constant torque, e.g. a torque
 sensor's bias or an unmodelled constant load; the armature Ia_j is the rotor inertia
@@ -45,14 +49,24 @@ from ..model.base import BaseParameters
 from ..model.observation import base_rows
 from ..model.robot import Robot
 
-__all__ = ["PREFIX", "TERMS", "TermAxes", "as_terms", "coulomb_scales", "regrouping", "term_names"]
+__all__ = [
+    "PREFIX",
+    "STRIBECK_SHARE",
+    "TERMS",
+    "TermAxes",
+    "as_terms",
+    "coulomb_scales",
+    "regrouping",
+    "term_axes",
+    "term_names",
+]
 
 #: The terms, in the order their columns follow the base parameters'.
-TERMS = ("viscous", "coulomb", "offset", "armature")
+TERMS = ("viscous", "coulomb", "offset", "armature", "stribeck")
 #: Name prefix of each term's unknowns (FV1, FS1, FO1, IA1, ...).
-PREFIX = {"viscous": "FV", "coulomb": "FS", "offset": "FO", "armature": "IA"}
+PREFIX = {"viscous": "FV", "coulomb": "FS", "offset": "FO", "armature": "IA", "stribeck": "FB"}
 #: Terms that a physical fit keeps >= 0 (an offset has either sign).
-NONNEGATIVE = ("viscous", "coulomb", "armature")
+NONNEGATIVE = ("viscous", "coulomb", "armature", "stribeck")
 #: Terms that are functions of the state (may regroup with the base parameters).
 STATE_TERMS = ("offset", "armature")
 
@@ -60,6 +74,9 @@ STATE_TERMS = ("offset", "armature")
 #: which a term's column is a combination of the base parameters' columns.
 _PAIRS = 200
 _DEPENDENT_RTOL = 1e-8
+
+#: The Stribeck term's velocity v_s, as a share of each axis's peak velocity on the log.
+STRIBECK_SHARE = 0.2
 
 #: A term column: (term, joint index).
 Column = tuple[str, int]
@@ -90,7 +107,8 @@ def as_terms(
         unknown = sorted(str(name) for name in chosen - set(TERMS))
         if unknown:
             raise OptionError(
-                f"friction: unknown terms {unknown}; accepted: {TERMS[:3]} (and armature=True)",
+                f"friction: unknown terms {unknown}; accepted: "
+                f"{tuple(t for t in TERMS if t != 'armature')} (and armature=True)",
                 argument="friction",
             )
     if not isinstance(armature, bool):
@@ -119,10 +137,13 @@ class TermAxes:
     coulomb
         (n,) velocity scales v_c of smooth Coulomb friction, F_s tanh(u / v_c) on each
         axis (:func:`coulomb_scales`); None, or 0 on an axis: F_s sign(u).
+    stribeck
+        (n,) velocities v_s of the Stribeck bump on each axis, or None (no such term).
     """
 
     matrix: np.ndarray | None = None
     coulomb: np.ndarray | None = None
+    stribeck: np.ndarray | None = None
 
     def project(self, values: np.ndarray) -> np.ndarray:
         """(N, n) joint values (q, q̇, q̈) on the axes: ``values @ matrixᵀ``."""
@@ -132,6 +153,13 @@ class TermAxes:
         """Coulomb's factor on ``axis`` at axis velocities u: tanh(u / v_c) or sign(u)."""
         scale = 0.0 if self.coulomb is None else float(self.coulomb[axis])
         return np.tanh(u / scale) if scale > 0 else np.sign(u)
+
+    def bump(self, u: np.ndarray, axis: int) -> np.ndarray:
+        """The Stribeck term's factor on ``axis``: s(u) e^-(u / v_s)²."""
+        if self.stribeck is None:
+            raise OptionError("stribeck: no velocity scale (TermAxes.stribeck)",
+                              argument="friction")  # fmt: skip
+        return self.switch(u, axis) * np.exp(-((u / float(self.stribeck[axis])) ** 2))
 
 
 def on_axes(values: np.ndarray, axes: TermAxes | None) -> np.ndarray:
@@ -158,6 +186,20 @@ def coulomb_scales(qd: np.ndarray, axes: TermAxes | None, share: float) -> np.nd
     if share == 0:
         return None
     return float(share) * np.abs(on_axes(qd, axes)).max(axis=0)
+
+
+def term_axes(
+    qd: np.ndarray, matrix: np.ndarray | None, terms: Sequence[str], coulomb_share: float
+) -> TermAxes:
+    """The terms' axes for a fit on a log of (N, n) joint velocities ``qd``: a
+    transmission's ``matrix`` (or None), the Coulomb scales when Coulomb or Stribeck
+    terms are fitted (:func:`coulomb_scales`, which checks the share in any case), and the
+    Stribeck velocities (``STRIBECK_SHARE`` of each axis's peak)."""
+    axes = TermAxes(matrix)
+    scales = coulomb_scales(qd, axes, coulomb_share)
+    bumps = STRIBECK_SHARE * np.abs(axes.project(qd)).max(axis=0)
+    return TermAxes(matrix, scales if {"coulomb", "stribeck"} & set(terms) else None,
+                    bumps if "stribeck" in terms else None)  # fmt: skip
 
 
 def regrouping(
@@ -225,6 +267,8 @@ def torque_columns(
             value = (TermAxes() if axes is None else axes).switch(u[:, j], j)
         elif term == "offset":
             value = np.ones(count)
+        elif term == "stribeck":
+            value = (TermAxes() if axes is None else axes).bump(u[:, j], j)
         else:
             value = a[:, j]
         if axes is None or axes.matrix is None:
@@ -247,6 +291,8 @@ def energy_integrands(
             out[:, i] = u[:, j] ** 2
         elif term == "coulomb":
             out[:, i] = u[:, j] * (TermAxes() if axes is None else axes).switch(u[:, j], j)
+        elif term == "stribeck":
+            out[:, i] = u[:, j] * (TermAxes() if axes is None else axes).bump(u[:, j], j)
     return out
 
 
