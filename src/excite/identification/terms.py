@@ -15,9 +15,12 @@ stribeck      FBj     s(q̇_j) e^-(q̇_j/v_s)²         ∫ q̇_j s(q̇_j) e^-(q
 with s(v) = tanh(v / v_c), smooth Coulomb friction (v_c from :func:`coulomb_scales`,
 ``identify``'s default), or sign(v) (0.2's, ``coulomb_share=0``; the energy column is
 then ∫ |q̇_j| dt). The Stribeck term (``friction=(..., "stribeck")``, not a default) is
-the breakaway bump F_B = F_static - F_Coulomb, linear once its velocity v_s is fixed:
-``STRIBECK_SHARE`` of each axis's peak velocity, the best of a grid of 2-20 % on the TX40
-log (held-out RMSE 2.09 -> 2.01 N m; the Panda's ±0.02 points), hence no default.
+the breakaway bump F_B = F_static - F_Coulomb >= 0, linear once its velocity v_s is
+fixed: ``STRIBECK_SHARE`` of each axis's peak velocity, the best of a grid of 2-20 % on the
+TX40 log. Measured there, it is no default: unconstrained, the held-out RMSE goes from
+2.09 to 2.01 N m but with every F_B < 0 (-0.13 on motors 1-2: friction that rises below
+v_s, not a breakaway); the physical fit keeps F_B >= 0, finds 0 and 2.09 N m; the
+Panda's figures move by ±0.02 points.
 
 (Gautier & Khalil 1988b for friction; the offset is a constant torque, e.g. a torque
 sensor's bias or an unmodelled constant load; the armature Ia_j is the rotor inertia
