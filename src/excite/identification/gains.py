@@ -66,7 +66,7 @@ from .dynamic import (
 from .fits import solve
 from .measurements import Measurements
 from .terms import TermAxes
-from .transmission import Transmission, matrix_of
+from .transmission import Transmission, encoder_offsets, matrix_of
 
 __all__ = ["GAIN_RTOL", "DriveGains", "drive_gains", "payload_joint"]
 
@@ -207,13 +207,7 @@ def drive_gains(
     if offsets is not None and transmission is None:
         raise OptionError("offsets: the encoders' zeros of motor-side logs, given with a "
                           "transmission", argument="offsets")  # fmt: skip
-    try:
-        shift = np.zeros(n) if offsets is None else np.asarray(offsets, dtype=float)
-    except (TypeError, ValueError):
-        shift = np.full(n + 1, np.nan)  # refused below
-    if shift.shape != (n,) or not np.isfinite(shift).all():
-        raise OptionError(f"offsets: expected {n} finite joint angles, got {offsets!r}",
-                          argument="offsets")  # fmt: skip
+    shift = encoder_offsets(offsets, n)
     a_u, i_u, ia_u = _rows(robot, base, unloaded, "unloaded", filter, transmission, shift)
     a_l, i_l, ia_l = _rows(robot, base, loaded, "loaded", filter, transmission, shift)
     # the payload's base contribution K π_L: its mass column, and a basis of the others'

@@ -25,7 +25,7 @@ from .._checks import drive_gains_of, positive, shown
 from .._tolerances import UNIFORM_CLOCK_RTOL
 from ..errors import DataError, ExciteWarning, OptionError
 from ._logcsv import ColumnMap, read_columns
-from .transmission import Transmission, matrix_of
+from .transmission import Transmission, encoder_offsets, matrix_of
 
 __all__ = ["MIN_SAMPLES", "STILL", "Measurements", "check_moving", "estimate_velocity"]
 
@@ -186,16 +186,7 @@ class Measurements:
                 "(log.to_torques(gains)), then to the joint side",
                 column="current",
             )
-        try:
-            shift = np.zeros(self.n) if offsets is None else np.asarray(offsets, dtype=float)
-        except (TypeError, ValueError):
-            shift = np.full(self.n + 1, np.nan)  # refused below
-        if shift.shape != (self.n,) or not np.isfinite(shift).all():
-            raise OptionError(
-                f"offsets: expected {self.n} finite joint angles, got {shown(offsets)}",
-                argument="offsets",
-            )
-        q = transmission.joint_positions(self.q) + shift
+        q = transmission.joint_positions(self.q) + encoder_offsets(offsets, self.n)
         qd = transmission.joint_positions(self.qd)
         return Measurements(self.t, q, qd, transmission.joint_torques(self.tau),
                             self.qd_estimated)  # fmt: skip

@@ -261,20 +261,21 @@ def torque_columns(
     """The torque model's term columns at (N, n) states, sample-major rows (N n, k);
     on ``axes`` (module docstring), axis m's column is Rᵀ e_m g(u_m) on each sample."""
     count, n = qd.shape
-    u, a = on_axes(qd, axes), on_axes(qdd, axes)
+    axes = TermAxes() if axes is None else axes
+    u, a = axes.project(qd), axes.project(qdd)
     out = np.zeros((count, n, len(columns)))
     for i, (term, j) in enumerate(columns):
         if term == "viscous":
             value = u[:, j]
         elif term == "coulomb":
-            value = (TermAxes() if axes is None else axes).switch(u[:, j], j)
+            value = axes.switch(u[:, j], j)
         elif term == "offset":
             value = np.ones(count)
         elif term == "stribeck":
-            value = (TermAxes() if axes is None else axes).bump(u[:, j], j)
+            value = axes.bump(u[:, j], j)
         else:
             value = a[:, j]
-        if axes is None or axes.matrix is None:
+        if axes.matrix is None:
             out[:, j, i] = value
         else:
             out[:, :, i] = value[:, None] * axes.matrix[j][None, :]
@@ -287,15 +288,16 @@ def energy_integrands(
     """The integrands of the energy model's path terms at (N, n) joint velocities, (N, k):
     the terms' power g(u) u (viscous u², Coulomb |u| or u tanh(u / v_c)); the state
     terms' columns are zero here (see :func:`energy_states`)."""
-    u = on_axes(qd, axes)
+    axes = TermAxes() if axes is None else axes
+    u = axes.project(qd)
     out = np.zeros((qd.shape[0], len(columns)))
     for i, (term, j) in enumerate(columns):
         if term == "viscous":
             out[:, i] = u[:, j] ** 2
         elif term == "coulomb":
-            out[:, i] = u[:, j] * (TermAxes() if axes is None else axes).switch(u[:, j], j)
+            out[:, i] = u[:, j] * axes.switch(u[:, j], j)
         elif term == "stribeck":
-            out[:, i] = u[:, j] * (TermAxes() if axes is None else axes).bump(u[:, j], j)
+            out[:, i] = u[:, j] * axes.bump(u[:, j], j)
     return out
 
 

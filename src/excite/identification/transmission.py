@@ -32,7 +32,7 @@ from numpy.typing import ArrayLike
 
 from ..errors import ExciteWarning, OptionError
 
-__all__ = ["SINGULAR_CONDITION", "Transmission", "matrix_of", "warn_motor_side"]
+__all__ = ["SINGULAR_CONDITION", "Transmission", "encoder_offsets", "matrix_of", "warn_motor_side"]
 
 #: A matrix whose condition number exceeds this is singular for a transmission.
 SINGULAR_CONDITION = 1e12
@@ -228,6 +228,19 @@ def matrix_of(transmission: object, n: int, of: str) -> np.ndarray | None:
         raise OptionError(f"transmission: {transmission.n} motors for {of}'s {n} joints",
                           argument="transmission")  # fmt: skip
     return transmission.matrix
+
+
+def encoder_offsets(offsets: ArrayLike | None, n: int) -> np.ndarray:
+    """``offsets=``: the n joint angles at the encoders' zeros (zeros for None), finite,
+    or an OptionError."""
+    try:
+        shift = np.zeros(n) if offsets is None else np.asarray(offsets, dtype=float)
+    except (TypeError, ValueError):
+        shift = np.full(n + 1, np.nan)  # refused below
+    if shift.shape != (n,) or not np.isfinite(shift).all():
+        raise OptionError(f"offsets: expected {n} finite joint angles, got {offsets!r}",
+                          argument="offsets")  # fmt: skip
+    return shift
 
 
 def warn_motor_side(
