@@ -116,6 +116,19 @@ def test_dynamic_model(paper_robot, paper_base, paper_log):
     assert prediction.residual < 1e-4
 
 
+def test_a_jittery_clock_does_not_reach_the_acceleration(paper_robot, paper_base, paper_log):
+    """Stamps jittered by up to 30 % of a step about the true sample times (as a real
+    log's clock, e.g. the Panda's): the central differences on that clock are noise the
+    second pass of the low-pass removes (measured: residual 1.7 %, 9.1 % without it)."""
+    rng = np.random.default_rng(0)
+    step = float(np.mean(np.diff(paper_log.t)))
+    stamps = paper_log.t + rng.uniform(-0.3, 0.3, paper_log.samples) * step
+    jittery = excite.Measurements(stamps, paper_log.q, paper_log.qd, paper_log.tau)
+    ident = excite.identify(paper_robot, paper_base, jittery, model="dynamic", **RIGID_FIT)
+    assert ident.residuals(jittery).overall < 0.03
+    assert relative_error(ident.estimate, paper_base.values(paper_robot)) < 0.11
+
+
 def test_validation_on_another_trajectory(paper_robot, paper_base, paper_trajectory, paper_log):
     ident = excite.identify(
         paper_robot, paper_base, paper_log, paper_trajectory, model="energy", **RIGID_FIT

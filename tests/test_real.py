@@ -70,3 +70,14 @@ def test_real_panda_log_held_out(panda_log, panda_locked):
     ident = excite.identify(panda_locked, base, fit, model="dynamic", friction=True)
     residuals = ident.residuals(held)
     assert residuals.overall < 0.06, residuals.per_joint
+
+
+@pytest.mark.parametrize("first", [True, False], ids=["last 40 %", "first 40 %"])
+def test_real_panda_log_defaults_meet_the_target(panda_log, panda_locked, first):
+    """Issue 20's target on the whole log: the defaults, fitted on 60 %, predict the
+    other 40 % within 3.4 % (measured 2.85 % both ways; the published model 5.34 % /
+    4.78 %)."""
+    fit, held = split(panda_log, first=first)
+    ident = excite.identify(panda_locked, base_parameters(panda_locked), fit)
+    residuals = ident.residuals(held)
+    assert residuals.overall < 0.034, residuals.per_joint

@@ -4,7 +4,8 @@
 columns. A log gives q, q̇ and τ with noise; q̈ must be estimated. q, q̇ and τ go
 through the same zero-phase Butterworth low-pass (order ``DYNAMIC_ORDER``, cutoff
 min(``DYNAMIC_CUTOFF_HZ``, 0.4 Nyquist), ``scipy.signal.filtfilt``), q̈ is the
-derivative of the filtered q̇ (:func:`~excite.identification.measurements.estimate_velocity`), and
+derivative of the filtered q̇ (:func:`~excite.identification.measurements.estimate_velocity`;
+on a jittery clock passed through the same low-pass once more, :func:`filtered_states`), and
 ``DYNAMIC_EDGE`` seconds at each end, where the filter has no data on one side, are not
 used. :func:`dynamic_observations` decimates the rows to about five samples per cutoff
 period (neighbouring filtered samples carry the same information);
@@ -23,7 +24,7 @@ from ..errors import DataError, OptionError
 from ..model.base import BaseParameters
 from ..model.regressor import torque_regressor
 from ..model.robot import Robot
-from .measurements import SAVGOL_WINDOW, Measurements, estimate_velocity
+from .measurements import SAVGOL_WINDOW, Measurements, estimate_velocity, uniform_clock
 from .terms import Column, TermAxes, as_columns, torque_columns
 
 __all__ = [
@@ -72,8 +73,8 @@ class TorqueFilter:
         thumb that the filter pass the dynamics up to ten times their bandwidth); None:
         excite 0.1's min(``DYNAMIC_CUTOFF_HZ``, 0.4 Nyquist); ``math.inf``: no low-pass
         (a noise-free simulation). On the real Panda log (motion within 0.5 Hz) "auto"
-        gives 5 Hz and held-out torque errors of 3.7 % / 3.4 % where 20 Hz gives 4.4 % /
-        4.0 %.
+        gives 5 Hz and held-out torque errors of 2.95 % / 2.93 % (friction FV FS) where
+        20 Hz gives 3.65 % / 3.48 %.
     order
         Butterworth order (applied forward and backward, so twice this in effect).
     step
@@ -179,7 +180,19 @@ def filtered_states(
     meas: Measurements, signal: np.ndarray | None = None, filter: TorqueFilter | None = None
 ) -> tuple[np.ndarray, ...]:
     """Filtered q, q̇, τ (or ``signal``, e.g. the motor currents), the estimated q̈, and
-    the mask of the samples away from the edges (all (N, n) but the (N,) mask)."""
+    the mask of the samples away from the edges (all (N, n) but the (N,) mask).
+
+    q̈ is the derivative of the filtered q̇ on the log's own clock. On a uniform clock
+    that is the Savitzky-Golay derivative, an LTI filter that commutes with the
+    low-pass: q̈ is then filtered as q, q̇ and τ are, exactly. On a jittery clock
+    (steps of 0.7 to 8.8 ms on the real Panda log) it is central differences, which add
+    broadband noise of their own, so q̈ goes through the same low-pass once more.
+    Measured on the Panda log (cutoff 5 Hz, the defaults, fit on 60 %): without the
+    second pass q̈ carried 0.1-0.15 rad/s² above 10 Hz, and the held-out torque errors
+    were 3.68 % / 3.33 % instead of 2.85 % / 2.85 %; differentiating the raw q̇ and
+    filtering once gave 2.96 % / 2.99 %. On a uniform clock a second pass would bias q̈
+    against τ (the paper robot's noise-free residual 1e-5 -> 5e-4).
+    """
     settings = as_filter(filter)
     rate = meas.rate
     cutoff, _ = settings.at(rate, meas.qd)
@@ -195,6 +208,8 @@ def filtered_states(
     else:
         q, qd, tau = meas.q, meas.qd, signal
     qdd = estimate_velocity(meas.t, qd, settings.derivative)
+    if np.isfinite(cutoff) and not uniform_clock(meas.t):
+        qdd = scipy.signal.filtfilt(b, a, qdd, axis=0)
     inner = (meas.t >= meas.t[0] + settings.edge) & (meas.t <= meas.t[-1] - settings.edge)
     return q, qd, qdd, tau, inner
 

@@ -303,11 +303,11 @@ def identify(
     =====================  ===============  =========
     terms                  Panda held out   TX40 N m
     =====================  ===============  =========
-    none                   4.72 %, 4.42 %   11.52
-    FV FS                  3.75 %, 3.40 %   2.23
-    FV FS FO               3.67 %, 3.36 %   2.30
-    FV FS FO IA            3.66 %, 3.36 %   2.09
-    FV FS FO IA, physical  3.68 %, 3.33 %   2.09
+    none                   4.09 %, 4.04 %   11.52
+    FV FS                  2.95 %, 2.93 %   2.23
+    FV FS FO               2.84 %, 2.86 %   2.30
+    FV FS FO IA            2.83 %, 2.85 %   2.09
+    FV FS FO IA, physical  2.85 %, 2.85 %   2.09
     =====================  ===============  =========
 
     (weighted least squares never did better). On these splits of one motion the physical

@@ -39,6 +39,12 @@ SAVGOL_WINDOW = 0.011
 SAVGOL_ORDER = 4
 
 
+def uniform_clock(t: np.ndarray) -> bool:
+    """Whether the (N,) times step evenly (to ``UNIFORM_CLOCK_RTOL``)."""
+    steps = np.diff(t)
+    return bool(np.allclose(steps, steps[0], rtol=UNIFORM_CLOCK_RTOL, atol=0))
+
+
 def estimate_velocity(t: ArrayLike, q: ArrayLike, window: float = SAVGOL_WINDOW) -> np.ndarray:
     """Velocities from sampled positions.
 
@@ -50,9 +56,8 @@ def estimate_velocity(t: ArrayLike, q: ArrayLike, window: float = SAVGOL_WINDOW)
     """
     t = np.asarray(t, dtype=float)
     q = np.asarray(q, dtype=float)
-    steps = np.diff(t)
-    if np.allclose(steps, steps[0], rtol=UNIFORM_CLOCK_RTOL, atol=0):
-        dt = float(np.mean(steps))
+    if uniform_clock(t):
+        dt = float(np.mean(np.diff(t)))
         window = max(5, round(window / dt) | 1)
         if window > len(t):
             window = len(t) if len(t) % 2 else len(t) - 1
