@@ -91,7 +91,9 @@ def test_no_circle_between_subpackages():
 def test_the_robot_model_imports_no_other_stage():
     assert PACKAGE_GRAPH["model"] == set()
     assert PACKAGE_GRAPH["collision"] == {"model"}
-    assert PACKAGE_GRAPH["motion"] == {"model", "collision"}
+    # ros: the bag and goal formats, by joint names only, under the stages that use them
+    assert PACKAGE_GRAPH["ros"] == set()
+    assert PACKAGE_GRAPH["motion"] == {"model", "collision", "ros"}
 
 
 def test_folders_stay_small():

@@ -15,6 +15,7 @@ import os
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import scipy.interpolate
@@ -26,6 +27,9 @@ from .._tolerances import UNIFORM_CLOCK_RTOL
 from ..errors import DataError, ExciteWarning, OptionError
 from ._logcsv import ColumnMap, read_columns
 from .transmission import Transmission, encoder_offsets, matrix_of
+
+if TYPE_CHECKING:
+    from ..model.robot import Robot
 
 __all__ = ["MIN_SAMPLES", "STILL", "Measurements", "check_moving", "estimate_velocity"]
 
@@ -332,6 +336,49 @@ class Measurements:
             if line is not None:
                 message = message.replace(f"sample {exc.row} (0-based)", f"line {line}")
             raise DataError(f"{path}: {message}", row=line, column=exc.column) from None
+
+    @classmethod
+    def from_bag(
+        cls,
+        path: str | os.PathLike[str],
+        topic: str = "/joint_states",
+        *,
+        robot: Robot,
+        quantity: str = "torque",
+        progress: bool = False,
+    ) -> Measurements:
+        """Read a log from the ``sensor_msgs/JointState`` messages of a ROS bag (ROS 2:
+        sqlite3 or mcap; ROS 1 ``.bag``), with the extra ``excite[ros]``
+        (:func:`excite.ros.bag.read_joint_states`, which says how the messages are
+        matched, merged and checked).
+
+        The columns are ``robot``'s joints, matched by name (any order, other joints
+        ignored); t from the header stamps, from 0; continuous joints unwrapped; a locked
+        joint that moves in the bag is announced. ``effort`` is the joint torques
+        (``quantity="torque"``) or the motor currents (``quantity="current"``); without
+        velocities (empty arrays) they are estimated from q, as :meth:`from_csv` does.
+        A bag without efforts is a DataError: identification needs them.
+        """
+        from ..ros.bag import read_joint_states
+
+        if quantity not in ("torque", "current"):
+            raise OptionError(f"quantity: expected 'torque' or 'current', got {shown(quantity)}",
+                              argument="quantity")  # fmt: skip
+        kinds = zip(robot.joint_names, robot.joint_types, strict=True)
+        states = read_joint_states(
+            path, robot.joint_names, topic=topic, locked=robot.locked_joints, progress=progress,
+            continuous=[joint for joint, kind in kinds if kind == "continuous"],
+        )  # fmt: skip
+        if states.effort is None:
+            raise DataError(f"{states.path}: {topic}: the messages carry no effort; identification "
+                            "needs the torques or the currents", column="effort")  # fmt: skip
+        effort = {"tau" if quantity == "torque" else "current": states.effort}
+        try:
+            return cls(states.t, states.position, states.velocity, **effort)  # type: ignore[arg-type]
+        except DataError as exc:
+            raise DataError(
+                f"{states.path}: {topic}: {exc}", row=exc.row, column=exc.column
+            ) from None
 
     # -- noise ------------------------------------------------------------------------
     def with_noise(

@@ -287,6 +287,46 @@ class Trajectory:
             raise OptionError(f"{path}: cannot write the samples: {exc}", argument="path") from None
         return path
 
+    def to_joint_trajectory(
+        self, path: str | os.PathLike[str], *, joints: Sequence[str] | None = None
+    ) -> Path:
+        """Write the goal YAML of a ``control_msgs/action/FollowJointTrajectory`` for
+        ros2_control's joint_trajectory_controller (:mod:`excite.ros.goal`: the command,
+        and the limit on its length): ``{trajectory: {joint_names, points}}``, one point
+        per segment end with q, q̇, q̈ and ``time_from_start`` {sec, nanosec}. The
+        controller's quintic spline through them is this trajectory (to the nanosecond
+        of the times).
+
+        The first point is the first rest pose at ``time_from_start`` 0: bring the robot
+        there first (the controller moves from where the robot is to a first point at
+        t = 0 at once). ``joints``: the controller's joints, in its order (default: the
+        trajectory's); a joint the robot model locks is held at its locked value, a name
+        neither moving nor locked is an OptionError. Needs the extra ``excite[ros]``
+        (PyYAML).
+        """
+        from ..ros.goal import joint_trajectory_goal, write_goal
+
+        locked = dict(self.robot_arguments.get("locked_joints") or {})
+        names = list(self.joint_names if joints is None else joints)
+        unknown = [name for name in names if name not in self.joint_names and name not in locked]
+        if unknown or len(set(names)) != len(names):
+            problem = f"{unknown[0]!r} is neither a joint of the trajectory nor locked" if unknown \
+                else "a joint is named twice"  # fmt: skip
+            raise OptionError(f"joints: {problem} (the trajectory's joints "
+                              f"{list(self.joint_names)}, locked {sorted(locked)})",
+                              argument="joints")  # fmt: skip
+        q, qd, qdd = self.sample(self.times)
+        columns = []
+        for name in names:
+            if name in self.joint_names:
+                k = self.joint_names.index(name)
+                columns.append((q[:, k], qd[:, k], qdd[:, k]))
+            else:
+                rest = np.full(self.times.size, float(locked[name]))
+                columns.append((rest, 0.0 * rest, 0.0 * rest))
+        arrays = [np.column_stack([c[i] for c in columns]) for i in range(3)]
+        return write_goal(path, joint_trajectory_goal(names, self.times, *arrays))
+
     def to_json(self, path: str | os.PathLike[str] | None = None) -> str:
         """The trajectory as JSON (exact: floats are written in full); written to
         ``path`` when given. Format ``excite.trajectory/2``: the robot's load arguments
