@@ -81,7 +81,7 @@ def test_export_needs_an_output(tmp_path, capsys, paper_trajectory):
     path = tmp_path / "t.json"
     paper_trajectory.to_json(path)
     assert main(["export", str(path)]) == 2
-    assert "give --csv and/or --html" in capsys.readouterr().err
+    assert "give --csv, --html and/or --ros" in capsys.readouterr().err
 
 
 def test_console_script_is_installed():

@@ -4,6 +4,7 @@ the quintic a controller's spline makes from their points."""
 
 from __future__ import annotations
 
+import json
 import sys
 import warnings
 from pathlib import Path
@@ -14,6 +15,7 @@ import scipy.interpolate
 import yaml
 
 import excite
+from excite.cli import main
 from excite.identification.identification import RIGID_FIT
 from excite.ros.bag import bag_info, read_joint_states
 
@@ -377,11 +379,68 @@ def test_the_controllers_joints_in_its_order_with_locked_ones(tmp_path, paper_ro
     path = traj.to_joint_trajectory(tmp_path / "t.yaml", joints=["joint3", "joint2", "joint1"])
     goal = yaml.safe_load(path.read_text())["trajectory"]
     assert goal["joint_names"] == ["joint3", "joint2", "joint1"]
-    for point, t in zip(goal["points"], traj.times, strict=True):
-        q, qd, _ = traj.sample(t)
+    for point, q, qd in zip(goal["points"], traj.q, traj.qd, strict=True):  # the points
         assert point["positions"] == [0.25, float(q[1]), float(q[0])]
         assert point["velocities"][0] == 0.0 and point["velocities"][1:] == [qd[1], qd[0]]
     with pytest.raises(excite.OptionError, match="'wrist' is neither a joint of the trajectory"):
         traj.to_joint_trajectory(tmp_path / "u.yaml", joints=["joint1", "wrist"])
     with pytest.raises(excite.OptionError, match="a joint is named twice"):
         traj.to_joint_trajectory(tmp_path / "u.yaml", joints=["joint1", "joint1"])
+
+
+# -- the command line ------------------------------------------------------------------------
+
+
+def test_bag_info_and_identify_on_the_command_line(tmp_path, capsys, paper_log):
+    bag = shuffled_bag(tmp_path, paper_log, "mcap")
+    assert main(["bag-info", str(bag)]) == 0
+    out = capsys.readouterr().out
+    assert "/joint_states" in out and "sensor_msgs/msg/JointState" in out
+    assert f"{paper_log.samples:>8}" in out and "joint3, joint1, joint2, gripper" in out
+    csv = paper_log.to_csv(tmp_path / "log.csv")
+    fit = ["--friction", "none", "--no-armature", "--no-physical"]
+    assert main(["identify", "gautier_khalil_3r", str(csv), *fit]) == 0
+    by_csv = capsys.readouterr().out
+    assert main(["identify", "gautier_khalil_3r", str(bag), "--topic", "/joint_states",
+                 *fit]) == 0  # fmt: skip
+    assert capsys.readouterr().out == by_csv  # the same log: the same table, to the digit
+    assert main(["identify", "gautier_khalil_3r", str(bag), "--topic", "/tf"]) == 2
+    assert "no topic /tf; the bag's topics: /joint_states" in capsys.readouterr().err
+    assert main(["identify", "gautier_khalil_3r", str(bag), "--rate", "200"]) == 2
+    assert "--rate: " in capsys.readouterr().err
+
+
+def test_gains_read_a_bags_efforts_as_currents(tmp_path, capsys, paper_robot, paper_trajectory):
+    from excite.identification.simulation import Payload
+
+    gains = [40.0, 25.0, 12.0]
+    payload = Payload("link3", 2.0, (0.05, 0.02, 0.1))
+    bags, csvs = [], []
+    for name, extra in (("unloaded", {}), ("loaded", {"payload": payload})):
+        log = excite.simulate(paper_robot, paper_trajectory, rate=500.0, gains=gains, **extra)
+        log = log.select(~log.repeated())
+        names = list(paper_robot.joint_names)
+        bags.append(str(write_bag(tmp_path / name, log.t, names, log.q, log.qd, log.current)))
+        csvs.append(str(log.to_csv(tmp_path / f"{name}.csv")))
+    found = []
+    for paths in (bags, csvs):
+        out_json = tmp_path / "gains.json"
+        assert main(["gains", "gautier_khalil_3r", *paths, "--payload-mass", "2",
+                     "--payload-link", "link3", "--out", str(out_json)]) == 0  # fmt: skip
+        found.append(json.loads(out_json.read_text())["gains"])
+    # the same logs: the CSV route's gains (1e-9: the clocks agree to the nanosecond)
+    np.testing.assert_allclose(found[0], found[1], rtol=1e-9)
+    np.testing.assert_allclose(found[0], gains, rtol=2e-5)  # the filtered model: 4e-6
+
+
+def test_export_a_goal_on_the_command_line(tmp_path, capsys, paper_trajectory):
+    path = tmp_path / "t.json"
+    paper_trajectory.to_json(path)
+    goal = tmp_path / "traj.yaml"
+    assert main(["export", str(path), "--ros", str(goal), "--joints", "joint2,joint1,joint3"]) == 0
+    assert "the first is the rest pose" in capsys.readouterr().out
+    document = yaml.safe_load(goal.read_text())["trajectory"]
+    assert document["joint_names"] == ["joint2", "joint1", "joint3"]
+    assert document["points"][-1]["positions"][1] == float(paper_trajectory.q[-1, 0])
+    assert main(["export", str(path), "--ros", str(goal), "--joints", "joint1,hand"]) == 2
+    assert "'hand' is neither a joint of the trajectory nor locked" in capsys.readouterr().err

@@ -1,6 +1,7 @@
-"""The command line's logs (private): the flags that read a log (its columns, header,
-clock, resampling), the drive gains, the transmission of a motor-side log, and the torque
-model's preprocessing, shared by ``excite identify`` and ``excite gains``."""
+"""The command line's logs (private): the flags that read a log (a CSV's columns, header,
+clock; a ROS bag's topic; resampling), the drive gains, the transmission of a motor-side
+log, the torque model's preprocessing and the fit's keywords, shared by ``excite
+identify``, ``cross-validate`` and ``gains``; ``excite bag-info``."""
 
 from __future__ import annotations
 
@@ -8,7 +9,7 @@ import argparse
 import json
 import math
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from ._hints import UsageError, number
 
@@ -16,14 +17,45 @@ if TYPE_CHECKING:
     from .identification.dynamic import TorqueFilter
     from .identification.measurements import Measurements
     from .identification.transmission import Transmission
+    from .model.robot import Robot
 
-__all__ = ["add_log_options", "gains_from", "read_log", "torque_filter", "transmission_from"]
+__all__ = [
+    "add_log_options",
+    "bag_info_command",
+    "fit_keywords",
+    "fit_log",
+    "gains_from",
+    "is_bag",
+    "read_log",
+    "torque_filter",
+    "transmission_from",
+]
 
 
-def read_log(path: str, args) -> Measurements:
-    """A log with the column map, header and resampling the arguments give."""
+#: A log path read as a ROS bag: a folder (ROS 2) or one of these files.
+BAG_SUFFIXES = (".bag", ".db3", ".mcap")
+
+
+def is_bag(path: str) -> bool:
+    """Whether ``path`` names a ROS bag rather than a CSV log."""
+    return Path(path).is_dir() or Path(path).suffix in BAG_SUFFIXES
+
+
+def read_log(path: str, args, robot: Robot, quantity: str | None = None) -> Measurements:
+    """A log with the column map, header and resampling the arguments give; a ROS bag
+    (:func:`is_bag`) through ``--topic`` and ``--effort`` (``quantity`` overrides it:
+    ``excite gains`` reads currents)."""
     from .identification.measurements import Measurements
 
+    if is_bag(path):
+        for flag, given in (("--columns", args.columns), ("--rate", args.rate),
+                            ("--header", args.header != "auto")):  # fmt: skip
+            if given:
+                raise UsageError(f"{flag}: {path} is a ROS bag, whose messages name their "
+                                 "joints and stamp their times; it is for CSV logs")  # fmt: skip
+        log = Measurements.from_bag(path, args.topic, robot=robot,
+                                    quantity=quantity or args.effort, progress=True)  # fmt: skip
+        return _resampled(log, args)
     columns = None
     if args.columns is not None:
         text = args.columns
@@ -35,11 +67,45 @@ def read_log(path: str, args) -> Measurements:
             raise UsageError(f"--columns: expected a JSON map or @file.json ({exc})") from None
     header = {"auto": None, "yes": True, "no": False}[args.header]
     rate = None if args.rate is None else number(args.rate, "--rate")
-    log = Measurements.from_csv(path, columns=columns, header=header, rate=rate)
-    if args.resample is not None:
-        rate = None if args.resample == "median" else number(args.resample, "--resample")
-        log = log.resample(rate)
-    return log
+    return _resampled(Measurements.from_csv(path, columns=columns, header=header, rate=rate), args)
+
+
+def _resampled(log: Measurements, args) -> Measurements:
+    if args.resample is None:
+        return log
+    rate = None if args.resample == "median" else number(args.resample, "--resample")
+    return log.resample(rate)
+
+
+def fit_log(path: str, args, robot: Robot) -> tuple[Transmission | None, Measurements]:
+    """A log to fit: read, currents to torques (--gains), motor side to joint side
+    (--transmission, whose matrix the fit then takes)."""
+    log = read_log(path, args, robot)
+    if args.gains is not None:
+        log = log.to_torques(gains_from(args.gains))
+    if args.transmission is None:
+        return None, log
+    transmission, offsets = transmission_from(args.transmission)
+    return transmission, log.to_joint_side(transmission, offsets)
+
+
+def fit_keywords(args) -> dict[str, Any]:
+    """identify's keywords from the fit's flags (shared by identify and cross-validate)."""
+    friction: bool | tuple[str, ...] | None = None  # identify's default for the model
+    if args.friction is not None:
+        friction = False if args.friction == "none" else tuple(args.friction.split(","))
+    return {"friction": friction, "model": args.model, "armature": args.armature,
+            "weighted": args.weighted, "filter": torque_filter(args),
+            "physical": args.physical,
+            "coulomb_share": number(args.coulomb_share, "--coulomb-share")}  # fmt: skip
+
+
+def bag_info_command(args) -> int:
+    """``excite bag-info BAG``: topics, message counts, joint names, the time span."""
+    from .ros.bag import bag_info
+
+    print(bag_info(args.bag, progress=True).table())
+    return 0
 
 
 def gains_from(text: str) -> list[float]:
@@ -86,6 +152,15 @@ def add_log_options(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--resample", default=None, help="resample to a uniform clock: a rate in Hz, or 'median'"
+    )
+    parser.add_argument(
+        "--topic", default="/joint_states", help="a ROS bag's sensor_msgs/JointState topic"
+    )
+    parser.add_argument(
+        "--effort",
+        choices=("torque", "current"),
+        default="torque",
+        help="what a ROS bag's JointState effort holds",
     )
     parser.add_argument(
         "--cutoff",

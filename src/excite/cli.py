@@ -8,6 +8,9 @@
     excite identify ROBOT log.csv --windows traj.json  estimates with σ (section 6.3)
     excite cross-validate ROBOT a.csv b.csv            fit on each, predict the others
     excite gains ROBOT unloaded.csv loaded.csv --payload-mass 2 --payload-link L --out g.json
+    excite export traj.json --ros traj.yaml            a FollowJointTrajectory goal
+    excite identify ROBOT BAG --topic /joint_states    a ROS bag's JointState log
+    excite bag-info BAG                                topics, joints, time span
 
 ROBOT is anything :func:`excite.load_robot` accepts. Bad arguments and bad input give
 one line on stderr and exit status 2, never a traceback.
@@ -23,7 +26,7 @@ import sys
 import warnings
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, NoReturn
+from typing import TYPE_CHECKING, NoReturn
 
 from ._hints import (
     UsageError,
@@ -40,16 +43,23 @@ from ._hints import (
     show_warning,
     surroundings_from,
 )
-from ._logs import add_log_options, gains_from, read_log, torque_filter, transmission_from
+from ._logs import (
+    add_log_options,
+    bag_info_command,
+    fit_keywords,
+    fit_log,
+    gains_from,
+    read_log,
+    torque_filter,
+    transmission_from,
+)
 from ._moved import forward
 from ._report import print_base, print_trajectory
 from ._version import __version__
 from .errors import ExciteError, ExciteWarning
 
 if TYPE_CHECKING:
-    from .identification.measurements import Measurements
     from .identification.simulation import Payload
-    from .identification.transmission import Transmission
     from .model.robot import Robot
     from .motion.trajectory import Trajectory
 
@@ -143,14 +153,19 @@ def _check(args) -> int:
 def _export(args) -> int:
     from .motion.trajectory import Trajectory
 
-    if args.csv is None and args.html is None:
-        raise UsageError("export: give --csv and/or --html")
-    check_output(args.csv, "--csv")
-    check_output(args.html, "--html")
+    if args.csv is None and args.html is None and args.ros is None:
+        raise UsageError("export: give --csv, --html and/or --ros")
+    for flag in ("csv", "html", "ros"):
+        check_output(getattr(args, flag), f"--{flag}")
     traj = Trajectory.from_json(args.trajectory)
     if args.csv is not None:
         traj.to_csv(args.csv, rate=args.rate)
         print(f"wrote {args.csv} ({args.rate:g} Hz, {traj.duration:.2f} s)")
+    if args.ros is not None:
+        joints = None if args.joints is None else args.joints.split(",")
+        traj.to_joint_trajectory(args.ros, joints=joints)
+        print(f"wrote {args.ros} ({traj.segments + 1} points, {traj.duration:.2f} s; the first "
+              "is the rest pose: bring the robot there before sending the goal)")  # fmt: skip
     if args.html is not None:
         from .view.viz import export_html
 
@@ -162,37 +177,14 @@ def _export(args) -> int:
     return 0
 
 
-def _fit_log(path: str, args) -> tuple[Transmission | None, Measurements]:
-    """A log to fit: read, currents to torques (--gains), motor side to joint side
-    (--transmission, whose matrix the fit then takes)."""
-    log = read_log(path, args)
-    if args.gains is not None:
-        log = log.to_torques(gains_from(args.gains))
-    if args.transmission is None:
-        return None, log
-    transmission, offsets = transmission_from(args.transmission)
-    return transmission, log.to_joint_side(transmission, offsets)
-
-
-def _fit_keywords(args) -> dict[str, Any]:
-    """identify's keywords from the fit's flags (shared by identify and cross-validate)."""
-    friction: bool | tuple[str, ...] | None = None  # identify's default for the model
-    if args.friction is not None:
-        friction = False if args.friction == "none" else tuple(args.friction.split(","))
-    return {"friction": friction, "model": args.model, "armature": args.armature,
-            "weighted": args.weighted, "filter": torque_filter(args),
-            "physical": args.physical,
-            "coulomb_share": number(args.coulomb_share, "--coulomb-share")}  # fmt: skip
-
-
 def _cross_validate(args) -> int:
     from .identification.validation import cross_validate
     from .model.base import base_parameters
 
     robot = robot_from(args)
     base = base_parameters(robot)
-    fitted = [_fit_log(path, args) for path in args.logs]
-    keywords = _fit_keywords(args)
+    fitted = [fit_log(path, args, robot) for path in args.logs]
+    keywords = fit_keywords(args)
     if args.model == "energy":
         keywords["windows"] = "auto"  # each log's own (the trajectory's belong to one log)
     result = cross_validate(robot, base, [log for _, log in fitted], folds=args.folds,
@@ -216,7 +208,7 @@ def _identify(args) -> int:
                          "--physical (the energy model's default is unconstrained)")  # fmt: skip
     robot = robot_from(args)
     base = base_parameters(robot)
-    transmission, log = _fit_log(args.log, args)
+    transmission, log = fit_log(args.log, args, robot)
     windows: Trajectory | float | str | None = None
     if args.windows is not None:
         if args.windows == "auto":
@@ -226,7 +218,7 @@ def _identify(args) -> int:
         else:
             windows = number(args.windows, "--windows")
     ident = identify(robot, base, log, windows, shift=args.shift, transmission=transmission,
-                     **_fit_keywords(args))  # fmt: skip
+                     **fit_keywords(args))  # fmt: skip
     print(ident.table())
     for name, into in ident.regrouped.items():
         print(f"{name} regrouped: " + ", ".join(f"{k} includes {c:g} {name}" for k, c in
@@ -312,7 +304,9 @@ def _drive_gains(args) -> int:
     check_output(args.out, "--out")
     robot = robot_from(args)
     base = base_parameters(robot)
-    unloaded, loaded = read_log(args.unloaded, args), read_log(args.loaded, args)
+    unloaded, loaded = (
+        read_log(path, args, robot, "current") for path in (args.unloaded, args.loaded)
+    )
     transmission, offsets = (None, None)
     if args.transmission is not None:  # motor-side logs: each motor's gain
         transmission, offsets = transmission_from(args.transmission)
@@ -389,9 +383,13 @@ def _parser() -> argparse.ArgumentParser:
     check.add_argument("trajectory", help="a JSON written by 'excite design'")
     add_surroundings_options(check, "the design's own", "the design's own")
     check.set_defaults(run=_check)
-    export = commands.add_parser("export", help="CSV samples or an HTML replay of a trajectory")
+    export = commands.add_parser("export", help="CSV samples, a ROS goal or an HTML replay")
     export.add_argument("trajectory", help="a JSON written by 'excite design'")
     export.add_argument("--csv", default=None)
+    export.add_argument("--ros", default=None, metavar="GOAL.yaml",
+                        help="a FollowJointTrajectory goal (a ROS controller)")  # fmt: skip
+    export.add_argument("--joints", default=None, metavar="J1,J2,..",
+                        help="--ros: the controller's joints, in order")  # fmt: skip
     export.add_argument("--rate", type=float, default=1000.0, help="CSV rate (Hz)")
     export.add_argument("--html", default=None)
     export.add_argument("--fps", type=float, default=30.0, help="HTML frames per second")
@@ -418,7 +416,7 @@ def _parser() -> argparse.ArgumentParser:
     sim.set_defaults(run=_simulate)
     ident = commands.add_parser("identify", help="identify the base parameters from a log")
     ident.add_argument("robot")
-    ident.add_argument("log", help="CSV: t, q1.., [qd1..,] tau1.. (or --columns)")
+    ident.add_argument("log", help="CSV: t, q1.., [qd1..,] tau1.. (or --columns), or a ROS bag")
     ident.add_argument("--windows", default=None,
                        help="energy model: the trajectory JSON that was run, a window "
                             "length in seconds, or 'auto'")  # fmt: skip
@@ -451,6 +449,9 @@ def _parser() -> argparse.ArgumentParser:
     add_robot_options(gains)
     add_log_options(gains)
     gains.set_defaults(run=_drive_gains)
+    info = commands.add_parser("bag-info", help="a ROS bag's topics, joints and time span")
+    info.add_argument("bag", help="a ROS 2 bag folder (or .db3, .mcap) or a ROS 1 .bag")
+    info.set_defaults(run=bag_info_command)
     return parser
 
 

@@ -315,7 +315,9 @@ class Trajectory:
             raise OptionError(f"joints: {problem} (the trajectory's joints "
                               f"{list(self.joint_names)}, locked {sorted(locked)})",
                               argument="joints")  # fmt: skip
-        q, qd, qdd = self.sample(self.times)
+        # the points themselves; q̈ at each segment's start, and the last one's end
+        q, qd = self.q, self.qd
+        qdd = np.vstack([2.0 * self.coefficients[:, :, 2], self.sample(self.duration)[2]])
         columns = []
         for name in names:
             if name in self.joint_names:
