@@ -14,7 +14,7 @@ NOTEBOOKS = sorted((Path(__file__).resolve().parents[1] / "notebooks").glob("*.i
 
 
 def test_notebooks_are_found_and_stored_without_outputs():
-    assert len(NOTEBOOKS) == 4
+    assert len(NOTEBOOKS) == 5
     for path in NOTEBOOKS:
         notebook = nbformat.read(path, as_version=4)
         assert all(not cell.get("outputs") for cell in notebook.cells if cell.cell_type == "code")
@@ -63,5 +63,7 @@ def test_the_notebooks_extra_runs_every_notebook():
     needs = {"ipykernel", "nbclient", "nbformat"}  # cvxpy is a dependency of excite itself
     if "plot_" in code or "matplotlib" in code:
         needs.add("matplotlib")
+    if "rosbags" in code or "from_bag" in code or "to_joint_trajectory" in code:
+        needs |= {"rosbags", "pyyaml"}  # the extra ros
     assert needs <= names, f"missing from the extra: {sorted(needs - names)}"
     assert names & {"jupyterlab", "notebook"}, "no notebook front end in the extra"
