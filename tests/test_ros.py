@@ -288,6 +288,7 @@ def test_a_robot_joint_missing_from_the_messages(tmp_path, paper_robot, paper_lo
         ("nan", r"message 7 \(stamp 1700000000\.285000000 s\): position of joint2 is not finite"),
         ("same stamp", r"message 7 .*: joint1 differs from message 6 of the same stamp"),
         ("short", r"message 7 .*: 3 names but 2 values of effort"),
+        ("short position", r"message 7 .*: 3 names but 4 values of position"),
         ("no effort", r"message 7 .*: no effort, where other messages have one"),
     ],
 )
@@ -309,6 +310,8 @@ def test_a_bad_message_is_named_with_its_index_and_stamp(tmp_path, paper_robot, 
                 stamp = nanoseconds(t[6])
             if k == 7 and change == "short":
                 effort = np.ones(2)
+            if k == 7 and change == "short position":
+                position = np.r_[position, 0.0]
             if k == 7 and change == "no effort":
                 effort = np.array([], dtype=float)
             sec, nanosec = divmod(int(stamp), 10**9)
