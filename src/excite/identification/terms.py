@@ -20,7 +20,9 @@ fixed: ``STRIBECK_SHARE`` of each axis's peak velocity, the best of a grid of 2-
 TX40 log. Measured there, it is no default: unconstrained, the held-out RMSE goes from
 2.09 to 2.01 N m but with every F_B < 0 (-0.13 on motors 1-2: friction that rises below
 v_s, not a breakaway); the physical fit keeps F_B >= 0, finds 0 and 2.09 N m; the
-Panda's figures move by ±0.02 points.
+Panda's figures move by ±0.02 points. Asymmetric Coulomb friction (F+ for q̇ > 0, F- for
+q̇ < 0, F+ (1 + s)/2 - F- (1 - s)/2) is exactly (F+ + F-)/2 s + (F+ - F-)/2: the Coulomb
+and offset columns together, ``identify``'s default, already fit it.
 
 (Gautier & Khalil 1988b for friction; the offset is a constant torque, e.g. a torque
 sensor's bias or an unmodelled constant load; the armature Ia_j is the rotor inertia
