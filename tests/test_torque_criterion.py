@@ -372,13 +372,13 @@ def test_exciting_trajectory_designs_for_the_dynamic_model_by_default(paper_robo
 
 @pytest.fixture(scope="module")
 def dynamic_design(paper_robot, paper_base):
-    """The paper robot's trajectory for the dynamic model and for the energy model (r = b,
-    seed 0, 80 iterations each)."""
+    """The paper robot's trajectory for the dynamic model, the energy model and both
+    (r = b, seed 0, 80 iterations each)."""
     return tuple(
         excite.exciting_trajectory(
             paper_robot, paper_base.count, base=paper_base, seed=0, model=model, maxiter=80
         )
-        for model in ("dynamic", "energy")
+        for model in ("dynamic", "energy", "both")
     )
 
 
@@ -388,7 +388,7 @@ def test_exciting_trajectory_for_the_dynamic_model_runs_what_it_optimised(
     """Section 5 keeps the signs the torque criterion was optimised with (the energy
     model's orientation would change it), the path is within the limits, and the record's
     torque Cond is that of the torque regressor along the very trajectory returned."""
-    traj, _ = dynamic_design
+    traj = dynamic_design[0]
     record = traj.excitation
     assert record.criterion == "dynamic noise"
     np.testing.assert_array_equal(traj.qd[1:-1], record.qd)  # not re-oriented
@@ -407,7 +407,7 @@ def test_each_model_s_design_is_the_better_one_for_its_model(paper_robot, paper_
     """The dynamic design has the lower expected error of the torque model's least squares
     (per √s of experiment, 2 % of each joint's peak); the energy design the better Cond of
     the energy model's W (with its rest rows)."""
-    designs = dict(zip(("dynamic", "energy"), dynamic_design, strict=True))
+    designs = dict(zip(("dynamic", "energy", "both"), dynamic_design, strict=True))
     error = {}
     for model, traj in designs.items():
         criterion = TorqueCriterion(paper_robot, paper_base, np.diff(traj.times), 5.0,
@@ -416,6 +416,31 @@ def test_each_model_s_design_is_the_better_one_for_its_model(paper_robot, paper_
         error[model] = criterion.value(traj.q, traj.qd) * np.sqrt(traj.duration)
     assert error["dynamic"] < 0.8 * error["energy"]
     assert designs["energy"].excitation.cond < designs["dynamic"].excitation.cond
+    # both: a design between the two, better than each model's design for the other model
+    assert designs["both"].excitation.criterion == "both noise"
+    assert error["both"] < error["energy"]
+    assert designs["both"].excitation.cond < designs["dynamic"].excitation.cond
+
+
+def test_both_models_criteria_weigh_equally_at_the_warm_start(paper_robot, paper_base):
+    """model="both": f = f_E + w f_T with w = f_E(x0) / f_T(x0), the penalties apart, and its
+    gradient is the sum of the two criteria's."""
+    from excite.experiment.dynamic import dynamic_problem, objective
+    from excite.experiment.problem import build_problem
+
+    problem = build_problem(paper_robot, paper_base.count, base=paper_base, seed=0,
+                                   rest=np.zeros((2, 3)), leave_inert=False)  # fmt: skip
+    x0 = problem.initial(np.random.default_rng(0))
+    both = objective(dynamic_problem(problem, x0, "noise", both=True))
+    torque = objective(dynamic_problem(problem, x0, "noise"))
+    energy = problem.cost(x0)
+    assert both.cost(x0) == pytest.approx(2.0 * energy, rel=1e-12)
+    weight = both.held[0].weight
+    assert weight * torque.cost(x0) == pytest.approx(energy, rel=1e-12)
+    x = x0 + 0.05 * np.random.default_rng(1).standard_normal(x0.shape)
+    assert both.cost(x) == pytest.approx(problem.cost(x) + weight * torque.cost(x), rel=1e-12)
+    g_sum = problem.cost_and_gradient(x)[1] + weight * torque.cost_and_gradient(x)[1]
+    np.testing.assert_allclose(both.cost_and_gradient(x)[1], g_sum, rtol=1e-10, atol=1e-14)
 
 
 def test_the_held_round_lowers_the_criterion_on_the_same_durations(paper_robot, paper_base):

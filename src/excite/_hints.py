@@ -94,10 +94,11 @@ def add_design_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--collisions", action=argparse.BooleanOptionalAction, default=True,
                         help="keep clear of the robot itself, the floor and the obstacles "
                              "(default); --no-collisions designs as excite 0.2 did")  # fmt: skip
-    parser.add_argument("--model", choices=("dynamic", "energy"), default="dynamic",
+    parser.add_argument("--model", choices=("dynamic", "energy", "both"), default="dynamic",
                         help="the identification model the design is for: the torque "
                              "(dynamic) model, its criterion along the path (default, as "
-                             "'excite identify'), or the paper's energy model")  # fmt: skip
+                             "'excite identify'), the paper's energy model, or both "
+                             "weighed equally")  # fmt: skip
     add_surroundings_options(parser, "0, the plane the base stands on", "0.02")
 
 

@@ -110,7 +110,12 @@ def exciting_trajectory(
     excite.benchmarks dynamic``) each model's design gives its own model the lowest error:
     the dynamic design 0.30-0.43x random points' error with the dynamic model (identify's
     defaults) on Panda, UR10, UR5 and xArm7 (the energy design 0.72-0.98x), the energy
-    design 0.05-0.08x with the energy model.
+    design 0.05-0.08x with the energy model. ``"both"`` weighs the two criteria, equal at
+    the energy optimum it starts from (:func:`~excite.experiment.dynamic.dynamic_problem`),
+    for a user who identifies with the torque model and keeps the paper's model as a
+    cross-check: on the paper robot (r = 30, 40 s, seed 0) energy Cond 9.83 and the torque
+    model's expected error 0.0150, between the energy design's 5.81 and 0.0196 and the
+    dynamic design's 46.16 and 0.0108.
 
     ``feasibility="penalty"`` first tries to bring an overshooting optimum inside the
     limits without shrinking them: warm-started from it, L-BFGS minimises f + μ P
@@ -273,7 +278,7 @@ def exciting_trajectory(
                 start_points = near_rest(design, rest, rows, seed_of(optimize_options),
                                          optimize_options["avoidance"])  # fmt: skip
                 optimize_options = {**optimize_options, "initial": start_points}
-        budget = max_duration if model == "dynamic" else None  # a term of its optimisation
+        budget = None if model == "energy" else max_duration  # a term of its optimisation
         result = optimize_excitation(design, rows, rest=rest, model=model, max_duration=budget,
                                      **optimize_options)  # fmt: skip
         if scene is not None:

@@ -16,7 +16,7 @@ from numpy.typing import ArrayLike
 
 from .._checks import positive
 from ..errors import OptionError
-from ..model.criteria import condition_number
+from ..model.criteria import condition_number, cost
 from ..model.observation import observation_matrix
 from ..model.robot import Robot
 from .interpolation import orient_velocities
@@ -52,12 +52,17 @@ def dynamic_problem(
     noise: NoiseModel | None = None,
     max_duration: float | None = None,
     terms: tuple[str, ...] = (),
+    *,
+    both: bool = False,
 ) -> ExcitationProblem:
     """The problem of section 4 made for the dynamic model: the energy criterion dropped
     (λ1 = λ2 = 0), the torque criterion on the time-optimal path of the points (their
     velocities as they are: the path optimised is the one ``interpolate`` joins them by)
     and the overshoot penalty beyond the position limits, weighted
-    :data:`OVERSHOOT_WEIGHT` |f| at ``x0``.
+    :data:`OVERSHOOT_WEIGHT` |f| at ``x0``. With ``both`` (``model="both"``) the energy
+    criterion stays, and the torque criterion is weighted to equal it at ``x0``: f = f_E +
+    (f_E(x0) / f_T(x0)) f_T, for a user who identifies with the torque model and wants
+    the paper's energy model as a cross-check.
 
     ``criterion``: a key of :data:`DYNAMIC_CRITERIA`. ``noise``: its absolute torque noise,
     or (None) 2 % of each joint's smooth peak along the path (``relative=True``), as the
@@ -88,10 +93,17 @@ def dynamic_problem(
     term = TorqueCriterion(robot, problem.base, None, rate, share,
                            kind=DYNAMIC_CRITERIA[criterion], relative=noise is None,
                            per_second=max_duration is None, terms=terms)  # fmt: skip
+    if both:  # each criterion alone at x0, without the penalties
+        alone = dataclasses.replace(problem, avoidance=None, overshoot_weight=0.0,
+                                    duration_weight=0.0, held=())  # fmt: skip
+        torque = dataclasses.replace(alone, weights=(0.0, 0.0), held=(term,),
+                                     signs=np.ones(problem.n_points))  # fmt: skip
+        term = dataclasses.replace(term, weight=alone.cost(x0) / max(torque.cost(x0), 1e-300))
+    weights, energy = (problem.weights, problem.criterion) if both else ((0.0, 0.0), "svd")
     dynamic = dataclasses.replace(
-        problem, weights=(0.0, 0.0), criterion="svd", noise=None, held=(term,),
-        signs=np.ones(problem.n_points), overshoot_limits=robot.limits,
-        overshoot_band=OVERSHOOT_BAND,
+        problem, noise=None, held=(term,), signs=np.ones(problem.n_points),
+        overshoot_limits=robot.limits, overshoot_band=OVERSHOOT_BAND, weights=weights,
+        criterion=energy,
     )  # fmt: skip
     scale = OVERSHOOT_WEIGHT * max(abs(dynamic.cost(x0)), 1e-12)
     return dataclasses.replace(dynamic, overshoot_weight=scale, max_duration=max_duration,
@@ -123,13 +135,15 @@ def warm_starts(energy: Any) -> list[np.ndarray]:
 
 def criterion_name(problem: ExcitationProblem) -> str:
     """The criterion a result reports: the energy model's (``problem.criterion``), or
-    ``"dynamic "`` and the name ``optimize_excitation`` takes for the torque criterion, in
-    every round of the design as in its first optimisation."""
+    ``"dynamic "`` (``"both "`` beside the energy model's) and the name
+    ``optimize_excitation`` takes for the torque criterion, in every round of the design
+    as in its first optimisation."""
     terms = criterion_terms(problem)
     if not terms:
         return problem.criterion
     names = {kind: name for name, kind in DYNAMIC_CRITERIA.items()}
-    return f"dynamic {names[terms[0].kind]}"
+    model = "both" if any(problem.weights) else "dynamic"
+    return f"{model} {names[terms[0].kind]}"
 
 
 def criterion_terms(
@@ -177,9 +191,13 @@ def chain_measure(
 ) -> float:
     """How well a chain (points with the rest points, velocities, durations, ...) run
     ``factor`` times slower excites, lower is better: Cond of the energy model's W, or
-    the dynamic model's criterion on the chain's own durations."""
+    the dynamic model's criterion on the chain's own durations (for ``model="both"``
+    plus the energy criterion f of eq. 18 that the optimisation weighs beside it)."""
     p, v, durations = chain[0], chain[1] / factor, chain[2] * factor
     terms = criterion_terms(problem, durations)
+    w = observation_matrix(problem.robot, problem.base, p, v)
     if terms:
-        return float(sum(term.value(p, v) for term in terms))
-    return float(condition_number(observation_matrix(problem.robot, problem.base, p, v)))
+        energy = cost(w, problem.criterion, problem.weights, smooth=True) if any(
+            problem.weights) else 0.0  # fmt: skip
+        return float(energy + sum(term.value(p, v) for term in terms))
+    return float(condition_number(w))

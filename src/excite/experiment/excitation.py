@@ -307,7 +307,8 @@ def optimize_excitation(
         ``"energy"`` (the paper's W) or ``"dynamic"``: the torque regressor along the path
         of the points at ``design_rate`` Hz, from each start's energy optimum, within the
         budget ``max_duration`` (s) or per second (:func:`~excite.experiment.dynamic.
-        dynamic_problem`; inert joints are variables; W and cond stay the energy model's).
+        dynamic_problem`; inert joints are variables; W and cond stay the energy model's);
+        ``"both"`` adds the two criteria, weighted equal at the energy optimum.
     friction
         Dynamic model: ``identify``'s friction terms, columns beside β's (``terms``).
 
@@ -335,7 +336,7 @@ def optimize_excitation(
     if model not in MODELS:
         raise OptionError(f"model: unknown {model!r}; accepted: {MODELS}", argument="model")
     positive(design_rate, "design_rate", "a positive rate (Hz)")
-    dynamic = model == "dynamic"
+    dynamic = model in ("dynamic", "both")
     if (terms := as_terms(friction, False)) and not dynamic:
         raise OptionError("friction: the energy criterion has no friction columns; model="
                           "'dynamic' designs for them", argument="friction")  # fmt: skip
@@ -369,7 +370,7 @@ def optimize_excitation(
     energy = solve(problem, x0, **options)  # warm starts: the fast criterion first
     x0 = warm_starts(energy)
     problem = dynamic_problem(problem, x0[0], criterion or "noise", design_rate, noise,
-                              max_duration, terms)  # fmt: skip
+                              max_duration, terms, both=model == "both")  # fmt: skip
     result = solve(problem, x0, **options)
     return dataclasses.replace(result, seconds=energy.seconds + result.seconds)
 

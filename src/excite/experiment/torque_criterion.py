@@ -75,8 +75,9 @@ FRICTION_TERMS = TERMS[:3]
 #: The criteria of the torque regressor (the module's docstring).
 KINDS = ("logdet", "cond", "error")
 
-#: The identification models a design can be made for.
-MODELS = ("energy", "dynamic")
+#: The identification models a design can be made for: ``"both"`` weighs the energy
+#: model's criterion and the torque criterion (equal at the warm start).
+MODELS = ("energy", "dynamic", "both")
 #: The default design rate (Hz). On energy designs of a UR5 (140 s) and an xArm7 (146 s),
 #: 5 Hz puts log det within 3.4e-5 and 3.1e-5 of its value at 200 Hz, and Cond within
 #: 2.5e-4 and 6.1e-4 (2 Hz: 8.8e-5 and 1.4e-2).
