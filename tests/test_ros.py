@@ -12,13 +12,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 import scipy.interpolate
-import yaml
 
 import excite
 from excite.cli import main
 from excite.identification.identification import RIGID_FIT
 from excite.ros.bag import bag_info, read_joint_states
 
+yaml = pytest.importorskip("yaml")
 rosbags_typesys = pytest.importorskip("rosbags.typesys")
 from rosbags.rosbag1 import Writer as Ros1Writer  # noqa: E402
 from rosbags.rosbag2 import StoragePlugin  # noqa: E402
@@ -150,11 +150,13 @@ def test_zero_stamps_take_the_receive_time(tmp_path, paper_robot, paper_log):
 
 
 def test_out_of_order_stamps_are_sorted_and_repeats_dropped(tmp_path, paper_robot, paper_log):
+    """Messages received in order whose stamps are not (two swapped), and the last one's
+    values written again at a later stamp."""
     names = list(paper_robot.joint_names)
-    rows = np.r_[0:50, 51, 50, 52:60, 59]  # two swapped, the last one written again later
+    rows = np.r_[0:50, 51, 50, 52:60, 59]
     stamps = nanoseconds(paper_log.t[rows])
     stamps[-1] = nanoseconds(paper_log.t[60])  # stale values at a new time
-    bag = write_bag(tmp_path / "b", paper_log.t[rows], names, paper_log.q[rows],
+    bag = write_bag(tmp_path / "b", paper_log.t[:61], names, paper_log.q[rows],
                     paper_log.qd[rows], paper_log.tau[rows], stamps=stamps)  # fmt: skip
     with pytest.warns(excite.ExciteWarning, match="dropped 1 of 61 samples"):
         read = excite.Measurements.from_bag(bag, robot=paper_robot)
@@ -286,7 +288,7 @@ def test_a_robot_joint_missing_from_the_messages(tmp_path, paper_robot, paper_lo
     ("change", "match"),
     [
         ("nan", r"message 7 \(stamp 1700000000\.285000000 s\): position of joint2 is not finite"),
-        ("same stamp", r"message 7 .*: joint1 differs from message 6 of the same stamp"),
+        ("same stamp", r"message 7 .*: the position of joint1 differs from message 6 of the same"),
         ("short", r"message 7 .*: 3 names but 2 values of effort"),
         ("short position", r"message 7 .*: 3 names but 4 values of position"),
         ("no effort", r"message 7 .*: no effort, where other messages have one"),
@@ -447,3 +449,118 @@ def test_export_a_goal_on_the_command_line(tmp_path, capsys, paper_trajectory):
     assert document["points"][-1]["positions"][1] == float(paper_trajectory.q[-1, 0])
     assert main(["export", str(path), "--ros", str(goal), "--joints", "joint1,hand"]) == 2
     assert "'hand' is neither a joint of the trajectory nor locked" in capsys.readouterr().err
+
+
+def test_only_the_robots_joints_are_checked(tmp_path, paper_robot, paper_log):
+    """NaN where the robot has no joint (a gripper without an effort interface) is not its
+    business; a velocity that is NaN on every joint (ros2_control's broadcaster for a
+    missing interface) is absent, so estimated."""
+    k = paper_log.samples
+    names = ["joint1", "joint2", "joint3", "gripper"]
+    nan = np.full((k, 1), np.nan)
+    bag = write_bag(tmp_path / "b", paper_log.t, names, np.hstack([paper_log.q, 0 * nan + 0.04]),
+                    np.full((k, 4), np.nan), np.hstack([paper_log.tau, nan]))  # fmt: skip
+    read = excite.Measurements.from_bag(bag, robot=paper_robot)
+    assert read.qd_estimated
+    np.testing.assert_array_equal(read.tau, paper_log.tau)
+
+
+def test_a_locked_joint_of_another_publisher_is_announced(tmp_path):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", excite.ExciteWarning)
+        robot = excite.load_robot("gautier_khalil_3r", locked_joints={"joint3": 0.0})
+    t = np.linspace(0.0, 1.0, 50)
+    store = rosbags_typesys.get_typestore(rosbags_typesys.Stores.ROS2_HUMBLE)
+    kind, types = "sensor_msgs/msg/JointState", store.types
+    bag = tmp_path / "two"
+    with Ros2Writer(bag, version=9) as writer:
+        connection = writer.add_connection("/joint_states", kind, typestore=store)
+        for k, stamp in enumerate(nanoseconds(t)):
+            for joints, q in ((["joint1", "joint2"], [np.sin(t[k]), t[k]]), (["joint3"], [t[k]])):
+                sec, nanosec = divmod(int(stamp) + len(joints), 10**9)  # stamps apart
+                msg = types[kind](
+                    header=types["std_msgs/msg/Header"](
+                        stamp=types["builtin_interfaces/msg/Time"](sec=sec, nanosec=nanosec),
+                        frame_id=""),
+                    name=joints, position=np.array(q), velocity=np.array([], dtype=float),
+                    effort=np.ones(len(joints)),
+                )  # fmt: skip
+                writer.write(connection, int(stamp), store.serialize_cdr(msg, kind))
+    with pytest.warns(excite.ExciteWarning, match="locked joint joint3 moves in the bag"):
+        read = excite.Measurements.from_bag(bag, robot=robot)
+    assert read.samples == t.size
+
+
+@pytest.mark.parametrize("storage", STORAGES)
+def test_a_bag_with_other_topics_and_an_empty_one(tmp_path, paper_robot, paper_log, storage):
+    bag = shuffled_bag(tmp_path, paper_log, storage, extra={"/chatter": ["a", "b", "c"]})
+    read = excite.Measurements.from_bag(bag, robot=paper_robot)
+    np.testing.assert_array_equal(read.q, paper_log.q)
+    empty = write_bag(tmp_path / f"empty_{storage}", paper_log.t[:0], ["joint1"],
+                      paper_log.q[:0], None, None, storage=storage)  # fmt: skip
+    with pytest.raises(excite.DataError, match=r"/joint_states carries none of the joints "
+                       r"joint1, joint2, joint3 \(0 messages\)"):  # fmt: skip
+        excite.Measurements.from_bag(empty, robot=paper_robot)
+    info = bag_info(empty)
+    assert info.duration == 0 and info.topics[0].count == 0
+
+
+@pytest.mark.parametrize(
+    "make",
+    [
+        lambda d: (d / "text.mcap", (d / "text.mcap").write_text("not a bag")),
+        lambda d: (d / "nometadata", (d / "nometadata").mkdir()),
+        lambda d: (d / "log.csv", (d / "log.csv").write_text("t,q1\n0,1\n")),
+        lambda d: (d / "x.db3", (d / "x.db3").write_bytes(b"\x00" * 64)),
+    ],
+    ids=["mcap of text", "folder without metadata", "csv", "db3 of zeros"],
+)
+def test_what_is_not_a_bag_is_a_data_error(tmp_path, paper_robot, make):
+    path = make(tmp_path)[0]
+    with pytest.raises(excite.DataError, match="not a readable ROS bag: expected a ROS 2 bag"):
+        excite.Measurements.from_bag(path, robot=paper_robot)
+    with pytest.raises(excite.DataError, match="not a readable ROS bag"):
+        bag_info(path)
+
+
+def test_the_goal_is_a_joint_trajectory_message(tmp_path, paper_trajectory):
+    """The YAML's fields build ROS 2's trajectory_msgs/msg/JointTrajectory (rosbags'
+    typestore of its definitions) and serialize: the field names and types are ROS's."""
+    goal = yaml.safe_load(paper_trajectory.to_joint_trajectory(tmp_path / "t.yaml").read_text())
+    store = rosbags_typesys.get_typestore(rosbags_typesys.Stores.ROS2_HUMBLE)
+    types = store.types
+    point_type = types["trajectory_msgs/msg/JointTrajectoryPoint"]
+    points = [
+        point_type(
+            positions=np.array(p["positions"]), velocities=np.array(p["velocities"]),
+            accelerations=np.array(p["accelerations"]), effort=np.array([], dtype=float),
+            time_from_start=types["builtin_interfaces/msg/Duration"](**p["time_from_start"]),
+        )
+        for p in goal["trajectory"]["points"]
+    ]  # fmt: skip
+    header = types["std_msgs/msg/Header"](
+        stamp=types["builtin_interfaces/msg/Time"](sec=0, nanosec=0), frame_id=""
+    )
+    message = types["trajectory_msgs/msg/JointTrajectory"](
+        header=header, joint_names=goal["trajectory"]["joint_names"], points=points
+    )
+    raw = store.serialize_cdr(message, "trajectory_msgs/msg/JointTrajectory")
+    back = store.deserialize_cdr(raw, "trajectory_msgs/msg/JointTrajectory")
+    assert back.joint_names == list(paper_trajectory.joint_names)
+    np.testing.assert_array_equal(back.points[-1].positions, paper_trajectory.q[-1])
+
+
+def test_a_goal_too_long_for_one_argument_is_announced(tmp_path, paper_trajectory, monkeypatch):
+    import excite.ros.goal
+
+    monkeypatch.setattr(excite.ros.goal, "ARGUMENT_BYTES", 1000)
+    with pytest.warns(excite.ExciteWarning, match="more than one command-line argument"):
+        paper_trajectory.to_joint_trajectory(tmp_path / "t.yaml")
+
+
+def test_gains_refuse_a_bags_efforts_as_torques(tmp_path, capsys, paper_log):
+    bag = shuffled_bag(tmp_path, paper_log, "sqlite3")
+    argv = ["gains", "gautier_khalil_3r", str(bag), str(bag), "--payload-mass", "2",
+            "--payload-link", "link3", "--effort", "torque"]  # fmt: skip
+    assert main(argv) == 2
+    assert "--effort: this command reads a bag's efforts as currents" in capsys.readouterr().err

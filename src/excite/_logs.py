@@ -47,6 +47,8 @@ def read_log(path: str, args, robot: Robot, quantity: str | None = None) -> Meas
     ``excite gains`` reads currents)."""
     from .identification.measurements import Measurements
 
+    if quantity is not None and args.effort not in (None, quantity):
+        raise UsageError(f"--effort: this command reads a bag's efforts as {quantity}s")
     if is_bag(path):
         for flag, given in (("--columns", args.columns), ("--rate", args.rate),
                             ("--header", args.header != "auto")):  # fmt: skip
@@ -54,7 +56,8 @@ def read_log(path: str, args, robot: Robot, quantity: str | None = None) -> Meas
                 raise UsageError(f"{flag}: {path} is a ROS bag, whose messages name their "
                                  "joints and stamp their times; it is for CSV logs")  # fmt: skip
         log = Measurements.from_bag(path, args.topic, robot=robot,
-                                    quantity=quantity or args.effort, progress=True)  # fmt: skip
+                                    quantity=quantity or args.effort or "torque",
+                                    progress=True)  # fmt: skip
         return _resampled(log, args)
     columns = None
     if args.columns is not None:
@@ -159,8 +162,8 @@ def add_log_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--effort",
         choices=("torque", "current"),
-        default="torque",
-        help="what a ROS bag's JointState effort holds",
+        default=None,
+        help="what a ROS bag's JointState effort holds (default torque; gains: current)",
     )
     parser.add_argument(
         "--cutoff",

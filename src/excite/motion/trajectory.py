@@ -300,9 +300,10 @@ class Trajectory:
         The first point is the first rest pose at ``time_from_start`` 0: bring the robot
         there first (the controller moves from where the robot is to a first point at
         t = 0 at once). ``joints``: the controller's joints, in its order (default: the
-        trajectory's); a joint the robot model locks is held at its locked value, a name
-        neither moving nor locked is an OptionError. Needs the extra ``excite[ros]``
-        (PyYAML).
+        trajectory's, the locked ones left out: a controller that drives a locked joint
+        too, with ``allow_partial_joints_goal`` false, needs it named here); a joint the
+        robot model locks is then held at its locked value, a name neither moving nor
+        locked is an OptionError. Needs the extra ``excite[ros]`` (PyYAML).
         """
         from ..ros.goal import joint_trajectory_goal, write_goal
 

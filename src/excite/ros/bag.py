@@ -7,9 +7,12 @@ other joints ignored): time from the header stamps (the bag's receive time when 
 stamp is zero, announced), sorted and shifted to start at 0; messages of one stamp merged
 (several publishers on one topic); repeated states dropped with a count; continuous
 joints unwrapped (drivers wrap them at ±π); locked joints that move, or rest away from
-their locked values, announced. Every problem is a :class:`~excite.errors.DataError`
-naming the bag, the topic and the message (its 0-based index in the topic, and its
-stamp), never an exception of ``rosbags``.
+their locked values, announced (from any message that carries them). Only the robot's
+joints are checked: NaN in a joint it does not have is not its business, and a velocity
+or effort that is NaN on every joint of a message is absent there (ros2_control's
+joint_state_broadcaster publishes NaN for an interface a joint lacks). Every problem is
+a :class:`~excite.errors.DataError` naming the bag, the topic and the message (its
+0-based index in the topic, and its stamp), not an exception of ``rosbags``.
 """
 
 from __future__ import annotations
@@ -134,8 +137,8 @@ def _rosbags() -> Any:
 @dataclass(frozen=True)
 class _Message:
     """One JointState message: its index in the topic, stamp and receive time (integer
-    nanoseconds: a float of seconds since 1970 resolves 0.2 µs only), and its joints'
-    values, velocity or effort None when empty."""
+    nanoseconds: a float of seconds since 1970 resolves 0.2 µs only), its names and its
+    position, velocity and effort lists (velocity or effort None when empty)."""
 
     index: int
     stamp: int
@@ -146,7 +149,9 @@ class _Message:
     effort: np.ndarray | None
 
     def where(self, path: Path, topic: str) -> str:
-        return f"{path}: {topic} message {self.index} (stamp {_seconds(self.stamp)} s)"
+        when = f"stamp {_seconds(self.stamp)} s" if self.stamp else \
+            f"stamp 0, received at {_seconds(self.received)} s"  # fmt: skip
+        return f"{path}: {topic} message {self.index} ({when})"
 
 
 def _seconds(nanoseconds: int) -> str:
@@ -162,11 +167,13 @@ def _open(path: str | os.PathLike[str]) -> tuple[Path, Any]:
     if not path.exists():
         raise DataError(f"{path}: no such bag (a ROS 2 bag folder, .db3, .mcap or ROS 1 .bag)")
     store = rosbags.typesys.get_typestore(rosbags.typesys.Stores.ROS2_HUMBLE)
-    reader = rosbags.highlevel.AnyReader([path], default_typestore=store)
     try:
+        reader = rosbags.highlevel.AnyReader([path], default_typestore=store)
         reader.open()
     except Exception as exc:  # rosbags' own errors, and whatever a damaged file raises
-        raise DataError(f"{path}: not a readable ROS bag ({type(exc).__name__}: {exc})") from None
+        raise DataError(f"{path}: not a readable ROS bag: expected a ROS 2 bag folder (with "
+                        "its metadata.yaml), its .db3 or .mcap file, or a ROS 1 .bag "
+                        f"({type(exc).__name__}: {exc})") from None  # fmt: skip
     return path, reader
 
 
@@ -176,7 +183,7 @@ def _topics(reader: Any) -> tuple[TopicSummary, ...]:
 
 
 def _messages(path: Path, reader: Any, topic: str, *, progress: bool = False) -> Iterator[_Message]:
-    """The topic's messages in the bag's order, checked one by one."""
+    """The topic's messages in the bag's order, as they are (checked by their reader)."""
     topics = _topics(reader)
     known = {t.name: t for t in topics}
     if topic not in known:
@@ -193,16 +200,14 @@ def _messages(path: Path, reader: Any, topic: str, *, progress: bool = False) ->
                 message = reader.deserialize(raw, connection.msgtype)
                 stamp = message.header.stamp
                 nanoseconds = int(stamp.sec) * 10**9 + int(stamp.nanosec)
-                names = tuple(str(name) for name in message.name)
                 arrays = [np.asarray(getattr(message, k), dtype=float).ravel()
                           for k in ("position", "velocity", "effort")]  # fmt: skip
+                item = _Message(index, nanoseconds, int(received), tuple(message.name),
+                                arrays[0], arrays[1] if arrays[1].size else None,
+                                arrays[2] if arrays[2].size else None)  # fmt: skip
             except Exception as exc:  # a damaged message: rosbags' or numpy's words
                 raise DataError(f"{path}: {topic} message {index} cannot be read "
                                 f"({type(exc).__name__}: {exc})", row=index) from None  # fmt: skip
-            item = _Message(index, nanoseconds, int(received), names, arrays[0],
-                            arrays[1] if arrays[1].size else None,
-                            arrays[2] if arrays[2].size else None)  # fmt: skip
-            _check(item, path, topic)
             if bar is not None:
                 bar.update()
             yield item
@@ -216,27 +221,10 @@ def _messages(path: Path, reader: Any, topic: str, *, progress: bool = False) ->
             bar.close()
 
 
-def _check(message: _Message, path: Path, topic: str) -> None:
-    """Lists as long as the names (velocity, effort: or empty), names once each, finite."""
-    n = len(message.names)
-    for key in ("position", "velocity", "effort"):
-        value = getattr(message, key)
-        if value is not None and value.size != n:
-            raise DataError(f"{message.where(path, topic)}: {n} names but {value.size} values of "
-                            f"{key}", row=message.index, column=key)  # fmt: skip
-        if value is not None and not np.isfinite(value).all():
-            joint = message.names[int(np.flatnonzero(~np.isfinite(value))[0])]
-            raise DataError(f"{message.where(path, topic)}: {key} of {joint} is not finite",
-                            row=message.index, column=joint)  # fmt: skip
-    if len(set(message.names)) != n:
-        twice = sorted({name for name in message.names if message.names.count(name) > 1})
-        raise DataError(f"{message.where(path, topic)}: joint {twice[0]} is named twice",
-                        row=message.index, column=twice[0])  # fmt: skip
-
-
 def bag_info(path: str | os.PathLike[str], *, progress: bool = False) -> BagInfo:
-    """The topics of a bag, their types and message counts, the time span, and the joint
-    names of its JointState topics (``excite bag-info``)."""
+    """The topics of a bag, their types and message counts, the time span (0 to 0 for a
+    bag without messages), and the joint names of its JointState topics (``excite
+    bag-info``)."""
     path, reader = _open(path)
     try:
         topics = _topics(reader)
@@ -246,8 +234,10 @@ def bag_info(path: str | os.PathLike[str], *, progress: bool = False) -> BagInfo
                 seen: dict[str, None] = {}
                 for message in _messages(path, reader, topic.name, progress=progress):
                     seen.update(dict.fromkeys(message.names))
-                joints[topic.name] = tuple(seen)
-        return BagInfo(path, topics, int(reader.start_time), int(reader.end_time), joints)
+                joints[topic.name] = tuple(str(name) for name in seen)
+        empty = not any(t.count for t in topics)
+        start, end = (0, 0) if empty else (int(reader.start_time), int(reader.end_time))
+        return BagInfo(path, topics, start, end, joints)
     finally:
         reader.close()
 
@@ -275,122 +265,210 @@ def read_joint_states(
     continuous
         Joints whose angle the driver wraps at ±π: unwrapped (``numpy.unwrap``).
     locked
-        Joints the robot model locks, with their values: when the messages carry one, its
-        motion (or its rest away from the locked value) is announced with an
-        :class:`~excite.errors.ExciteWarning`.
+        Joints the robot model locks, with their values: when a message carries one (the
+        robot's or another publisher's), its motion, or its rest away from the locked
+        value, is announced with an :class:`~excite.errors.ExciteWarning`.
     progress
         A progress bar on stderr while reading.
+
+    Messages whose header stamp is zero among stamped ones (a driver's first messages
+    before its clock runs) are dropped with a warning that counts them; when every stamp
+    is zero the receive times stand in (announced).
 
     Raises
     ------
     DataError
         Not a bag, no such topic (the message lists the bag's topics and types), a topic
-        of another type, a message whose name and value lists differ in length, a value
-        that is not finite, a joint that no message carries, two messages of one stamp
-        with different values, messages that carry the joints apart at different stamps,
-        velocities or efforts in some messages only.
+        of another type or without messages, a message whose name and value lists differ
+        in length, a value of a robot joint that is not finite, a joint that no message
+        carries, two messages of one stamp with different values, messages that carry
+        the joints apart at different stamps, velocities or efforts in some messages only.
     """
     names = tuple(joint_names)
+    wanted, watched = set(names), set(locked or {})
     path, reader = _open(path)
     try:
-        messages = [m for m in _messages(path, reader, topic, progress=progress)
-                    if set(m.names) & set(names)]  # fmt: skip
+        used, locked_messages, count = [], [], 0
+        for message in _messages(path, reader, topic, progress=progress):
+            count += 1
+            carried = set(message.names)
+            if carried & wanted:
+                used.append(message)
+            if carried & watched:
+                locked_messages.append(message)
     finally:
         reader.close()
-    if not messages:
-        raise DataError(f"{path}: {topic} carries none of the joints {', '.join(names)}",
-                        column=topic)  # fmt: skip
-    carried = set().union(*(m.names for m in messages))
+    if not used:
+        raise DataError(f"{path}: {topic} carries none of the joints {', '.join(names)} "
+                        f"({count} messages)", column=topic)  # fmt: skip
+    carried = set().union(*(m.names for m in used))
     missing = [name for name in names if name not in carried]
     if missing:
+        listed = ", ".join(sorted(map(str, carried)))
         raise DataError(f"{path}: {topic}: no message carries joint {missing[0]} (the messages "
-                        f"name {', '.join(sorted(carried))})", column=missing[0])  # fmt: skip
-    clock = "header"
-    if all(m.stamp == 0 for m in messages):
-        clock = "receive"
-        warnings.warn(f"{path}: {topic}: every header stamp is zero; the bag's receive times "
-                      "stand in for them", ExciteWarning, stacklevel=3)  # fmt: skip
-    elif any(m.stamp == 0 for m in messages):
-        zero = next(m for m in messages if m.stamp == 0)
-        raise DataError(f"{zero.where(path, topic)}: a zero header stamp among stamped "
-                        "messages", row=zero.index, column="stamp")  # fmt: skip
-    samples = _merge(messages, names, clock, path, topic)
-    kept, dropped = _drop_repeated(samples)
+                        f"name {listed})", column=missing[0])  # fmt: skip
+    used, clock = _clock(used, path, topic)
+    rows = _Rows.of(used, names, path, topic)
+    samples = rows.merged(clock, path, topic)
+    kept = np.r_[True, np.any(samples.values[1:] != samples.values[:-1], axis=(1, 2))]
+    dropped = int((~kept).sum())
     if dropped:
-        warnings.warn(f"{path}: {topic}: dropped {dropped} of {len(samples)} samples that repeat "
+        warnings.warn(f"{path}: {topic}: dropped {dropped} of {len(kept)} samples that repeat "
                       "the previous sample's values (stale values at a new time)",
                       ExciteWarning, stacklevel=3)  # fmt: skip
-    stamps = np.array([s[0] for s in kept], dtype=np.int64)
-    position = np.array([[s[1][name][0] for name in names] for s in kept])
+    times, values = samples.times[kept], samples.values[kept]
+    position = values[:, 0].copy()
     for k, name in enumerate(names):
         if name in continuous:
             position[:, k] = np.unwrap(position[:, k])
-    velocity, effort = (_column(kept, names, slot, path, topic) for slot in (1, 2))
-    _announce_locked(messages, locked or {}, path, topic)
-    return JointStates(path, topic, names, 1e-9 * (stamps - stamps[0]), position, velocity, effort,
-                       clock, dropped)  # fmt: skip
+    velocity, effort = (rows.column(values, slot, path, topic) for slot in (1, 2))
+    _announce_locked(locked_messages, locked or {}, path, topic)
+    return JointStates(path, topic, names, 1e-9 * (times - times[0]), position, velocity,
+                       effort, clock, dropped)  # fmt: skip
 
 
-#: A sample: (time in integer ns, {joint: (position, velocity or None, effort or None)},
-#: its first message).
-_Sample = tuple[int, dict[str, tuple[float, float | None, float | None]], "_Message"]
+def _clock(messages: list[_Message], path: Path, topic: str) -> tuple[list[_Message], str]:
+    """The messages with a time, and which clock gives it: the header stamps, or the
+    receive times when every stamp is zero (announced); zero stamps among others are
+    dropped (announced)."""
+    zero = [m for m in messages if m.stamp == 0]
+    if len(zero) == len(messages):
+        warnings.warn(f"{path}: {topic}: every header stamp is zero; the bag's receive times "
+                      "stand in for them", ExciteWarning, stacklevel=4)  # fmt: skip
+        return messages, "receive"
+    if zero:
+        warnings.warn(f"{path}: {topic}: dropped {len(zero)} of {len(messages)} messages whose "
+                      f"header stamp is zero (the first: message {zero[0].index})",
+                      ExciteWarning, stacklevel=4)  # fmt: skip
+    return [m for m in messages if m.stamp != 0], "header"
 
 
-def _merge(
-    messages: list[_Message], names: tuple[str, ...], clock: str, path: Path, topic: str
-) -> list[_Sample]:
-    """One sample per time: messages of one stamp merged (a joint given twice must agree),
-    sorted by time; every sample must then hold every joint."""
-    by_time: dict[int, _Sample] = {}
-    for message in messages:
-        time = message.stamp if clock == "header" else message.received
-        sample = by_time.setdefault(time, (time, {}, message))
-        for k, name in enumerate(message.names):
-            if name not in names:
-                continue
-            value = (float(message.position[k]),
-                     None if message.velocity is None else float(message.velocity[k]),
-                     None if message.effort is None else float(message.effort[k]))  # fmt: skip
-            if name in sample[1] and sample[1][name] != value:
-                raise DataError(f"{message.where(path, topic)}: {name} differs from message "
-                                f"{sample[2].index} of the same stamp ({sample[1][name]} then "
-                                f"{value})", row=message.index, column=name)  # fmt: skip
-            sample[1][name] = value
-    samples = sorted(by_time.values(), key=lambda s: s[0])
-    for _, values, first in samples:
-        absent = [name for name in names if name not in values]
-        if absent:
-            raise DataError(f"{first.where(path, topic)}: the joints come in separate messages "
-                            f"at different stamps (none of this stamp carries {absent[0]}); "
-                            "publish them in one message per sample, or lock the joints of "
-                            "the other publisher", row=first.index, column=absent[0])  # fmt: skip
-    return samples
+@dataclass(frozen=True)
+class _Samples:
+    """(S,) integer-nanosecond times, strictly increasing, and (S, 3, n) values: position,
+    velocity, effort per joint (NaN where a message had no velocity or effort)."""
+
+    times: np.ndarray
+    values: np.ndarray
 
 
-def _drop_repeated(samples: list[_Sample]) -> tuple[list[_Sample], int]:
-    """The samples without those that repeat the previous one's values exactly."""
-    kept = samples[:1]
-    for sample in samples[1:]:
-        if sample[1] != kept[-1][1]:
-            kept.append(sample)
-    return kept, len(samples) - len(kept)
+@dataclass(frozen=True)
+class _Rows:
+    """Every used message as one row: (M, 3, n) values of the joints (NaN where not
+    carried or absent), (M, 3, n) masks of what it carries, its time and the message."""
+
+    values: np.ndarray
+    given: np.ndarray
+    messages: list[_Message]
+    names: tuple[str, ...]
+
+    @classmethod
+    def of(cls, messages: list[_Message], names: tuple[str, ...], path: Path, topic: str) -> _Rows:
+        """The rows, checked: lists as long as the names (velocity, effort: or empty), each
+        name once, the robot's joints' values finite (a velocity or effort NaN on all of
+        them: absent). Vectorised over the messages of each name list; an error names the
+        earliest message at fault."""
+        keys = ("position", "velocity", "effort")
+        for message in messages:  # lengths first: the arrays below need them
+            for key in keys:
+                value = getattr(message, key)
+                if value is not None and value.size != len(message.names):
+                    raise DataError(f"{message.where(path, topic)}: {len(message.names)} names "
+                                    f"but {value.size} values of {key}", row=message.index,
+                                    column=key)  # fmt: skip
+        n = len(names)
+        values = np.full((len(messages), 3, n), np.nan)
+        given = np.zeros((len(messages), 3, n), dtype=bool)
+        groups: dict[tuple[str, ...], list[int]] = {}
+        for row, message in enumerate(messages):
+            groups.setdefault(message.names, []).append(row)
+        faults: list[tuple[int, int, str]] = []  # (message index, row, key) not finite
+        for carried, rows in groups.items():
+            _check_names(messages[rows[0]], path, topic)
+            at = {name: k for k, name in enumerate(carried)}
+            target = np.array([k for k, name in enumerate(names) if name in at], dtype=int)
+            source = np.array([at[names[k]] for k in target], dtype=int)
+            for slot, key in enumerate(keys):
+                present = [r for r in rows if getattr(messages[r], key) is not None]
+                if not present:
+                    continue
+                picked = np.stack([getattr(messages[r], key) for r in present])[:, source]
+                keep = ~np.isnan(picked).all(axis=1) if slot else np.ones(len(present), bool)
+                bad = keep & ~np.isfinite(picked).all(axis=1)
+                faults += [
+                    (messages[present[i]].index, present[i], key) for i in np.flatnonzero(bad)[:1]
+                ]
+                chosen = np.asarray(present)[keep]
+                values[chosen[:, None], slot, target[None, :]] = picked[keep]
+                given[chosen[:, None], slot, target[None, :]] = True
+        if faults:
+            _, row, key = min(faults)
+            message = messages[row]
+            value = getattr(message, key)
+            joint = next(name for name in names if name in message.names
+                         and not np.isfinite(value[message.names.index(name)]))  # fmt: skip
+            raise DataError(f"{message.where(path, topic)}: {key} of {joint} is not finite",
+                            row=message.index, column=joint)  # fmt: skip
+        return cls(values, given, messages, names)
+
+    def merged(self, clock: str, path: Path, topic: str) -> _Samples:
+        """One sample per time, sorted: messages of one time merged (a value given twice
+        must agree); every sample must then hold every joint's position."""
+        times = np.array([m.stamp if clock == "header" else m.received for m in self.messages],
+                         dtype=np.int64)  # fmt: skip
+        order = np.argsort(times, kind="stable")
+        times, values, given = times[order], self.values[order], self.given[order]
+        first = np.r_[True, times[1:] != times[:-1]]
+        starts = np.flatnonzero(first)
+        merged, held = values[starts].copy(), given[starts].copy()
+        for s in np.flatnonzero(np.diff(np.r_[starts, len(times)]) > 1):  # shared times
+            lo = int(starts[s])
+            hi = int(starts[s + 1]) if s + 1 < len(starts) else len(times)
+            for row in range(lo + 1, hi):
+                both = held[s] & given[row]
+                if (merged[s][both] != values[row][both]).any():
+                    slot, joint = np.argwhere(both & (merged[s] != values[row]))[0]
+                    message, other = self.messages[order[row]], self.messages[order[lo]]
+                    key = ("position", "velocity", "effort")[slot]
+                    raise DataError(f"{message.where(path, topic)}: the {key} of "
+                                    f"{self.names[int(joint)]} differs from message "
+                                    f"{other.index} of the same time", row=message.index,
+                                    column=self.names[int(joint)])  # fmt: skip
+                merged[s][given[row]] = values[row][given[row]]
+                held[s] |= given[row]
+        absent = ~held[:, 0].all(axis=1)
+        if absent.any():
+            at = int(np.flatnonzero(absent)[0])
+            message = self.messages[order[starts[at]]]
+            joint = self.names[int(np.flatnonzero(~held[at, 0])[0])]
+            raise DataError(f"{message.where(path, topic)}: the joints come in separate messages "
+                            f"at different stamps (none of this stamp carries {joint}); publish "
+                            "them in one message per sample, or lock the joints of the other "
+                            "publisher", row=message.index, column=joint)  # fmt: skip
+        return _Samples(times[starts], merged)
+
+    def column(self, values: np.ndarray, slot: int, path: Path, topic: str) -> np.ndarray | None:
+        """Velocities (slot 1) or efforts (slot 2) of the samples: None when none has
+        them, a DataError when some do and some do not."""
+        have = ~np.isnan(values[:, slot])
+        if not have.any():
+            return None
+        if not have.all():
+            key = ("velocity", "effort")[slot - 1]
+            lacking = [m for m in self.messages if getattr(m, key) is None
+                       or np.isnan(getattr(m, key)).all()]  # fmt: skip
+            where = lacking[0].where(path, topic) if lacking else f"{path}: {topic}"
+            raise DataError(f"{where}: no {key}, where other messages have one",
+                            row=lacking[0].index if lacking else None, column=key)  # fmt: skip
+        return values[:, slot].copy()
 
 
-def _column(
-    samples: list[_Sample], names: tuple[str, ...], slot: int, path: Path, topic: str
-) -> np.ndarray | None:
-    """Velocities (slot 1) or efforts (slot 2): None when no sample has them, a DataError
-    when some do and some do not."""
-    values = [[s[1][name][slot] for name in names] for s in samples]
-    have = np.array([[v is not None for v in row] for row in values])
-    if not have.any():
-        return None
-    if not have.all():
-        k = int(np.flatnonzero(~have.all(axis=1))[0])
-        key = "velocity" if slot == 1 else "effort"
-        raise DataError(f"{samples[k][2].where(path, topic)}: no {key}, where other messages "
-                        f"have one", row=samples[k][2].index, column=key)  # fmt: skip
-    return np.array(values, dtype=float)
+def _check_names(message: _Message, path: Path, topic: str) -> None:
+    """Each joint named once."""
+    if len(set(message.names)) != len(message.names):
+        twice = sorted({n for n in message.names if message.names.count(n) > 1})
+        raise DataError(f"{message.where(path, topic)}: joint {twice[0]} is named twice",
+                        row=message.index, column=twice[0])  # fmt: skip
 
 
 def _announce_locked(
@@ -398,7 +476,9 @@ def _announce_locked(
 ) -> None:
     """A warning for each locked joint the bag shows moving, or resting elsewhere."""
     for name, value in locked.items():
-        angles = np.array([m.position[m.names.index(name)] for m in messages if name in m.names])
+        angles = np.array([m.position[m.names.index(name)] for m in messages
+                           if name in m.names and m.position.size == len(m.names)])  # fmt: skip
+        angles = angles[np.isfinite(angles)]
         if angles.size == 0:
             continue
         low, high = float(angles.min()), float(angles.max())
