@@ -113,9 +113,9 @@ def exciting_trajectory(
     design 0.05-0.08x with the energy model. ``"both"`` weighs the two criteria, equal at
     the energy optimum it starts from (:func:`~excite.experiment.dynamic.dynamic_problem`),
     for a user who identifies with the torque model and keeps the paper's model as a
-    cross-check: on the paper robot (r = 30, 40 s, seed 0) energy Cond 9.83 and the torque
-    model's expected error 0.0150, between the energy design's 5.81 and 0.0196 and the
-    dynamic design's 46.16 and 0.0108.
+    cross-check: energy Cond and the torque model's expected error (seed 0) 9.83 and 0.0150
+    on the paper robot (r = 30, 40 s; energy design 5.81, 0.0196; dynamic 46.16, 0.0108),
+    8.69 and 0.0138 on a UR5 (r = b, 60 s; energy 14.70, 0.0185; dynamic 1162, 0.0087).
 
     ``feasibility="penalty"`` first tries to bring an overshooting optimum inside the
     limits without shrinking them: warm-started from it, L-BFGS minimises f + μ P
