@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import excite
-from excite.benchmarks._realdata import PANDA_LOG, data_folder, split, time_slice
+from excite.benchmarks._realdata import PANDA_LOG, PANDA_PERIOD, data_folder, split, time_slice
 from excite.identification.dynamic import DYNAMIC_EDGE
 from excite.model.base import base_parameters
 
@@ -81,3 +81,16 @@ def test_real_panda_log_defaults_meet_the_target(panda_log, panda_locked, first)
     ident = excite.identify(panda_locked, base_parameters(panda_locked), fit)
     residuals = ident.residuals(held)
     assert residuals.overall < 0.034, residuals.per_joint
+
+
+def test_real_panda_halves_predict_each_other(panda_log, panda_locked):
+    """Cross-motion on the real log: the two halves of one period of its motion, each
+    fitted and the other predicted, with the defaults within 3.3 % (measured 3.04 %,
+    3.00 %) where 0.2's fit is above 4.5 % (4.96 %, 6.09 %)."""
+    base = base_parameters(panda_locked)
+    one = time_slice(panda_log, 0.0, PANDA_PERIOD)
+    defaults = excite.cross_validate(panda_locked, base, one, folds=2)
+    assert max(pair.residuals.overall for pair in defaults.pairs) < 0.033
+    rigid = excite.cross_validate(panda_locked, base, one, folds=2, friction=False,
+                                  armature=False, physical=False)  # fmt: skip
+    assert min(pair.residuals.overall for pair in rigid.pairs) > 0.045

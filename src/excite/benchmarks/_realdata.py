@@ -23,6 +23,7 @@ from ..identification.dynamic import TorqueFilter, filtered_states, torque_noise
 from ..identification.identification import identify
 from ..identification.measurements import Measurements
 from ..identification.transmission import Transmission
+from ..identification.validation import cross_validate
 from ..model.base import BaseParameters, base_parameters
 from ..model.robot import Robot, load_robot
 
@@ -47,6 +48,8 @@ STRIBECK_TERMS = ("viscous", "coulomb", "stribeck", "offset")
 
 #: The share of the log fitted; the rest is held out.
 FIT_SHARE = 0.6
+#: The Panda log's motion repeats with this period (s): its two halves are two motions.
+PANDA_PERIOD = 13.33
 
 
 def data_folder(path: str | os.PathLike[str] | None = None) -> Path | None:
@@ -216,7 +219,27 @@ def bench_real() -> bool:
     print("synthetic log on the same motion (the dynamic fit's torques + white noise):")
     for label, keywords in (cases[4], cases[10]):
         _held_out(robot, base, synthetic, label, keywords, published=False)
+    _halves(robot, base, log, [cases[0], cases[2], cases[6], cases[9]])
     return True
+
+
+def _halves(
+    robot: Robot, base: BaseParameters, log: Measurements, cases: list[tuple[str, dict[str, Any]]]
+) -> None:
+    """Cross-motion on the Panda: one period of its motion cut in two halves, each fitted
+    and the other predicted (``cross_validate(..., folds=2)``): states the fit never saw."""
+    one = time_slice(log, float(log.t[0]), float(log.t[0]) + PANDA_PERIOD)
+    half = PANDA_PERIOD / 2
+    print(f"real Panda log, cross-motion: one period ({PANDA_PERIOD:g} s) cut in halves of "
+          f"{half:.2f} s, fit on one, ‖τ - τ̂‖/‖τ‖ on the other (raw torques)")  # fmt: skip
+    print(f"{'model, options':<34} {'1st -> 2nd':>10} {'2nd -> 1st':>10} {'mean':>8}")
+    for label, keywords in cases:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ExciteWarning)
+            result = cross_validate(robot, base, one, folds=2, **keywords)
+        errors = [pair.residuals.overall for pair in result.pairs]
+        print(f"{label:<34} {errors[0]:>10.2%} {errors[1]:>10.2%} {result.overall:>8.2%}",
+              flush=True)  # fmt: skip
 
 
 def _held_out(

@@ -311,13 +311,14 @@ def identify(
     =====================  ===============  =========
 
     (weighted least squares never did better). On these splits of one motion the physical
-    fit is a wash; it is the default for motions the fit has not seen: on a 7-DOF arm's
-    two logs, the issue that set these defaults measured 9.02 % and 37.69 % predicting
-    one from the other with 0.2's defaults, 3.06 % and 5.43 % with FV FS FO and
-    ``physical=True``. The energy model keeps 0.2's defaults
-    (no terms, unconstrained): its rows are the windows, as few as the points (r ≥ b),
-    and ten more unknowns would outnumber them. ``RIGID_FIT`` (``friction=False,
-    armature=False, physical=False``) is 0.2's fit.
+    fit is a wash; it is the default for motions the fit has not seen: the halves of one
+    period of the Panda's motion, each predicted from the other, 3.46 % and 3.09 % with
+    FV FS FO, 3.04 % and 3.00 % with the defaults (0.2's: 4.96 %, 6.09 %); on a 7-DOF
+    arm's two logs, the issue that set these defaults measured 9.02 % and 37.69 % with
+    0.2's defaults, 3.06 % and 5.43 % with FV FS FO and ``physical=True``. The energy
+    model keeps 0.2's defaults (no terms, unconstrained): its rows are the windows, as few
+    as the points (r ≥ b), and ten more unknowns would outnumber them. ``RIGID_FIT``
+    (``friction=False, armature=False, physical=False``) is 0.2's fit.
 
     Parameters
     ----------
