@@ -390,7 +390,7 @@ def test_the_controllers_joints_in_its_order_with_locked_ones(tmp_path, paper_ro
     with pytest.raises(excite.OptionError, match="'wrist' is neither a joint of the trajectory"):
         traj.to_joint_trajectory(tmp_path / "u.yaml", joints=["joint1", "wrist"])
     with pytest.raises(excite.OptionError, match="a joint is named twice"):
-        traj.to_joint_trajectory(tmp_path / "u.yaml", joints=["joint1", "joint1"])
+        traj.to_joint_trajectory(tmp_path / "u.yaml", joints=["joint1", "joint2", "joint1"])
 
 
 # -- the command line ------------------------------------------------------------------------
@@ -564,3 +564,18 @@ def test_gains_refuse_a_bags_efforts_as_torques(tmp_path, capsys, paper_log):
             "--payload-link", "link3", "--effort", "torque"]  # fmt: skip
     assert main(argv) == 2
     assert "--effort: this command reads a bag's efforts as currents" in capsys.readouterr().err
+
+
+def test_flags_of_the_other_kind_of_log_or_goal_are_refused(tmp_path, capsys, paper_log,
+                                                             paper_trajectory):  # fmt: skip
+    csv = paper_log.to_csv(tmp_path / "log.csv")
+    assert main(["identify", "gautier_khalil_3r", str(csv), "--topic", "/joint_states"]) == 2
+    assert "the flag is for bags" in capsys.readouterr().err
+    path = tmp_path / "t.json"
+    paper_trajectory.to_json(path)
+    assert main(["export", str(path), "--csv", str(tmp_path / "t.csv"), "--joints", "joint1"]) == 2
+    assert "--joints: the controller's joints are for --ros" in capsys.readouterr().err
+    with pytest.raises(excite.OptionError, match="'joint3' moves in the trajectory and is left"):
+        paper_trajectory.to_joint_trajectory(tmp_path / "g.yaml", joints=["joint1", "joint2"])
+    goal = yaml.safe_load(paper_trajectory.to_joint_trajectory(tmp_path / "g.yaml").read_text())
+    assert goal["trajectory"]["points"][-1]["accelerations"] == [0.0, 0.0, 0.0]  # at rest

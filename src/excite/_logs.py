@@ -55,10 +55,14 @@ def read_log(path: str, args, robot: Robot, quantity: str | None = None) -> Meas
             if given:
                 raise UsageError(f"{flag}: {path} is a ROS bag, whose messages name their "
                                  "joints and stamp their times; it is for CSV logs")  # fmt: skip
-        log = Measurements.from_bag(path, args.topic, robot=robot,
+        log = Measurements.from_bag(path, args.topic or "/joint_states", robot=robot,
                                     quantity=quantity or args.effort or "torque",
                                     progress=True)  # fmt: skip
         return _resampled(log, args)
+    if args.topic is not None or args.effort is not None:
+        flag = "--topic" if args.topic is not None else "--effort"
+        raise UsageError(f"{flag}: {path} is a CSV log (a ROS bag is a folder, .bag, .db3 or "
+                         ".mcap); the flag is for bags")  # fmt: skip
     columns = None
     if args.columns is not None:
         text = args.columns
@@ -157,7 +161,7 @@ def add_log_options(parser: argparse.ArgumentParser) -> None:
         "--resample", default=None, help="resample to a uniform clock: a rate in Hz, or 'median'"
     )
     parser.add_argument(
-        "--topic", default="/joint_states", help="a ROS bag's sensor_msgs/JointState topic"
+        "--topic", default=None, help="a ROS bag's sensor_msgs/JointState topic (/joint_states)"
     )
     parser.add_argument(
         "--effort",

@@ -161,6 +161,8 @@ def _export(args) -> int:
     if args.csv is not None:
         traj.to_csv(args.csv, rate=args.rate)
         print(f"wrote {args.csv} ({args.rate:g} Hz, {traj.duration:.2f} s)")
+    if args.joints is not None and args.ros is None:
+        raise UsageError("--joints: the controller's joints are for --ros")
     if args.ros is not None:
         joints = None if args.joints is None else args.joints.split(",")
         traj.to_joint_trajectory(args.ros, joints=joints)

@@ -302,23 +302,26 @@ class Trajectory:
         t = 0 at once). ``joints``: the controller's joints, in its order (default: the
         trajectory's, the locked ones left out: a controller that drives a locked joint
         too, with ``allow_partial_joints_goal`` false, needs it named here); a joint the
-        robot model locks is then held at its locked value, a name neither moving nor
-        locked is an OptionError. Needs the extra ``excite[ros]`` (PyYAML).
+        robot model locks is then held at its locked value; a name neither moving nor
+        locked, or a moving joint left out, is an OptionError. Needs the extra
+        ``excite[ros]`` (PyYAML).
         """
         from ..ros.goal import joint_trajectory_goal, write_goal
 
         locked = dict(self.robot_arguments.get("locked_joints") or {})
         names = list(self.joint_names if joints is None else joints)
         unknown = [name for name in names if name not in self.joint_names and name not in locked]
-        if unknown or len(set(names)) != len(names):
-            problem = f"{unknown[0]!r} is neither a joint of the trajectory nor locked" if unknown \
-                else "a joint is named twice"  # fmt: skip
+        left = [name for name in self.joint_names if name not in names]
+        if unknown or left or len(set(names)) != len(names):
+            problem = (f"{unknown[0]!r} is neither a joint of the trajectory nor locked" if unknown
+                       else f"{left[0]!r} moves in the trajectory and is left out" if left
+                       else "a joint is named twice")  # fmt: skip
             raise OptionError(f"joints: {problem} (the trajectory's joints "
                               f"{list(self.joint_names)}, locked {sorted(locked)})",
                               argument="joints")  # fmt: skip
-        # the points themselves; q̈ at each segment's start, and the last one's end
+        # the points themselves; q̈ at each segment's start, and 0 at the last, a rest point
         q, qd = self.q, self.qd
-        qdd = np.vstack([2.0 * self.coefficients[:, :, 2], self.sample(self.duration)[2]])
+        qdd = np.vstack([2.0 * self.coefficients[:, :, 2], np.zeros((1, self.n))])
         columns = []
         for name in names:
             if name in self.joint_names:

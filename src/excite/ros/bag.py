@@ -76,7 +76,8 @@ class BagInfo:
 
     def table(self) -> str:
         """The topics with their types and counts, the time span and the joints."""
-        lines = [f"{self.path}: {len(self.topics)} topics, {self.duration:.3f} s "
+        count = f"{len(self.topics)} topic" + ("" if len(self.topics) == 1 else "s")
+        lines = [f"{self.path}: {count}, {self.duration:.3f} s "
                  f"(receive times {_seconds(self.start)} to {_seconds(self.end)})"]  # fmt: skip
         width = max([len(t.name) for t in self.topics] + [5])
         for topic in self.topics:
