@@ -346,8 +346,8 @@ class TorqueCriterion:
         derivative per joint row, for the parameters of that row (the module's docstring).
         τ_i depends on the inertias of the bodies joint i carries only (its subtree), so a
         row's pass sets those and leaves the others as they are; the point masses' pass
-        runs on a second copy that holds them throughout (resetting the inertias at every
-        sample was a third of the time: UR5, 13 points, 28 -> 18 ms a gradient)."""
+        runs on a second copy that holds them throughout (no reset at every sample: the
+        Panda's dynamic design, same path, 40.1 -> 37.5 s in this function)."""
         n, model = self.robot.n, self.robot.model.copy()  # its inertias are set below
         data = model.createData()
         masses = self.robot.model.copy()  # the point masses alone, set once
