@@ -164,6 +164,17 @@ def test_out_of_order_stamps_are_sorted_and_repeats_dropped(tmp_path, paper_robo
     np.testing.assert_allclose(read.t, paper_log.t[:60], rtol=0, atol=1e-9)
 
 
+def test_repeats_are_dropped_without_velocities_too(tmp_path, paper_robot, paper_log):
+    """A bag without velocities (NaN where absent): a stale sample still repeats."""
+    names = list(paper_robot.joint_names)
+    rows = np.r_[0:40, 39]
+    bag = write_bag(tmp_path / "b", paper_log.t[:41], names, paper_log.q[rows], None,
+                    paper_log.tau[rows])  # fmt: skip
+    with pytest.warns(excite.ExciteWarning, match="dropped 1 of 41 samples"):
+        read = excite.Measurements.from_bag(bag, robot=paper_robot)
+    assert read.qd_estimated and read.samples == 40
+
+
 def test_continuous_joints_are_unwrapped(tmp_path):
     t = np.linspace(0.0, 2.0, 200)
     angle = np.c_[3.0 * t, -2.0 * t]  # passes ±π

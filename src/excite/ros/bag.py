@@ -311,7 +311,9 @@ def read_joint_states(
     used, clock = _clock(used, path, topic)
     rows = _Rows.of(used, names, path, topic)
     samples = rows.merged(clock, path, topic)
-    kept = np.r_[True, np.any(samples.values[1:] != samples.values[:-1], axis=(1, 2))]
+    now, before = samples.values[1:], samples.values[:-1]
+    same = (now == before) | (np.isnan(now) & np.isnan(before))  # an absent value repeats too
+    kept = np.r_[True, ~same.all(axis=(1, 2))]
     dropped = int((~kept).sum())
     if dropped:
         warnings.warn(f"{path}: {topic}: dropped {dropped} of {len(kept)} samples that repeat "
