@@ -195,9 +195,10 @@ def chain_measure(
     plus the energy criterion f of eq. 18 that the optimisation weighs beside it)."""
     p, v, durations = chain[0], chain[1] / factor, chain[2] * factor
     terms = criterion_terms(problem, durations)
+    torque = sum(term.value(p, v) for term in terms)
+    if terms and not any(problem.weights):  # the dynamic model's alone: no W to build
+        return float(torque)
     w = observation_matrix(problem.robot, problem.base, p, v)
     if terms:
-        energy = cost(w, problem.criterion, problem.weights, smooth=True) if any(
-            problem.weights) else 0.0  # fmt: skip
-        return float(energy + sum(term.value(p, v) for term in terms))
+        return float(cost(w, problem.criterion, problem.weights, smooth=True) + torque)
     return float(condition_number(w))
