@@ -9,7 +9,14 @@ import pytest
 
 import excite
 from excite.experiment.excitation import optimize_excitation
-from excite.experiment.precision import NoiseModel, expected_error, momentum, noise_model
+from excite.experiment.precision import (
+    NoiseModel,
+    _error_maps,
+    expected_dynamic_error,
+    expected_error,
+    momentum,
+    noise_model,
+)
 from excite.experiment.problem import build_problem
 from excite.identification.identification import RIGID_FIT
 from excite.identification.measurements import Measurements, estimate_velocity
@@ -173,3 +180,83 @@ def test_noise_only_with_its_criterion(paper_robot, paper_base):
         build_problem(paper_robot, 15, base=paper_base, noise=noise)
     with pytest.raises(excite.OptionError, match="NoiseModel"):
         build_problem(paper_robot, 15, base=paper_base, criterion="noise", noise=0.02)
+
+
+# -- the dynamic model's expected error -------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def paper_log(paper_robot, paper_trajectory):
+    """The paper trajectory's noise-free log at 1 kHz, and noise as the benchmarks draw
+    it: 2 % of each joint's peak torque, 1e-4 rad."""
+    clean = excite.simulate(paper_robot, paper_trajectory, rate=1000.0)
+    noise = NoiseModel(torque=0.02 * np.abs(clean.tau).max(axis=0), position=np.full(3, 1e-4),
+                       rate=1000.0, window=1.0)  # fmt: skip
+    return clean, noise
+
+
+def _fit(robot, base, log, fixed):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return excite.identify(robot, base, log, physical=False, filter=fixed).estimate
+
+
+def test_the_dynamic_noise_maps_are_identify_s_response(paper_robot, paper_base,
+                                                        paper_trajectory, paper_log):  # fmt: skip
+    """β̂(ν) - β̂(0) = (XᵀX)⁻¹ Σ_jl Z_jl ν_jl for one draw of noise ν: exactly for the
+    torques (every step is linear), to first order for the positions (σ = 1e-8 rad,
+    velocities estimated; the edges' responses matter: without them the map is 1 % off)."""
+    clean, noise = paper_log
+    ident, inverse, spread, _, fixed = _error_maps(paper_robot, paper_base, paper_trajectory,
+                                                   noise, True, {})  # fmt: skip
+    rng = np.random.default_rng(5)
+    nu = rng.normal(size=clean.tau.shape) * noise.torque
+    log = Measurements(clean.t, clean.q, clean.qd, clean.tau + nu)
+    got = _fit(paper_robot, paper_base, log, fixed) - ident.estimate
+    expected = inverse @ np.einsum("jlp,lj->p", spread["torque"], nu)
+    assert np.linalg.norm(got - expected) <= 1e-4 * np.linalg.norm(got)
+    nu = rng.normal(size=clean.q.shape) * 1e-8
+    start = _fit(paper_robot, paper_base, Measurements(
+        clean.t, clean.q, estimate_velocity(clean.t, clean.q), clean.tau, True), fixed)  # fmt: skip
+    noisy = clean.q + nu
+    log = Measurements(clean.t, noisy, estimate_velocity(clean.t, noisy), clean.tau, True)
+    got = _fit(paper_robot, paper_base, log, fixed) - start
+    expected = -inverse @ np.einsum("jlp,lj->p", spread["position"], nu)
+    assert np.linalg.norm(got - expected) <= 2e-3 * np.linalg.norm(got)
+
+
+@pytest.mark.parametrize("which", ["torque", "position"])
+def test_expected_dynamic_error_predicts_identify(paper_robot, paper_base, paper_trajectory,
+                                                  paper_log, which):  # fmt: skip
+    """ε is the RMS error of identify's dynamic fit (its defaults but physical=False) over
+    20 simulated noisy logs, under either noise; under 1e-4 rad it is mostly the bias of
+    the q̈ noise, whose direction is the simulated mean error's."""
+    clean, noise = paper_log
+    truth = paper_base.values(paper_robot)
+    predicted = expected_dynamic_error(paper_robot, paper_base, paper_trajectory, noise)
+    errors = []
+    for draw in range(20):
+        if which == "position":
+            noisy = clean.with_noise(q=1e-4, seed=draw)
+            log = Measurements(noisy.t, noisy.q, estimate_velocity(noisy.t, noisy.q), noisy.tau,
+                               True)  # fmt: skip
+        else:
+            log = clean.with_noise(tau=0.02, relative=True, seed=draw)
+        errors.append(_fit(paper_robot, paper_base, log, None)[: paper_base.count] - truth)
+    measured = float(np.sqrt(np.mean(np.sum(np.square(errors), axis=1)))) / np.linalg.norm(truth)
+    value = getattr(predicted, which)
+    assert 0.8 < value / measured < 1.25, (value, measured)
+    assert predicted.total**2 == pytest.approx(predicted.torque**2 + predicted.position**2)
+    if which == "position":
+        assert predicted.bias > 0.5 * predicted.position
+        mean = np.mean(errors, axis=0) / np.linalg.norm(truth)
+        assert np.linalg.norm(mean) == pytest.approx(predicted.bias, rel=0.25)
+
+
+@pytest.mark.parametrize("options", [{"model": "energy"}, {"transmission": None},
+                                     {"weighted": True}])  # fmt: skip
+def test_expected_dynamic_error_refuses_what_it_does_not_model(
+    paper_robot, paper_base, paper_trajectory, options
+):
+    with pytest.raises(excite.OptionError, match="not taken"):
+        expected_dynamic_error(paper_robot, paper_base, paper_trajectory, **options)

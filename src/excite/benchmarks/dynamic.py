@@ -22,6 +22,12 @@ design that ends up shorter or longer than the budget, or random points that las
 are compared at the same length. ``ratio`` is the error against random points' at the
 same duration; ``s`` the design's seconds, and ``cost`` the dynamic design's seconds over
 the energy design's in the same run.
+
+``python -m excite.benchmarks noise``: what
+:func:`~excite.experiment.precision.expected_dynamic_error` predicts for each model's
+design of the paper robot and the UR5 at the budget (the UR5 resting upright), against the
+RMS error of ``identify``'s defaults over :data:`DESIGN_DRAWS` simulated logs, under 2 %
+torque noise and under 1e-4 rad position noise (velocities estimated).
 """
 
 from __future__ import annotations
@@ -35,6 +41,7 @@ import numpy as np
 from ..errors import ExciteWarning, LimitError
 from ..experiment.design import exciting_trajectory
 from ..experiment.interpolation import interpolate, orient_velocities
+from ..experiment.precision import NoiseModel, expected_dynamic_error
 from ..identification.identification import identify
 from ..identification.measurements import Measurements, estimate_velocity
 from ..identification.simulation import simulate
@@ -44,7 +51,7 @@ from ..model.robot import Robot, load_robot
 from ..motion.trajectory import Trajectory
 from .studies import random_points
 
-__all__ = ["BUDGET", "DYNAMIC_ROBOTS", "bench_dynamic"]
+__all__ = ["BUDGET", "DYNAMIC_ROBOTS", "NOISE_ROBOTS", "bench_dynamic", "bench_noise"]
 
 #: The experiment's length every design is compared at (s).
 BUDGET = 60.0
@@ -175,3 +182,63 @@ def bench_dynamic(robots: tuple[tuple[str, dict[str, Any]], ...] = DYNAMIC_ROBOT
 def _at_budget(errors: dict[str, float], duration: float) -> dict[str, float]:
     """Errors of a path of ``duration`` seconds scaled to the budget (√T law)."""
     return {case: value * float(np.sqrt(duration / BUDGET)) for case, value in errors.items()}
+
+
+#: (robot, load keywords, design keywords) of the noise benchmark.
+_UPRIGHT = [0.0, -np.pi / 2, 0.0, -np.pi / 2, 0.0, 0.0]
+NOISE_ROBOTS: tuple[tuple[str, dict[str, Any], dict[str, Any]], ...] = (
+    ("gautier_khalil_3r", {}, {}),
+    ("ur5", {"qdd_max": 10.0}, {"start": _UPRIGHT, "end": _UPRIGHT}),
+)
+
+
+def bench_noise(
+    robots: tuple[tuple[str, dict[str, Any], dict[str, Any]], ...] = NOISE_ROBOTS,
+) -> None:
+    """The module's docstring: the dynamic model's expected error against simulation."""
+    print(f"expected_dynamic_error against identify's defaults on {DESIGN_DRAWS} simulated "
+          f"logs at {DESIGN_RATE:g} Hz (RMS of ||beta^ - beta|| / ||beta||); designs at r = b, "
+          f"seed 0, a {BUDGET:g} s budget; noise {TORQUE_NOISE:g} of each joint's peak torque "
+          f"(tau) or {POSITION_NOISE:g} rad (q, velocities estimated)")  # fmt: skip
+    print(f"{'robot':<18} {'design':<8} {'T s':>6} {'s':>5} | {'tau: expected':>13} "
+          f"{'measured':>9} {'ratio':>5} | {'q: expected':>11} {'bias':>8} {'measured':>9} "
+          f"{'ratio':>5} {'cutoff':>6}")  # fmt: skip
+    for name, load, design in robots:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            robot = load_robot(name, **load)
+        base = base_parameters(robot)
+        truth = base.values(robot)
+        for model in ("energy", "dynamic"):
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", ExciteWarning)
+                traj = exciting_trajectory(robot, base.count, base=base, seed=0, collisions=False,
+                                           model=model, max_duration=BUDGET, **design)  # fmt: skip
+            clean = simulate(robot, traj, rate=DESIGN_RATE)
+            noise = NoiseModel(torque=TORQUE_NOISE * np.abs(clean.torques).max(axis=0),
+                               position=np.full(robot.n, POSITION_NOISE), rate=DESIGN_RATE,
+                               window=1.0)  # fmt: skip
+            started = time.perf_counter()
+            expected = expected_dynamic_error(robot, base, traj, noise)
+            seconds = time.perf_counter() - started
+            measured = {}
+            for case in ("tau", "q"):
+                squares = []
+                for draw in range(DESIGN_DRAWS):
+                    if case == "tau":
+                        log = clean.with_noise(tau=TORQUE_NOISE, relative=True, seed=draw)
+                    else:
+                        noisy = clean.with_noise(q=POSITION_NOISE, seed=draw)
+                        log = Measurements(noisy.t, noisy.q, estimate_velocity(noisy.t, noisy.q),
+                                           noisy.tau, True)  # fmt: skip
+                    with warnings.catch_warnings():
+                        warnings.simplefilter("ignore")
+                        estimate = identify(robot, base, log).estimate[: base.count]
+                    squares.append(float(np.sum((estimate - truth) ** 2)))
+                measured[case] = float(np.sqrt(np.mean(squares)) / np.linalg.norm(truth))
+            print(f"{robot.name:<18} {model:<8} {traj.duration:>6.1f} {seconds:>5.1f} | "
+                  f"{expected.torque:>13.3g} {measured['tau']:>9.3g} "
+                  f"{expected.torque / measured['tau']:>5.2f} | {expected.position:>11.3g} "
+                  f"{expected.bias:>8.3g} {measured['q']:>9.3g} "
+                  f"{expected.position / measured['q']:>5.2f} {expected.cutoff:>6.1f}",
+                  flush=True)  # fmt: skip

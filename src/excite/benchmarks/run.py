@@ -102,6 +102,7 @@ from .dynamic import (
     _errors,
     _random_trajectory,
     bench_dynamic,
+    bench_noise,
 )
 from .safe import bench_penalty, bench_safe
 from .studies import median_random_points, noise_study, table2_rows
@@ -423,6 +424,7 @@ BENCHMARKS: dict[str, Callable[[], bool | None]] = {
     "real": _realdata.bench_real,
     "safe": bench_safe,
     "dynamic": bench_dynamic,
+    "noise": bench_noise,
     "penalty": bench_penalty,
 }
 

@@ -37,11 +37,17 @@ two terms:
 :func:`noise_model` sets the noise (defaults stated there); :func:`expected_error`
 evaluates ε and its gradient in W and in the two variances; the problem of section 4
 (criterion ``"noise"``) chains them to the points (:func:`momentum`).
+
+:func:`expected_dynamic_error` gives ε of the dynamic model's fit of a trajectory's log,
+through the filter and differentiators ``identify`` uses, position noise's bias included.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import warnings
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
@@ -51,12 +57,35 @@ from numpy.typing import ArrayLike
 
 from .._checks import positive
 from ..errors import OptionError
-from ..identification.measurements import SAVGOL_ORDER, SAVGOL_WINDOW
+from ..identification.dynamic import (
+    TorqueFilter,
+    as_filter,
+    edge_responses,
+    filtered_states,
+    impulse_kernels,
+    response_power,
+    torque_rows,
+    usable_rows,
+)
+from ..identification.identification import identify
+from ..identification.measurements import SAVGOL_ORDER, SAVGOL_WINDOW, estimate_velocity
+from ..identification.simulation import simulate
 from ..model._sampling import random_states
+from ..model.base import BaseParameters
 from ..model.robot import Robot
 from ..motion.quintic import segment_durations
 
-__all__ = ["NoiseModel", "expected_error", "momentum", "noise_model"]
+if TYPE_CHECKING:
+    from ..motion.trajectory import Trajectory
+
+__all__ = [
+    "DynamicError",
+    "NoiseModel",
+    "expected_dynamic_error",
+    "expected_error",
+    "momentum",
+    "noise_model",
+]
 
 #: Default torque noise: this share of each joint's peak |τ| over random states.
 TORQUE_SHARE = 0.02
@@ -238,3 +267,194 @@ def expected_error(
     g_rows = np.sum(pinv_t**2, axis=1)
     g_points = np.sum(d_pinv**2, axis=1)
     return float(value), scale * g_w, scale * g_rows, scale * g_points
+
+
+@dataclass(frozen=True, eq=False)
+class DynamicError:
+    """What :func:`expected_dynamic_error` predicts: ε, the RMS relative error
+    ‖β̂ - β‖ / ‖β‖ of the base parameters, under the ``torque`` noise alone, the
+    ``position`` noise alone (its ``bias`` part: the norm of the mean error, relative too)
+    and both (``total``); ``std`` (p,) each column's standard deviation under both (β,
+    then the joint terms ``names``); ``cutoff`` the fit's low-pass (Hz)."""
+
+    torque: float
+    position: float
+    bias: float
+    total: float
+    std: np.ndarray
+    names: tuple[str, ...]
+    cutoff: float
+
+
+def expected_dynamic_error(
+    robot: Robot,
+    base: BaseParameters,
+    trajectory: Trajectory,
+    noise: NoiseModel | None = None,
+    *,
+    estimated_velocity: bool = True,
+    **options: Any,
+) -> DynamicError:
+    """The error ``identify`` makes with the dynamic model on a log of ``trajectory``
+    under white torque and position noise, through the filter and differentiators it uses.
+
+    The fit is least squares on the rows X_k of the filtered states at the kept samples k:
+    β̂ = (XᵀX)⁻¹ Xᵀ y (X as ``identify`` builds it from the noise-free log,
+    :func:`~excite.identification.simulation.simulate` at the noise's rate, with
+    ``options`` and ``physical=False``). Every step from the noise to β̂ is linear (for the
+    positions, to first order), so β̂ - β = (XᵀX)⁻¹ Σ_jl Z_jl ν_jl over the joints j and
+    the log's samples l, and Cov = (XᵀX)⁻¹ (Σ_j σ_j² Σ_l Z_jl Z_jlᵀ) (XᵀX)⁻¹:
+
+    * torque noise: Z_jl = Σ_k X_kjᵀ R_τ(k, l), X_kj joint j's row, R_τ(k, l) the low-pass's
+      response at k to an impulse at l; exact;
+    * position noise: Z_jl = Σ_k X_kᵀ Σ_c D_ck[:, j] R_c(k, l) over the filtered q, the
+      filtered velocity estimate and its derivative q̈ (c), D_k = [∂τ/∂q, ∂τ/∂q̇, M + Ia]
+      (Pinocchio's ``computeRNEADerivatives`` at the filtered states).
+
+    R is the response of ``identify``'s own preprocessing
+    (:func:`~excite.identification.dynamic.filtered_states`, and
+    :func:`~excite.identification.measurements.estimate_velocity` for the velocities)
+    to unit impulses: one in the middle of a log (time-invariant there: a kernel) and one
+    at each of the first and last samples that the low-pass's padding and the
+    differentiators' end fits reach, whose noise travels well inside the edges dropped.
+
+    The q̈ noise is large (σ_q times the norm of its response: 389 at 1 kHz and a 12.5 Hz
+    cutoff), and at σ_q = 1e-4 rad its second-order effect, the errors-in-variables bias
+    -(XᵀX)⁻¹ E[δXᵀ δX] β = -(XᵀX)⁻¹ Σ_kj σ_q̈kj² X'_kjᵀ X'_kj β (X'_kj = ∂X_k/∂q̈_j), is as
+    large as the first-order error (paper robot, 24 s design: 4.8e-4 against 2.8e-4, the
+    simulated mean 5.1e-4 at a cosine of 0.994); it is added to ``position``. Measured
+    there over 20 draws of 1e-4 rad: RMS 6.1e-4, predicted 5.6e-4. The cutoff ``"auto"``
+    is the one identify picks on the log with one draw of the noise (seed 0): position
+    noise widens it. Joint terms are nuisance parameters; ``physical=True`` is the same to
+    first order when no constraint is active at the robot's parameters. A log that records
+    its own velocities (``estimated_velocity=False``): their noise is not modelled.
+
+    Parameters
+    ----------
+    robot, base
+        The robot (its URDF's parameters are the truth) and its base parameters.
+    trajectory
+        The motion logged.
+    noise
+        σ_τ, σ_q and the log's rate (:func:`noise_model`; default ``noise_model(robot)``).
+    estimated_velocity
+        Whether the velocities are estimated from the positions (default) or logged.
+    options
+        ``identify``'s ``friction``, ``armature``, ``filter`` and ``coulomb_share``.
+
+    Raises
+    ------
+    OptionError
+        Other ``options``, or options that ``identify`` refuses.
+    """
+    refused = sorted(set(options) - {"friction", "armature", "filter", "coulomb_share"})
+    if refused:
+        raise OptionError(f"options: {refused} are not taken (the dynamic model, joint-side, "
+                          "unweighted, unconstrained)", argument=refused[0])  # fmt: skip
+    noise = noise_model(robot) if noise is None else noise
+    ident, inverse, spread, bias, fixed = _error_maps(robot, base, trajectory, noise,
+                                                      estimated_velocity, options)  # fmt: skip
+    sigma = {"torque": noise.torque, "position": noise.position}
+    cov = {
+        name: inverse @ np.einsum("j,jlp,jlr->pr", sigma[name] ** 2, z, z) @ inverse
+        for name, z in spread.items()
+    }
+    size, own = float(np.linalg.norm(base.values(robot))), slice(0, base.count)
+    power = {name: float(np.trace(c[own, own])) for name, c in cov.items()}
+    shift = float(bias[own] @ bias[own])
+    return DynamicError(
+        torque=np.sqrt(power["torque"]) / size,
+        position=np.sqrt(power["position"] + shift) / size,
+        bias=np.sqrt(shift) / size,
+        total=np.sqrt(power["torque"] + power["position"] + shift) / size,
+        std=np.sqrt(np.diag(cov["torque"] + cov["position"])),
+        names=ident.names,
+        cutoff=float(fixed.cutoff),  # type: ignore[arg-type]
+    )
+
+
+def _error_maps(
+    robot: Robot,
+    base: BaseParameters,
+    trajectory: Trajectory,
+    noise: NoiseModel,
+    estimated_velocity: bool,
+    options: dict[str, Any],
+) -> tuple[Any, np.ndarray, dict[str, np.ndarray], np.ndarray, TorqueFilter]:
+    """The noise-free fit, (XᵀX)⁻¹, the maps Z of each noise (n, samples, p), the bias of
+    the position noise (p,) and the filter with its cutoff fixed (see the caller)."""
+    clean = simulate(robot, trajectory, rate=noise.rate)
+    settings = as_filter(options.pop("filter", None))
+    seen = clean.with_noise(q=noise.position, seed=0)
+    seen_qd = estimate_velocity(seen.t, seen.q) if estimated_velocity else clean.qd
+    cutoff, step = settings.at(clean.rate, seen_qd if settings.cutoff == "auto" else clean.qd)
+    fixed = dataclasses.replace(settings, cutoff=cutoff, step=step)
+    with warnings.catch_warnings():  # the noise-free fit's terms near zero
+        warnings.simplefilter("ignore")
+        ident = identify(robot, base, clean, model="dynamic", physical=False, filter=fixed,
+                         **options)  # fmt: skip
+    q, qd, qdd, _, inner = filtered_states(clean, filter=fixed)
+    keep = usable_rows(clean, inner, fixed)
+    q, qd, qdd = q[keep], qd[keep], qdd[keep]
+    rows = ident.W.reshape(len(keep), robot.n, -1)  # X_kj
+    kernels = impulse_kernels(noise.rate, fixed, estimated_velocity)
+    edges, near = edge_responses(clean.t, fixed, estimated_velocity)
+    spread = {
+        "torque": _noise_map(rows.transpose(1, 0, 2)[:, None], kernels[3:], edges[3:], near,
+                             keep, clean.samples),
+        "position": _noise_map(np.einsum("kip,ckij->jckp", rows,
+                                         _inverse_dynamics_derivatives(robot, q, qd, qdd)),
+                               kernels[:3], edges[:3], near, keep, clean.samples),
+    }  # fmt: skip
+    inverse = scipy.linalg.pinvh(ident.W.T @ ident.W)
+    # the errors-in-variables bias of the q̈ noise, σ_q̈kj² = σ_qj² Σ_l R_q̈(k, l)²
+    variance = response_power(kernels[2], edges[2], near, clean.samples)[keep]
+    zero = torque_rows(robot, base, q, qd, np.zeros_like(qdd), friction=ident.terms,
+                       axes=ident._axes)  # fmt: skip
+    bias = np.zeros(rows.shape[2])
+    for j in range(robot.n):
+        unit = np.zeros_like(qdd)
+        unit[:, j] = 1.0
+        slope = torque_rows(robot, base, q, qd, unit, friction=ident.terms,
+                            axes=ident._axes) - zero  # fmt: skip
+        weight = np.repeat(variance * noise.position[j] ** 2, robot.n)
+        bias -= inverse @ (slope.T @ (weight * (slope @ ident.estimate)))
+    return ident, inverse, spread, bias, fixed
+
+
+def _inverse_dynamics_derivatives(
+    robot: Robot, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray
+) -> np.ndarray:
+    """[∂τ/∂q, ∂τ/∂q̇, M + Ia] (3, N, n, n) at each state (rotor inertias on M's diagonal)."""
+    model = robot.model
+    data = model.createData()
+    out = np.empty((3, len(q), robot.n, robot.n))
+    for k, config in enumerate(robot.configuration(q)):
+        d_q, d_v, mass = pin.computeRNEADerivatives(model, data, config, qd[k], qdd[k])
+        out[0, k], out[1, k] = d_q, d_v
+        out[2, k] = np.triu(mass) + np.triu(mass, 1).T  # Pinocchio fills the upper triangle
+    out[2] += np.diag(robot.rotor_inertias)
+    return out
+
+
+def _noise_map(
+    weights: np.ndarray,
+    kernels: np.ndarray,
+    edges: np.ndarray,
+    near: np.ndarray,
+    keep: np.ndarray,
+    samples: int,
+) -> np.ndarray:
+    """Z (n, samples, p) with Z_jl = Σ_c Σ_k weights[j, c, k] R_c(k, l) for ``weights``
+    (n, C, K, p) on the kept samples k: the kernels (C, 2h + 1), correlated (an FFT
+    convolution with each reversed), and the exact ``edges`` (C, samples, 2E) at ``near``."""
+    n, _, _, p = weights.shape
+    out = np.zeros((n, samples, p))
+    for c, kernel in enumerate(kernels):
+        half = (len(kernel) - 1) // 2
+        sequence = np.zeros((n, samples, p))
+        sequence[:, keep] = weights[:, c]
+        full = scipy.signal.fftconvolve(sequence, kernel[::-1][None, :, None], axes=1)
+        out += full[:, half : half + samples]
+    out[:, near] = np.einsum("jckp,ckl->jlp", weights, edges[:, keep])
+    return out

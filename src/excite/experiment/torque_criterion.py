@@ -44,8 +44,11 @@ With ``relative=True`` the noise is a share of each joint's smooth peak torque a
 path (as the benchmarks draw it): σ_j = noise_j P_j, differentiated too. Measured on a UR5
 (r = 36, energy design at 60 s and random points, 2 % of the peaks, 20 draws), f / √1000
 at 50 Hz with σ from each design's own peaks predicts the median error of the dynamic
-model's identification at 1 kHz within 2-15 %. Left for later: friction and rotor-inertia
-columns, and noise on q (through the filter and differentiator ``identify`` uses).
+model's identification at 1 kHz within 2-15 %. Left for later: rotor-inertia columns.
+Noise on q is not in the criterion: through the filter and differentiators ``identify``
+uses it is mostly the bias of the noise in q̈ (second order in σ_q, and growing with the
+cutoff), which :func:`~excite.experiment.precision.expected_dynamic_error` predicts for a
+finished design but which has no gradient here.
 """
 
 from __future__ import annotations

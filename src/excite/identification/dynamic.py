@@ -14,6 +14,7 @@ period (neighbouring filtered samples carry the same information);
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -30,8 +31,11 @@ from .terms import Column, TermAxes, as_columns, torque_columns
 __all__ = [
     "TorqueFilter",
     "dynamic_observations",
+    "edge_responses",
     "filtered_states",
+    "impulse_kernels",
     "predicted_torques",
+    "response_power",
     "torque_noise",
     "torque_rows",
 ]
@@ -306,3 +310,66 @@ def torque_noise(meas: Measurements, filter: TorqueFilter | None = None) -> np.n
                           argument="filter")  # fmt: skip
     high = (meas.torques - smooth)[inner]
     return np.std(high, axis=0) * np.sqrt(nyquist / (nyquist - cutoff))
+
+
+# The preprocessing's responses to unit impulses of the positions and of the torques, for
+# predicting the error of a fit (:func:`excite.experiment.precision.expected_dynamic_error`).
+# Every step of it is linear: its response to noise follows from them exactly.
+
+
+def _chains(
+    t: np.ndarray, impulses: np.ndarray, settings: TorqueFilter, estimated: bool
+) -> np.ndarray:
+    """The filtered q, q̇ (estimated from q, or zero), q̈ and τ of :func:`filtered_states`
+    for positions and torques ``impulses`` (N, m) on the clock t: (4, N, m)."""
+    qd = estimate_velocity(t, impulses) if estimated else np.zeros_like(impulses)
+    q_f, qd_f, qdd, tau_f, _ = filtered_states(Measurements(t, impulses, qd, impulses, estimated),
+                                               filter=settings)  # fmt: skip
+    return np.stack([q_f, qd_f, qdd, tau_f])
+
+
+def impulse_kernels(rate: float, settings: TorqueFilter, estimated: bool) -> np.ndarray:
+    """The responses (4, 2h + 1) to an impulse in the middle of a log at ``rate``, centred:
+    there the preprocessing is time-invariant, and these are its kernels. h covers 20
+    cutoff periods (the low-pass's response fades) and the differentiators' windows;
+    ``settings`` has a numeric cutoff (Hz, or inf)."""
+    cutoff = float(settings.cutoff)  # type: ignore[arg-type]  # numeric (the docstring)
+    reach = 20.0 / cutoff if math.isfinite(cutoff) else 0.0
+    half = math.ceil(rate * (reach + 2.0 * settings.derivative + 2.0 * SAVGOL_WINDOW)) + 5
+    impulse = np.zeros((2 * half + 1, 1))
+    impulse[half] = 1.0
+    return _chains(np.arange(2 * half + 1) / rate, impulse, settings, estimated)[:, :, 0]
+
+
+def edge_responses(
+    t: np.ndarray, settings: TorqueFilter, estimated: bool
+) -> tuple[np.ndarray, np.ndarray]:
+    """The exact responses (4, N, 2E) on the clock t to impulses at its first and last E
+    samples, and those samples (2E,): near the ends the preprocessing is not
+    time-invariant (the low-pass's padding and initial state, the Savitzky-Golay end
+    fits), and their noise reaches rows well inside the edges dropped. E covers the
+    padding and both differentiators' windows."""
+    rate = (len(t) - 1) / (t[-1] - t[0])
+    window = math.ceil(max(settings.derivative, SAVGOL_WINDOW) * rate) + 1
+    width = min(len(t) // 2, 3 * (settings.order + 1) + 4 * window + 10)
+    near = np.r_[np.arange(width), np.arange(len(t) - width, len(t))]
+    impulses = np.zeros((len(t), near.size))
+    impulses[near, np.arange(near.size)] = 1.0
+    return _chains(t, impulses, settings, estimated), near
+
+
+def _kernel_at(kernel: np.ndarray, near: np.ndarray, samples: int) -> np.ndarray:
+    """(samples, len(near)): the kernel's value at k - l for every sample k and l in near."""
+    half = (len(kernel) - 1) // 2
+    offset = np.arange(samples)[:, None] - near[None, :]
+    inside = np.abs(offset) <= half
+    return np.where(inside, kernel[np.clip(offset + half, 0, len(kernel) - 1)], 0.0)
+
+
+def response_power(
+    kernel: np.ndarray, edge: np.ndarray, near: np.ndarray, samples: int
+) -> np.ndarray:
+    """Σ_l R(k, l)² at every sample k of a log of ``samples``: the variance of a unit white
+    noise after one chain, from its kernel and its responses ``edge`` at ``near``."""
+    power = np.full(samples, float(kernel @ kernel))
+    return power + np.sum(edge**2 - _kernel_at(kernel, near, samples) ** 2, axis=1)
