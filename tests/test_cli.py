@@ -542,6 +542,32 @@ def test_check_a_robot_without_collision_geometry(short_log, capsys):
     assert capsys.readouterr().out.strip().endswith("not ok: outside the limits, above tau_max")
 
 
+def test_check_says_the_error_a_log_will_give(tmp_path, capsys, paper_robot, paper_base,
+                                              paper_trajectory):  # fmt: skip
+    """--noise SHARE,POSITION,RATE: expected_dynamic_error's figures, for torque noise that
+    share of each joint's peak along the path."""
+    from excite.experiment.precision import NoiseModel, expected_dynamic_error
+
+    paper_trajectory.to_json(tmp_path / "traj.json")
+    assert main(["check", str(tmp_path / "traj.json"), "--noise", "0.02,1e-4,500"]) == 0
+    out = capsys.readouterr().out
+    peak = paper_trajectory.peak_torques(paper_robot).peak
+    noise = NoiseModel(torque=0.02 * peak, position=np.full(3, 1e-4), rate=500.0, window=1.0)
+    found = expected_dynamic_error(paper_robot, paper_base, paper_trajectory, noise)
+    said = (f"torque noise {found.torque:.3g}, position noise {found.position:.3g} (bias "
+            f"{found.bias:.3g}), both {found.total:.3g}")  # fmt: skip
+    assert said in out and "of a 500 Hz log" in out, out
+    assert found.summary() in out
+
+
+@pytest.mark.parametrize("value", ["0.02", "0.02,1e-4,1000,5", "0.02,-1e-4", "a,1e-4", "0.02,inf"])
+def test_bad_noise_values_are_one_line(short_log, capsys, value):
+    assert main(["check", str(short_log[0]), "--noise", value]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("excite: error: --noise: expected"), err
+    assert len(err.strip().splitlines()) == 1
+
+
 def test_check_a_ur5_motion_through_an_obstacle(tmp_path, capsys, ur5):
     """The UR5 leaning forward through a sphere: exit status 1, the pair named; against the
     trajectory's own surroundings unless flags replace them, field by field."""

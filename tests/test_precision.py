@@ -207,8 +207,9 @@ def test_the_dynamic_noise_maps_are_identify_s_response(paper_robot, paper_base,
     torques (every step is linear), to first order for the positions (σ = 1e-8 rad,
     velocities estimated; the edges' responses matter: without them the map is 1 % off)."""
     clean, noise = paper_log
-    ident, inverse, spread, _, fixed = _error_maps(paper_robot, paper_base, paper_trajectory,
-                                                   noise, True, {})  # fmt: skip
+    ident, inverse, maps, _, fixed = _error_maps(paper_robot, paper_base, paper_trajectory,
+                                                 noise, True, {})  # fmt: skip
+    spread = {name: np.stack([z(j) for j in range(3)]) for name, z in maps.items()}
     rng = np.random.default_rng(5)
     nu = rng.normal(size=clean.tau.shape) * noise.torque
     log = Measurements(clean.t, clean.q, clean.qd, clean.tau + nu)

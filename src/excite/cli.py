@@ -117,10 +117,16 @@ def _design(args) -> int:
 
 def _check(args) -> int:
     from ._tolerances import LIMIT_RTOL
+    from .experiment.precision import expected_dynamic_error, noise_model
+    from .model.base import base_parameters
     from .motion.trajectory import Trajectory
 
     traj = Trajectory.from_json(args.trajectory)
     surroundings = surroundings_from(args, traj.environment)  # before any work
+    noise = [number(v, "--noise", "positive numbers", finite=True)
+             for v in ([] if args.noise is None else args.noise.split(","))]  # fmt: skip
+    if args.noise is not None and (len(noise) not in (2, 3) or min(noise) <= 0):
+        raise UsageError(f"--noise: expected SHARE,POSITION[,RATE] > 0, got {args.noise!r}")
     if args.srdf is not None:
         arguments = {**traj.robot_arguments, "srdf": args.srdf}
         traj = dataclasses.replace(traj, robot_arguments=arguments)
@@ -143,6 +149,10 @@ def _check(args) -> int:
                                clearance=surroundings.clearance)  # fmt: skip
         print(found.summary())
         clear = found.ok
+    if noise:  # torque noise: a share of each joint's peak along the path
+        model = noise_model(robot, torque=noise[0] * torques.peak, position=noise[1],
+                            rate=noise[2] if len(noise) == 3 else 1000.0)  # fmt: skip
+        print(expected_dynamic_error(robot, base_parameters(robot), traj, model).summary())
     within_tau = bool((torques.ratio <= 1 + LIMIT_RTOL).all())
     verdicts = {"outside the limits": limits.ok, "above tau_max": within_tau, "not clear": clear}
     failed = [what for what, ok in verdicts.items() if not ok]
@@ -384,6 +394,9 @@ def _parser() -> argparse.ArgumentParser:
         "otherwise, 2 on bad input.")  # fmt: skip
     check.add_argument("trajectory", help="a JSON written by 'excite design'")
     add_surroundings_options(check, "the design's own", "the design's own")
+    check.add_argument("--noise", default=None, metavar="SHARE,POSITION[,RATE]", help="also "
+                       "identify's expected error on a log: torque noise a share of each joint's "
+                       "peak, position noise (rad or m), rate (Hz, default 1000)")  # fmt: skip
     check.set_defaults(run=_check)
     export = commands.add_parser("export", help="CSV samples, a ROS goal or an HTML replay")
     export.add_argument("trajectory", help="a JSON written by 'excite design'")

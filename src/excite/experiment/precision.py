@@ -45,7 +45,9 @@ through the filter and differentiators ``identify`` uses, position noise's bias 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -275,7 +277,8 @@ class DynamicError:
     ‖β̂ - β‖ / ‖β‖ of the base parameters, under the ``torque`` noise alone, the
     ``position`` noise alone (its ``bias`` part: the norm of the mean error, relative too)
     and both (``total``); ``std`` (p,) each column's standard deviation under both (β,
-    then the joint terms ``names``); ``cutoff`` the fit's low-pass (Hz)."""
+    then the joint terms ``names``); ``cutoff`` the fit's low-pass and ``rate`` the log's
+    (Hz)."""
 
     torque: float
     position: float
@@ -284,6 +287,14 @@ class DynamicError:
     std: np.ndarray
     names: tuple[str, ...]
     cutoff: float
+    rate: float
+
+    def summary(self) -> str:
+        """One line: the four figures, the log's rate and the cutoff."""
+        return (f"expected error of identify's dynamic fit of a {self.rate:g} Hz log (relative "
+                f"RMS of the base parameters; low-pass {self.cutoff:.1f} Hz): torque noise "
+                f"{self.torque:.3g}, position noise {self.position:.3g} (bias {self.bias:.3g}), "
+                f"both {self.total:.3g}")  # fmt: skip
 
 
 def expected_dynamic_error(
@@ -352,13 +363,13 @@ def expected_dynamic_error(
         raise OptionError(f"options: {refused} are not taken (the dynamic model, joint-side, "
                           "unweighted, unconstrained)", argument=refused[0])  # fmt: skip
     noise = noise_model(robot) if noise is None else noise
-    ident, inverse, spread, bias, fixed = _error_maps(robot, base, trajectory, noise,
-                                                      estimated_velocity, options)  # fmt: skip
+    ident, inverse, maps, bias, fixed = _error_maps(robot, base, trajectory, noise,
+                                                    estimated_velocity, options)  # fmt: skip
     sigma = {"torque": noise.torque, "position": noise.position}
-    cov = {
-        name: inverse @ np.einsum("j,jlp,jlr->pr", sigma[name] ** 2, z, z) @ inverse
-        for name, z in spread.items()
-    }
+    cov = {}
+    for name, joint_map in maps.items():  # one joint's Z at a time: (samples, p) each
+        spread = sum(sigma[name][j] ** 2 * (z := joint_map(j)).T @ z for j in range(robot.n))
+        cov[name] = inverse @ spread @ inverse
     size, own = float(np.linalg.norm(base.values(robot))), slice(0, base.count)
     power = {name: float(np.trace(c[own, own])) for name, c in cov.items()}
     shift = float(bias[own] @ bias[own])
@@ -370,6 +381,7 @@ def expected_dynamic_error(
         std=np.sqrt(np.diag(cov["torque"] + cov["position"])),
         names=ident.names,
         cutoff=float(fixed.cutoff),  # type: ignore[arg-type]
+        rate=noise.rate,
     )
 
 
@@ -380,9 +392,10 @@ def _error_maps(
     noise: NoiseModel,
     estimated_velocity: bool,
     options: dict[str, Any],
-) -> tuple[Any, np.ndarray, dict[str, np.ndarray], np.ndarray, TorqueFilter]:
-    """The noise-free fit, (XᵀX)⁻¹, the maps Z of each noise (n, samples, p), the bias of
-    the position noise (p,) and the filter with its cutoff fixed (see the caller)."""
+) -> tuple[Any, Any, dict[str, Callable[[int], np.ndarray]], Any, TorqueFilter]:
+    """The noise-free fit, (XᵀX)⁻¹, the maps of each noise (joint j -> Z_j (samples, p)),
+    the bias of the position noise (p,) and the filter with its cutoff fixed (see the
+    caller)."""
     clean = simulate(robot, trajectory, rate=noise.rate)
     settings = as_filter(options.pop("filter", None))
     seen = clean.with_noise(q=noise.position, seed=0)
@@ -399,12 +412,14 @@ def _error_maps(
     rows = ident.W.reshape(len(keep), robot.n, -1)  # X_kj
     kernels = impulse_kernels(noise.rate, fixed, estimated_velocity)
     edges, near = edge_responses(clean.t, fixed, estimated_velocity)
-    spread = {
-        "torque": _noise_map(rows.transpose(1, 0, 2)[:, None], kernels[3:], edges[3:], near,
-                             keep, clean.samples),
-        "position": _noise_map(np.einsum("kip,ckij->jckp", rows,
-                                         _inverse_dynamics_derivatives(robot, q, qd, qdd)),
-                               kernels[:3], edges[:3], near, keep, clean.samples),
+    derivatives = _inverse_dynamics_derivatives(robot, q, qd, qdd)
+    weights = {"torque": rows.transpose(1, 0, 2)[:, None],  # (n, C, K, p), C chains
+               "position": np.einsum("kip,ckij->jckp", rows, derivatives)}  # fmt: skip
+    chains = {"torque": slice(3, 4), "position": slice(0, 3)}
+    maps: dict[str, Callable[[int], np.ndarray]] = {
+        name: functools.partial(_noise_map, weights[name], kernels[chains[name]],
+                                edges[chains[name]], near, keep, clean.samples)
+        for name in weights
     }  # fmt: skip
     inverse = scipy.linalg.pinvh(ident.W.T @ ident.W)
     # the errors-in-variables bias of the q̈ noise, σ_q̈kj² = σ_qj² Σ_l R_q̈(k, l)²
@@ -419,7 +434,7 @@ def _error_maps(
                             axes=ident._axes) - zero  # fmt: skip
         weight = np.repeat(variance * noise.position[j] ** 2, robot.n)
         bias -= inverse @ (slope.T @ (weight * (slope @ ident.estimate)))
-    return ident, inverse, spread, bias, fixed
+    return ident, inverse, maps, bias, fixed
 
 
 def _inverse_dynamics_derivatives(
@@ -444,17 +459,17 @@ def _noise_map(
     near: np.ndarray,
     keep: np.ndarray,
     samples: int,
+    joint: int,
 ) -> np.ndarray:
-    """Z (n, samples, p) with Z_jl = Σ_c Σ_k weights[j, c, k] R_c(k, l) for ``weights``
+    """Z_j (samples, p) with Z_jl = Σ_c Σ_k weights[j, c, k] R_c(k, l) for ``weights``
     (n, C, K, p) on the kept samples k: the kernels (C, 2h + 1), correlated (an FFT
     convolution with each reversed), and the exact ``edges`` (C, samples, 2E) at ``near``."""
-    n, _, _, p = weights.shape
-    out = np.zeros((n, samples, p))
+    mine = weights[joint]
+    out = np.zeros((samples, mine.shape[-1]))
     for c, kernel in enumerate(kernels):
         half = (len(kernel) - 1) // 2
-        sequence = np.zeros((n, samples, p))
-        sequence[:, keep] = weights[:, c]
-        full = scipy.signal.fftconvolve(sequence, kernel[::-1][None, :, None], axes=1)
-        out += full[:, half : half + samples]
-    out[:, near] = np.einsum("jckp,ckl->jlp", weights, edges[:, keep])
+        sequence = np.zeros_like(out)
+        sequence[keep] = mine[c]
+        out += scipy.signal.fftconvolve(sequence, kernel[::-1, None], axes=0)[half : half + samples]
+    out[near] = np.einsum("ckp,ckl->lp", mine, edges[:, keep])
     return out
