@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+import math
 import warnings
 
 import numpy as np
@@ -18,6 +20,7 @@ from excite.experiment.precision import (
     noise_model,
 )
 from excite.experiment.problem import build_problem
+from excite.identification.dynamic import TorqueFilter
 from excite.identification.identification import RIGID_FIT
 from excite.identification.measurements import Measurements, estimate_velocity
 from excite.model.limits import rest_position
@@ -201,21 +204,28 @@ def _fit(robot, base, log, fixed):
         return excite.identify(robot, base, log, physical=False, filter=fixed).estimate
 
 
-def test_the_dynamic_noise_maps_are_identify_s_response(paper_robot, paper_base,
-                                                        paper_trajectory, paper_log):  # fmt: skip
+@pytest.mark.parametrize("cutoff", ["auto", 3.0])
+def test_the_dynamic_noise_maps_are_identify_s_response(
+    paper_robot, paper_base, paper_trajectory, paper_log, cutoff
+):
     """β̂(ν) - β̂(0) = (XᵀX)⁻¹ Σ_jl Z_jl ν_jl for one draw of noise ν: exactly for the
     torques (every step is linear), to first order for the positions (σ = 1e-8 rad,
-    velocities estimated; the edges' responses matter: without them the map is 1 % off)."""
+    velocities estimated). The ends' exact responses matter: without them the position
+    map was 9 % off; at a low cutoff, the end's reaching back the forward pass's memory
+    (a 5 Hz cutoff put the torque map 1e-3 off with only the differentiators' windows)."""
     clean, noise = paper_log
+    options = {} if cutoff == "auto" else {"filter": TorqueFilter(cutoff=cutoff)}
     ident, inverse, maps, _, fixed = _error_maps(paper_robot, paper_base, paper_trajectory,
-                                                 noise, True, {})  # fmt: skip
+                                                 noise, True, options)  # fmt: skip
     spread = {name: np.stack([z(j) for j in range(3)]) for name, z in maps.items()}
     rng = np.random.default_rng(5)
     nu = rng.normal(size=clean.tau.shape) * noise.torque
     log = Measurements(clean.t, clean.q, clean.qd, clean.tau + nu)
     got = _fit(paper_robot, paper_base, log, fixed) - ident.estimate
     expected = inverse @ np.einsum("jlp,lj->p", spread["torque"], nu)
-    assert np.linalg.norm(got - expected) <= 1e-4 * np.linalg.norm(got)
+    assert np.linalg.norm(got - expected) <= 1e-6 * np.linalg.norm(got)
+    if cutoff != "auto":  # the noise-free fit's own residual, left out, grows (docstring)
+        return
     nu = rng.normal(size=clean.q.shape) * 1e-8
     start = _fit(paper_robot, paper_base, Measurements(
         clean.t, clean.q, estimate_velocity(clean.t, clean.q), clean.tau, True), fixed)  # fmt: skip
@@ -254,10 +264,52 @@ def test_expected_dynamic_error_predicts_identify(paper_robot, paper_base, paper
         assert np.linalg.norm(mean) == pytest.approx(predicted.bias, rel=0.25)
 
 
-@pytest.mark.parametrize("options", [{"model": "energy"}, {"transmission": None},
-                                     {"weighted": True}])  # fmt: skip
+def _position_errors(robot, base, clean, draws, fixed=None):
+    """β̂ - β (draws, b) of identify's dynamic fit (physical=False) under 1e-4 rad."""
+    truth, out = base.values(robot), []
+    for draw in range(draws):
+        noisy = clean.with_noise(q=1e-4, seed=draw)
+        log = Measurements(noisy.t, noisy.q, estimate_velocity(noisy.t, noisy.q), noisy.tau, True)
+        out.append(_fit(robot, base, log, fixed)[: base.count] - truth)
+    return np.array(out)
+
+
+@pytest.mark.parametrize("case", ["rotor inertias", "no low-pass"])
+def test_the_position_noise_bias_is_the_simulated_mean_error(paper_robot, paper_base,
+                                                             paper_trajectory, case):  # fmt: skip
+    """The errors-in-variables bias, its direction and size, where it is not small: with
+    rotor inertias (y holds Ia q̈ too) and without a low-pass (q̈'s noise unfiltered: the
+    bias is then as large as the parameters, and only the limit of least squares,
+    -(XᵀX + S)⁻¹ (S β + s), is right: on a 24.6 s design its first-order form gave 33.8
+    against a simulated 0.838)."""
+    robot, options = paper_robot, {}
+    if case == "rotor inertias":
+        robot = dataclasses.replace(paper_robot, armature={"joint1": 2.0, "joint2": 2.0,
+                                                           "joint3": 1.0})  # fmt: skip
+    else:
+        options = {"filter": TorqueFilter(cutoff=math.inf)}
+    clean = excite.simulate(robot, paper_trajectory, rate=1000.0)
+    noise = NoiseModel(torque=np.ones(3), position=np.full(3, 1e-4), rate=1000.0, window=1.0)
+    predicted = expected_dynamic_error(robot, paper_base, paper_trajectory, noise, **options)
+    mean = _position_errors(robot, paper_base, clean, 8, options.get("filter")).mean(axis=0)
+    mean = mean / np.linalg.norm(paper_base.values(robot))
+    assert np.linalg.norm(mean) == pytest.approx(predicted.bias, rel=0.15)
+
+
+@pytest.mark.parametrize(
+    ("options", "match"),
+    [
+        ({"model": "energy"}, "not taken"),
+        ({"transmission": None}, "not taken"),
+        ({"weighted": True}, "not taken"),
+        ({"noise": 0.02}, "noise: expected a NoiseModel"),
+        ({"noise": NoiseModel(np.ones(2), np.ones(3), 1000.0, 1.0)}, r"noise.torque: .* 3 of"),
+        ({"noise": NoiseModel(np.ones(3), -np.ones(3), 1000.0, 1.0)}, "noise.position: "),
+        ({"noise": NoiseModel(np.ones(3), np.ones(3), 0.1, 1.0)}, "noise.rate: 0.1 Hz gives"),
+    ],
+)
 def test_expected_dynamic_error_refuses_what_it_does_not_model(
-    paper_robot, paper_base, paper_trajectory, options
+    paper_robot, paper_base, paper_trajectory, options, match
 ):
-    with pytest.raises(excite.OptionError, match="not taken"):
+    with pytest.raises(excite.OptionError, match=match):
         expected_dynamic_error(paper_robot, paper_base, paper_trajectory, **options)

@@ -151,7 +151,7 @@ def _check(args) -> int:
         clear = found.ok
     if noise:  # torque noise: a share of each joint's peak along the path
         model = noise_model(robot, torque=noise[0] * torques.peak, position=noise[1],
-                            rate=noise[2] if len(noise) == 3 else 1000.0)  # fmt: skip
+                            rate=noise[2] if len(noise) == 3 else 1000.0, window=1.0)  # fmt: skip
         print(expected_dynamic_error(robot, base_parameters(robot), traj, model).summary())
     within_tau = bool((torques.ratio <= 1 + LIMIT_RTOL).all())
     verdicts = {"outside the limits": limits.ok, "above tau_max": within_tau, "not clear": clear}

@@ -27,7 +27,10 @@ the energy design's in the same run.
 :func:`~excite.experiment.precision.expected_dynamic_error` predicts for each model's
 design of the paper robot and the UR5 at the budget (the UR5 resting upright), against the
 RMS error of ``identify``'s defaults over :data:`DESIGN_DRAWS` simulated logs, under 2 %
-torque noise and under 1e-4 rad position noise (velocities estimated).
+torque noise and under 1e-4 rad position noise (velocities estimated). The prediction is
+that of one log with both noises, whose low-pass cutoff (the last column) the position
+noise picks; the torque column's logs, without it, are fit at the noise-free cutoff (the
+torque part hardly depends on it).
 """
 
 from __future__ import annotations

@@ -95,6 +95,8 @@ TORQUE_SHARE = 0.02
 POSITION_NOISE, LOG_RATE = 1e-4, 1000.0
 #: Random states and points the defaults are drawn from.
 _DEFAULT_STATES = 200
+#: The fewest samples of a log :func:`expected_dynamic_error` predicts (for its filters).
+_LOG_SAMPLES = 256
 
 
 @dataclass(frozen=True, eq=False)
@@ -330,15 +332,21 @@ def expected_dynamic_error(
     differentiators' end fits reach, whose noise travels well inside the edges dropped.
 
     The q̈ noise is large (σ_q times the norm of its response: 389 at 1 kHz and a 12.5 Hz
-    cutoff), and at σ_q = 1e-4 rad its second-order effect, the errors-in-variables bias
-    -(XᵀX)⁻¹ E[δXᵀ δX] β = -(XᵀX)⁻¹ Σ_kj σ_q̈kj² X'_kjᵀ X'_kj β (X'_kj = ∂X_k/∂q̈_j), is as
-    large as the first-order error (paper robot, 24 s design: 4.8e-4 against 2.8e-4, the
-    simulated mean 5.1e-4 at a cosine of 0.994); it is added to ``position``. Measured
-    there over 20 draws of 1e-4 rad: RMS 6.1e-4, predicted 5.6e-4. The cutoff ``"auto"``
-    is the one identify picks on the log with one draw of the noise (seed 0): position
-    noise widens it. Joint terms are nuisance parameters; ``physical=True`` is the same to
-    first order when no constraint is active at the robot's parameters. A log that records
-    its own velocities (``estimated_velocity=False``): their noise is not modelled.
+    cutoff), and its second-order effect, the errors-in-variables bias, can outweigh the
+    first-order error: X holds the noisy q̈ (and y = τ_f - Ia q̈ too), so least squares
+    tends to (XᵀX + S)⁻¹ (XᵀX β - s), a bias of -(XᵀX + S)⁻¹ (S β + s) with
+    S = Σ_kj σ_q̈kj² X'_kjᵀ X'_kj, s = Σ_kj σ_q̈kj² X'_kjᵀ Ia_j e_j and X'_kj = ∂X_k/∂q̈_j
+    (the q and q̇ noises' second-order terms are 1e-3 of it: their responses' norms, 90 and
+    the cross term, against 5.6e5 at 16 Hz). It is added to ``position``. On the paper
+    robot's 24.6 s energy design at 1e-4 rad (``python -m excite.benchmarks noise``):
+    position 0.0018, of which bias 0.00178, against an RMS of 0.00178 over 20 simulated
+    logs. The cutoff ``"auto"`` is the one identify picks on the log with one draw of the
+    position noise (seed 0): that noise widens it (12.5 -> 16.3 Hz there). Joint terms are
+    nuisance parameters; ``physical=True`` is the same to first order when no constraint
+    is active at the robot's parameters. Left out: the velocity noise of a log that
+    records its velocities (``estimated_velocity=False``), and the first-order term of the
+    noise-free fit's own residual (filtering a non-linear model), which moves the position
+    part's map by 0.1 %, 0.5 % and 1 % at cutoffs of 16, 5 and 2 Hz (paper robot, one draw).
 
     Parameters
     ----------
@@ -347,7 +355,8 @@ def expected_dynamic_error(
     trajectory
         The motion logged.
     noise
-        σ_τ, σ_q and the log's rate (:func:`noise_model`; default ``noise_model(robot)``).
+        σ_τ, σ_q and the log's rate (:func:`noise_model`; default
+        ``noise_model(robot, window=1.0)``: the window is not used here).
     estimated_velocity
         Whether the velocities are estimated from the positions (default) or logged.
     options
@@ -356,13 +365,25 @@ def expected_dynamic_error(
     Raises
     ------
     OptionError
-        Other ``options``, or options that ``identify`` refuses.
+        ``noise`` not a NoiseModel of n positive noises, a rate that gives fewer than 256
+        samples, other ``options``, or options that ``identify`` refuses.
+    DataError
+        A trajectory too short or too still for the dynamic fit (identify's own errors).
     """
     refused = sorted(set(options) - {"friction", "armature", "filter", "coulomb_share"})
     if refused:
         raise OptionError(f"options: {refused} are not taken (the dynamic model, joint-side, "
                           "unweighted, unconstrained)", argument=refused[0])  # fmt: skip
-    noise = noise_model(robot) if noise is None else noise
+    noise = noise_model(robot, window=1.0) if noise is None else noise  # no window used
+    if not isinstance(noise, NoiseModel):
+        raise OptionError(f"noise: expected a NoiseModel (noise_model(robot, ...)), got "
+                          f"{noise!r}", argument="noise")  # fmt: skip
+    for name in ("torque", "position"):  # as the caller may have built them by hand
+        _positive(getattr(noise, name), robot.n, f"noise.{name}")
+    if not noise.rate * trajectory.duration >= _LOG_SAMPLES:
+        raise OptionError(f"noise.rate: {noise.rate!r} Hz gives fewer than {_LOG_SAMPLES} "
+                          f"samples over the trajectory's {trajectory.duration:g} s",
+                          argument="noise")  # fmt: skip
     ident, inverse, maps, bias, fixed = _error_maps(robot, base, trajectory, noise,
                                                     estimated_velocity, options)  # fmt: skip
     sigma = {"torque": noise.torque, "position": noise.position}
@@ -374,10 +395,10 @@ def expected_dynamic_error(
     power = {name: float(np.trace(c[own, own])) for name, c in cov.items()}
     shift = float(bias[own] @ bias[own])
     return DynamicError(
-        torque=np.sqrt(power["torque"]) / size,
-        position=np.sqrt(power["position"] + shift) / size,
-        bias=np.sqrt(shift) / size,
-        total=np.sqrt(power["torque"] + power["position"] + shift) / size,
+        torque=float(np.sqrt(power["torque"]) / size),
+        position=float(np.sqrt(power["position"] + shift) / size),
+        bias=float(np.sqrt(shift) / size),
+        total=float(np.sqrt(power["torque"] + power["position"] + shift) / size),
         std=np.sqrt(np.diag(cov["torque"] + cov["position"])),
         names=ident.names,
         cutoff=float(fixed.cutoff),  # type: ignore[arg-type]
@@ -411,7 +432,7 @@ def _error_maps(
     q, qd, qdd = q[keep], qd[keep], qdd[keep]
     rows = ident.W.reshape(len(keep), robot.n, -1)  # X_kj
     kernels = impulse_kernels(noise.rate, fixed, estimated_velocity)
-    edges, near = edge_responses(clean.t, fixed, estimated_velocity)
+    edges, near = edge_responses(clean.t, fixed, estimated_velocity, keep)
     derivatives = _inverse_dynamics_derivatives(robot, q, qd, qdd)
     weights = {"torque": rows.transpose(1, 0, 2)[:, None],  # (n, C, K, p), C chains
                "position": np.einsum("kip,ckij->jckp", rows, derivatives)}  # fmt: skip
@@ -422,18 +443,22 @@ def _error_maps(
         for name in weights
     }  # fmt: skip
     inverse = scipy.linalg.pinvh(ident.W.T @ ident.W)
-    # the errors-in-variables bias of the q̈ noise, σ_q̈kj² = σ_qj² Σ_l R_q̈(k, l)²
-    variance = response_power(kernels[2], edges[2], near, clean.samples)[keep]
+    # the errors-in-variables bias of the q̈ noise (the caller's docstring), with
+    # σ_q̈kj² = σ_qj² Σ_l R_q̈(k, l)²: S = Σ σ² X'ᵀ X', s = Σ σ² X'ᵀ Ia_j e_j
+    variance = response_power(kernels[2], edges[2], near, keep, clean.samples)
     zero = torque_rows(robot, base, q, qd, np.zeros_like(qdd), friction=ident.terms,
                        axes=ident._axes)  # fmt: skip
-    bias = np.zeros(rows.shape[2])
+    p = rows.shape[2]
+    spread, known = np.zeros((p, p)), np.zeros(p)
     for j in range(robot.n):
         unit = np.zeros_like(qdd)
         unit[:, j] = 1.0
         slope = torque_rows(robot, base, q, qd, unit, friction=ident.terms,
                             axes=ident._axes) - zero  # fmt: skip
         weight = np.repeat(variance * noise.position[j] ** 2, robot.n)
-        bias -= inverse @ (slope.T @ (weight * (slope @ ident.estimate)))
+        spread += slope.T @ (weight[:, None] * slope)
+        known += slope.T @ (weight * np.tile(unit[0] * robot.rotor_inertias, len(keep)))
+    bias = -np.linalg.solve(ident.W.T @ ident.W + spread, spread @ ident.estimate + known)
     return ident, inverse, maps, bias, fixed
 
 
@@ -463,7 +488,7 @@ def _noise_map(
 ) -> np.ndarray:
     """Z_j (samples, p) with Z_jl = Σ_c Σ_k weights[j, c, k] R_c(k, l) for ``weights``
     (n, C, K, p) on the kept samples k: the kernels (C, 2h + 1), correlated (an FFT
-    convolution with each reversed), and the exact ``edges`` (C, samples, 2E) at ``near``."""
+    convolution with each reversed), and the exact ``edges`` (C, K, E) at ``near``."""
     mine = weights[joint]
     out = np.zeros((samples, mine.shape[-1]))
     for c, kernel in enumerate(kernels):
@@ -471,5 +496,5 @@ def _noise_map(
         sequence = np.zeros_like(out)
         sequence[keep] = mine[c]
         out += scipy.signal.fftconvolve(sequence, kernel[::-1, None], axes=0)[half : half + samples]
-    out[near] = np.einsum("ckp,ckl->lp", mine, edges[:, keep])
+    out[near] = np.einsum("ckp,ckl->lp", mine, edges)
     return out

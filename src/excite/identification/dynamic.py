@@ -333,43 +333,71 @@ def impulse_kernels(rate: float, settings: TorqueFilter, estimated: bool) -> np.
     there the preprocessing is time-invariant, and these are its kernels. h covers 20
     cutoff periods (the low-pass's response fades) and the differentiators' windows;
     ``settings`` has a numeric cutoff (Hz, or inf)."""
-    cutoff = float(settings.cutoff)  # type: ignore[arg-type]  # numeric (the docstring)
-    reach = 20.0 / cutoff if math.isfinite(cutoff) else 0.0
-    half = math.ceil(rate * (reach + 2.0 * settings.derivative + 2.0 * SAVGOL_WINDOW)) + 5
+    half = _half_length(rate, settings)
     impulse = np.zeros((2 * half + 1, 1))
     impulse[half] = 1.0
     return _chains(np.arange(2 * half + 1) / rate, impulse, settings, estimated)[:, :, 0]
 
 
+def _half_length(rate: float, settings: TorqueFilter) -> int:
+    """The kernels' half-length (samples): 20 cutoff periods and the differentiators."""
+    cutoff = float(settings.cutoff)  # type: ignore[arg-type]  # numeric (the callers')
+    reach = 20.0 / cutoff if math.isfinite(cutoff) else 0.0
+    return math.ceil(rate * (reach + 2.0 * settings.derivative + 2.0 * SAVGOL_WINDOW)) + 5
+
+
 def edge_responses(
-    t: np.ndarray, settings: TorqueFilter, estimated: bool
+    t: np.ndarray, settings: TorqueFilter, estimated: bool, rows: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
-    """The exact responses (4, N, 2E) on the clock t to impulses at its first and last E
-    samples, and those samples (2E,): near the ends the preprocessing is not
-    time-invariant (the low-pass's padding and initial state, the Savitzky-Golay end
-    fits), and their noise reaches rows well inside the edges dropped. E covers the
-    padding and both differentiators' windows."""
-    rate = (len(t) - 1) / (t[-1] - t[0])
+    """The exact responses (4, len(rows), E) at the samples ``rows`` of a log on the clock
+    t to impulses at the E samples near its ends where the preprocessing is not
+    time-invariant, and those samples (E,). At the start that is the low-pass's padding and
+    initial state and the Savitzky-Golay end fits (their windows); at the end also the
+    backward pass's initial state, which holds every input within the forward pass's
+    memory (``END_MEMORY`` cutoff periods). The impulses are run in blocks on the part of
+    the log their responses reach (the kernel's half-length beyond them)."""
+    samples = len(t)
+    rate = (samples - 1) / (t[-1] - t[0])
     window = math.ceil(max(settings.derivative, SAVGOL_WINDOW) * rate) + 1
-    width = min(len(t) // 2, 3 * (settings.order + 1) + 4 * window + 10)
-    near = np.r_[np.arange(width), np.arange(len(t) - width, len(t))]
-    impulses = np.zeros((len(t), near.size))
-    impulses[near, np.arange(near.size)] = 1.0
-    return _chains(t, impulses, settings, estimated), near
+    first = min(samples // 2, 3 * (settings.order + 1) + 4 * window + 10)
+    cutoff = float(settings.cutoff)  # type: ignore[arg-type]  # numeric
+    memory = math.ceil(END_MEMORY * rate / cutoff) if math.isfinite(cutoff) else 0
+    last = min(samples - first, first + memory)
+    reach = _half_length(rate, settings) + first
+    near = np.r_[np.arange(first), np.arange(samples - last, samples)]
+    out = np.zeros((4, len(rows), near.size))
+    for lo in range(0, near.size, _BLOCK):
+        block = near[lo : lo + _BLOCK]
+        begin, end = max(0, int(block[0]) - reach), min(samples, int(block[-1]) + reach + 1)
+        if block[-1] >= samples - last:  # the end's state: the log's last sample included
+            end = samples
+        if block[0] < first:
+            begin = 0
+        impulses = np.zeros((end - begin, block.size))
+        impulses[block - begin, np.arange(block.size)] = 1.0
+        inside = (rows >= begin) & (rows < end)
+        responses = _chains(t[begin:end], impulses, settings, estimated)
+        out[:, inside, lo : lo + block.size] = responses[:, rows[inside] - begin]
+    return out, near
 
 
-def _kernel_at(kernel: np.ndarray, near: np.ndarray, samples: int) -> np.ndarray:
-    """(samples, len(near)): the kernel's value at k - l for every sample k and l in near."""
-    half = (len(kernel) - 1) // 2
-    offset = np.arange(samples)[:, None] - near[None, :]
-    inside = np.abs(offset) <= half
-    return np.where(inside, kernel[np.clip(offset + half, 0, len(kernel) - 1)], 0.0)
+#: Cutoff periods of the forward low-pass's memory that the backward pass's initial state
+#: at the log's end carries (an order-4 Butterworth's response is ~1e-7 of its peak after
+#: 6 periods), and impulses run together by :func:`edge_responses`.
+END_MEMORY, _BLOCK = 6.0, 128
 
 
 def response_power(
-    kernel: np.ndarray, edge: np.ndarray, near: np.ndarray, samples: int
+    kernel: np.ndarray, edge: np.ndarray, near: np.ndarray, rows: np.ndarray, samples: int
 ) -> np.ndarray:
-    """Σ_l R(k, l)² at every sample k of a log of ``samples``: the variance of a unit white
-    noise after one chain, from its kernel and its responses ``edge`` at ``near``."""
-    power = np.full(samples, float(kernel @ kernel))
-    return power + np.sum(edge**2 - _kernel_at(kernel, near, samples) ** 2, axis=1)
+    """Σ_l R(k, l)² over the log's samples l at the samples k = ``rows``: the variance of a
+    unit white noise after one chain, from its kernel (the samples l of the log only) and
+    its exact responses ``edge`` (len(rows), E) to the impulses at ``near``."""
+    half = (len(kernel) - 1) // 2
+    total = np.r_[0.0, np.cumsum(kernel**2)]  # Σ κ(m)² for m < offset: total[offset + half]
+    low = np.clip(rows - (samples - 1) + half, 0, len(kernel))  # m = k - l, l in [0, N)
+    high = np.clip(rows + half + 1, 0, len(kernel))
+    offset = rows[:, None] - near[None, :]
+    inside = np.abs(offset) <= half
+    at_near = np.where(inside, kernel[np.clip(offset + half, 0, len(kernel) - 1)], 0.0)
+    return total[high] - total[low] + np.sum(edge**2 - at_near**2, axis=1)
