@@ -339,7 +339,7 @@ def expected_dynamic_error(
     (the q and q̇ noises' second-order terms are 1e-3 of it: their responses' norms, 90 and
     the cross term, against 5.6e5 at 16 Hz). It is added to ``position``. On the paper
     robot's 24.6 s energy design at 1e-4 rad (``python -m excite.benchmarks noise``):
-    position 0.0018, of which bias 0.00178, against an RMS of 0.00178 over 20 simulated
+    position 0.00179, of which bias 0.00178, against an RMS of 0.00178 over 20 simulated
     logs. The cutoff ``"auto"`` is the one identify picks on the log with one draw of the
     position noise (seed 0): that noise widens it (12.5 -> 16.3 Hz there). Joint terms are
     nuisance parameters; ``physical=True`` is the same to first order when no constraint
