@@ -224,8 +224,6 @@ def test_the_dynamic_noise_maps_are_identify_s_response(
     got = _fit(paper_robot, paper_base, log, fixed) - ident.estimate
     expected = inverse @ np.einsum("jlp,lj->p", spread["torque"], nu)
     assert np.linalg.norm(got - expected) <= 1e-6 * np.linalg.norm(got)
-    if cutoff != "auto":  # the noise-free fit's own residual, left out, grows (docstring)
-        return
     nu = rng.normal(size=clean.q.shape) * 1e-8
     start = _fit(paper_robot, paper_base, Measurements(
         clean.t, clean.q, estimate_velocity(clean.t, clean.q), clean.tau, True), fixed)  # fmt: skip

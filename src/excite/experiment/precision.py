@@ -46,6 +46,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import itertools
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -58,6 +59,7 @@ import scipy.signal
 from numpy.typing import ArrayLike
 
 from .._checks import positive
+from .._tolerances import FD_STEP_Q
 from ..errors import OptionError
 from ..identification.dynamic import (
     TorqueFilter,
@@ -320,9 +322,11 @@ def expected_dynamic_error(
 
     * torque noise: Z_jl = Σ_k X_kjᵀ R_τ(k, l), X_kj joint j's row, R_τ(k, l) the low-pass's
       response at k to an impulse at l; exact;
-    * position noise: Z_jl = Σ_k X_kᵀ Σ_c D_ck[:, j] R_c(k, l) over the filtered q, the
-      filtered velocity estimate and its derivative q̈ (c), D_k = [∂τ/∂q, ∂τ/∂q̇, M + Ia]
-      (Pinocchio's ``computeRNEADerivatives`` at the filtered states).
+    * position noise: Z_jl = Σ_kc [X_kᵀ ∂(X_k β̂ + Ia q̈_k)/∂x_cj - (∂X_k/∂x_cj)ᵀ r_k]
+      R_c(k, l) over the filtered q, the filtered velocity estimate and its derivative q̈
+      (c), with β̂ and r the noise-free fit's estimate and residual (a filtered non-linear
+      model does not fit exactly: leaving r out moved the map by 0.5 % at a 2 Hz cutoff),
+      ∂X by central differences of identify's rows.
 
     R is the response of ``identify``'s own preprocessing
     (:func:`~excite.identification.dynamic.filtered_states`, and
@@ -344,9 +348,8 @@ def expected_dynamic_error(
     position noise (seed 0): that noise widens it (12.5 -> 16.3 Hz there). Joint terms are
     nuisance parameters; ``physical=True`` is the same to first order when no constraint
     is active at the robot's parameters. Left out: the velocity noise of a log that
-    records its velocities (``estimated_velocity=False``), and the first-order term of the
-    noise-free fit's own residual (filtering a non-linear model), which moves the position
-    part's map by 0.1 %, 0.5 % and 1 % at cutoffs of 16, 5 and 2 Hz (paper robot, one draw).
+    records its velocities (``estimated_velocity=False``). The position map agrees with
+    identify's response to one draw to 8e-6, 1.4e-4 and 1.9e-3 at 16, 5 and 2 Hz.
 
     Parameters
     ----------
@@ -429,13 +432,30 @@ def _error_maps(
                          **options)  # fmt: skip
     q, qd, qdd, _, inner = filtered_states(clean, filter=fixed)
     keep = usable_rows(clean, inner, fixed)
-    q, qd, qdd = q[keep], qd[keep], qdd[keep]
-    rows = ident.W.reshape(len(keep), robot.n, -1)  # X_kj
+    states, (count, n, p) = [q[keep], qd[keep], qdd[keep]], (len(keep), robot.n, ident.W.shape[1])
+    rows, residual = (
+        ident.W.reshape(count, n, p),
+        (ident.Y - ident.W @ ident.estimate).reshape(count, n),
+    )
+    # the first-order change of Xᵀ(y - X β̂) in each state x_cj (c: q, q̇, q̈) at the kept
+    # samples: Xᵀ ∂(X β̂ + Ia q̈)/∂x_cj - (∂X/∂x_cj)ᵀ r, ∂X by central differences of the rows
+    # (exact in q̈, where X is linear); with the fit's own β̂ and residual r
+    position, slopes = np.empty((n, 3, count, p)), []
+    for c, j in itertools.product(range(3), range(n)):
+        up, down = [x.copy() for x in states], [x.copy() for x in states]
+        up[c][:, j] += FD_STEP_Q
+        down[c][:, j] -= FD_STEP_Q
+        rows_at = functools.partial(torque_rows, robot, base, friction=ident.terms,
+                                    axes=ident._axes)  # fmt: skip
+        slope = (rows_at(*up) - rows_at(*down)).reshape(count, n, p) / (2.0 * FD_STEP_Q)
+        change = slope @ ident.estimate + (c == 2) * np.eye(n)[j] * robot.rotor_inertias
+        position[j, c] = np.einsum("kip,ki->kp", rows, change) - np.einsum(
+            "kip,ki->kp", slope, residual
+        )
+        slopes += [slope.reshape(count * n, p)] if c == 2 else []
     kernels = impulse_kernels(noise.rate, fixed, estimated_velocity)
     edges, near = edge_responses(clean.t, fixed, estimated_velocity, keep)
-    derivatives = _inverse_dynamics_derivatives(robot, q, qd, qdd)
-    weights = {"torque": rows.transpose(1, 0, 2)[:, None],  # (n, C, K, p), C chains
-               "position": np.einsum("kip,ckij->jckp", rows, derivatives)}  # fmt: skip
+    weights = {"torque": rows.transpose(1, 0, 2)[:, None], "position": position}  # (n, C, K, p)
     chains = {"torque": slice(3, 4), "position": slice(0, 3)}
     maps: dict[str, Callable[[int], np.ndarray]] = {
         name: functools.partial(_noise_map, weights[name], kernels[chains[name]],
@@ -446,35 +466,13 @@ def _error_maps(
     # the errors-in-variables bias of the q̈ noise (the caller's docstring), with
     # σ_q̈kj² = σ_qj² Σ_l R_q̈(k, l)²: S = Σ σ² X'ᵀ X', s = Σ σ² X'ᵀ Ia_j e_j
     variance = response_power(kernels[2], edges[2], near, keep, clean.samples)
-    zero = torque_rows(robot, base, q, qd, np.zeros_like(qdd), friction=ident.terms,
-                       axes=ident._axes)  # fmt: skip
-    p = rows.shape[2]
     spread, known = np.zeros((p, p)), np.zeros(p)
-    for j in range(robot.n):
-        unit = np.zeros_like(qdd)
-        unit[:, j] = 1.0
-        slope = torque_rows(robot, base, q, qd, unit, friction=ident.terms,
-                            axes=ident._axes) - zero  # fmt: skip
-        weight = np.repeat(variance * noise.position[j] ** 2, robot.n)
+    for j, slope in enumerate(slopes):
+        weight = np.repeat(variance * noise.position[j] ** 2, n)
         spread += slope.T @ (weight[:, None] * slope)
-        known += slope.T @ (weight * np.tile(unit[0] * robot.rotor_inertias, len(keep)))
+        known += slope.T @ (weight * np.tile(np.eye(n)[j] * robot.rotor_inertias, count))
     bias = -np.linalg.solve(ident.W.T @ ident.W + spread, spread @ ident.estimate + known)
     return ident, inverse, maps, bias, fixed
-
-
-def _inverse_dynamics_derivatives(
-    robot: Robot, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray
-) -> np.ndarray:
-    """[∂τ/∂q, ∂τ/∂q̇, M + Ia] (3, N, n, n) at each state (rotor inertias on M's diagonal)."""
-    model = robot.model
-    data = model.createData()
-    out = np.empty((3, len(q), robot.n, robot.n))
-    for k, config in enumerate(robot.configuration(q)):
-        d_q, d_v, mass = pin.computeRNEADerivatives(model, data, config, qd[k], qdd[k])
-        out[0, k], out[1, k] = d_q, d_v
-        out[2, k] = np.triu(mass) + np.triu(mass, 1).T  # Pinocchio fills the upper triangle
-    out[2] += np.diag(robot.rotor_inertias)
-    return out
 
 
 def _noise_map(
