@@ -560,6 +560,15 @@ def test_check_says_the_error_a_log_will_give(tmp_path, capsys, paper_robot, pap
     assert found.summary() in out
 
 
+def test_check_says_when_a_log_of_the_motion_cannot_be_fitted(tmp_path, capsys, paper_robot):
+    """A motion that excites one joint only: the fit's error said, the verdict still given."""
+    excite.interpolate(paper_robot, [[0.05, 0.0, 0.0]], [[0.0] * 3]).to_json(tmp_path / "t.json")
+    assert main(["check", str(tmp_path / "t.json"), "--noise", "0.02,1e-4"]) == 0
+    out = capsys.readouterr().out
+    assert "expected error: not computed: the observation matrix is rank-deficient" in out, out
+    assert out.strip().endswith("ok: within the limits and clear")
+
+
 @pytest.mark.parametrize("value", ["0.02", "0.02,1e-4,1000,5", "0.02,-1e-4", "a,1e-4", "0.02,inf"])
 def test_bad_noise_values_are_one_line(short_log, capsys, value):
     assert main(["check", str(short_log[0]), "--noise", value]) == 2

@@ -13,7 +13,7 @@ if TYPE_CHECKING:
     from .model.robot import Robot
     from .motion.trajectory import Trajectory
 
-__all__ = ["print_base", "print_trajectory", "progress_bar"]
+__all__ = ["print_base", "print_trajectory", "progress_bar", "torque_peaks"]
 
 
 def print_base(robot: Robot, base: BaseParameters) -> None:
@@ -58,6 +58,15 @@ def print_trajectory(robot: Robot, traj: Trajectory) -> None:
     print(traj.check_limits(robot.limits).table())
     torques = traj.peak_torques(robot)
     print("peak |tau| / tau_max: " + ", ".join(f"{r:.3f}" for r in torques.ratio))
+
+
+def torque_peaks(robot: Robot, torques: Any) -> str:
+    """``excite check``'s line of each joint's peak |τ| along the path and its ratio to
+    tau_max (where there is one)."""
+    peaks = [f"{peak:.4g}" + (f" ({ratio:.3f})" if math.isfinite(top) else "")
+             for peak, ratio, top in zip(torques.peak, torques.ratio, robot.limits.tau_max,
+                                         strict=True)]  # fmt: skip
+    return "peak |tau| (N·m or N; its ratio to tau_max): " + ", ".join(peaks)
 
 
 def progress_bar(total: int | None, desc: str, unit: str) -> Any:

@@ -21,7 +21,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import math
 import sys
 import warnings
 from collections.abc import Sequence
@@ -54,7 +53,7 @@ from ._logs import (
     transmission_from,
 )
 from ._moved import forward
-from ._report import print_base, print_trajectory
+from ._report import print_base, print_trajectory, torque_peaks
 from ._version import __version__
 from .errors import ExciteError, ExciteWarning
 
@@ -135,10 +134,7 @@ def _check(args) -> int:
     print(f"{robot.name}: {traj.segments} segments, {traj.duration:.2f} s; peak ratios to the "
           "limits (1 = reached):")  # fmt: skip
     print(limits.table())
-    peaks = [f"{peak:.4g}" + (f" ({ratio:.3f})" if math.isfinite(top) else "")
-             for peak, ratio, top in zip(torques.peak, torques.ratio, robot.limits.tau_max,
-                                         strict=True)]  # fmt: skip
-    print("peak |tau| (N·m or N; its ratio to tau_max): " + ", ".join(peaks))
+    print(torque_peaks(robot, torques))
     clear = True
     if robot.collision_model is None:
         print("clearance: not checked, the robot has no collision geometry")
@@ -152,7 +148,10 @@ def _check(args) -> int:
     if noise:  # torque noise: a share of each joint's peak along the path
         model = noise_model(robot, torque=noise[0] * torques.peak, position=noise[1],
                             rate=noise[2] if len(noise) == 3 else 1000.0, window=1.0)  # fmt: skip
-        print(expected_dynamic_error(robot, base_parameters(robot), traj, model).summary())
+        try:  # a motion the fit cannot identify from is said, and the verdict still given
+            print(expected_dynamic_error(robot, base_parameters(robot), traj, model).summary())
+        except ExciteError as exc:
+            print(f"expected error: not computed: {as_command_line(str(exc))}")
     within_tau = bool((torques.ratio <= 1 + LIMIT_RTOL).all())
     verdicts = {"outside the limits": limits.ok, "above tau_max": within_tau, "not clear": clear}
     failed = [what for what, ok in verdicts.items() if not ok]
