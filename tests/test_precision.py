@@ -254,7 +254,9 @@ def test_expected_dynamic_error_predicts_identify(paper_robot, paper_base, paper
         errors.append(_fit(paper_robot, paper_base, log, None)[: paper_base.count] - truth)
     measured = float(np.sqrt(np.mean(np.sum(np.square(errors), axis=1)))) / np.linalg.norm(truth)
     value = getattr(predicted, which)
-    assert 0.8 < value / measured < 1.25, (value, measured)
+    # the spread of an RMS over 20 draws (the torque map is exact: the identity test);
+    # measured here 0.94 and 1.01, and 0.83 on another design, 1.00 there over 100 draws
+    assert 0.75 < value / measured < 1.33, (value, measured)
     assert predicted.total**2 == pytest.approx(predicted.torque**2 + predicted.position**2)
     if which == "position":
         assert predicted.bias > 0.5 * predicted.position
