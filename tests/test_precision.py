@@ -94,6 +94,15 @@ def test_velocity_noise_is_that_of_the_estimator():
     assert model.velocity[0] == pytest.approx(measured, rel=0.02)
 
 
+def _noisy_log(clean, which, draw):
+    """A draw of the noise the predictions are checked under: 1e-4 rad on the positions with
+    the velocities estimated from them ("position"), or 2 % of each joint's peak torque."""
+    if which != "position":
+        return clean.with_noise(tau=0.02, relative=True, seed=draw)
+    noisy = clean.with_noise(q=1e-4, seed=draw)
+    return Measurements(noisy.t, noisy.q, estimate_velocity(noisy.t, noisy.q), noisy.tau, True)
+
+
 @pytest.mark.parametrize("which", ["position", "torque"])
 def test_expected_error_predicts_identify(paper_robot, paper_base, paper_trajectory, which):
     """ε at the trajectory's points is the RMS error identify gets on simulated noisy
@@ -114,12 +123,7 @@ def test_expected_error_predicts_identify(paper_robot, paper_base, paper_traject
     predicted = expected_error(w, truth, rows, (noise.velocity**2 * p**2).sum(axis=1))[0]
     errors = []
     for draw in range(20):
-        if which == "position":
-            noisy = clean.with_noise(q=1e-4, seed=draw)
-            log = Measurements(noisy.t, noisy.q, estimate_velocity(noisy.t, noisy.q), noisy.tau,
-                               True)  # fmt: skip
-        else:
-            log = clean.with_noise(tau=0.02, relative=True, seed=draw)
+        log = _noisy_log(clean, which, draw)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", excite.ConditionWarning)
             ident = excite.identify(
@@ -245,12 +249,7 @@ def test_expected_dynamic_error_predicts_identify(paper_robot, paper_base, paper
     predicted = expected_dynamic_error(paper_robot, paper_base, paper_trajectory, noise)
     errors = []
     for draw in range(20):
-        if which == "position":
-            noisy = clean.with_noise(q=1e-4, seed=draw)
-            log = Measurements(noisy.t, noisy.q, estimate_velocity(noisy.t, noisy.q), noisy.tau,
-                               True)  # fmt: skip
-        else:
-            log = clean.with_noise(tau=0.02, relative=True, seed=draw)
+        log = _noisy_log(clean, which, draw)
         errors.append(_fit(paper_robot, paper_base, log, None)[: paper_base.count] - truth)
     measured = float(np.sqrt(np.mean(np.sum(np.square(errors), axis=1)))) / np.linalg.norm(truth)
     value = getattr(predicted, which)
@@ -268,9 +267,8 @@ def _position_errors(robot, base, clean, draws, fixed=None):
     """β̂ - β (draws, b) of identify's dynamic fit (physical=False) under 1e-4 rad."""
     truth, out = base.values(robot), []
     for draw in range(draws):
-        noisy = clean.with_noise(q=1e-4, seed=draw)
-        log = Measurements(noisy.t, noisy.q, estimate_velocity(noisy.t, noisy.q), noisy.tau, True)
-        out.append(_fit(robot, base, log, fixed)[: base.count] - truth)
+        out.append(_fit(robot, base, _noisy_log(clean, "position", draw), fixed)[: base.count]
+                   - truth)  # fmt: skip
     return np.array(out)
 
 

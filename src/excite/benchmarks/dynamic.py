@@ -88,6 +88,16 @@ def _random_trajectory(robot: Robot, rows: int, limits: Limits, seed: int) -> Tr
     raise LimitError(f"{robot.name}: no random trajectory within the limits in 200 draws")
 
 
+def _noisy_log(clean: Measurements, case: str, draw: int) -> Measurements:
+    """One draw of the benchmarks' noise on a noise-free log: ``tau`` on the torques
+    (:data:`TORQUE_NOISE` of each joint's peak), ``q`` on the positions
+    (:data:`POSITION_NOISE`, the velocities then estimated from them)."""
+    if case == "tau":
+        return clean.with_noise(tau=TORQUE_NOISE, relative=True, seed=draw)
+    noisy = clean.with_noise(q=POSITION_NOISE, seed=draw)
+    return Measurements(noisy.t, noisy.q, estimate_velocity(noisy.t, noisy.q), noisy.tau, True)
+
+
 def _errors(
     robot: Robot,
     base: Any,
@@ -105,11 +115,9 @@ def _errors(
     wanted = cases or ("tau/energy", "tau/dynamic", "q/energy", "q/dynamic")
     out: dict[str, list[float]] = {}
     for draw in range(DESIGN_DRAWS):
-        logs = {"tau": clean.with_noise(tau=TORQUE_NOISE, relative=True, seed=draw)}
+        logs = {"tau": _noisy_log(clean, "tau", draw)}
         if any(case.startswith("q/") for case in wanted):
-            noisy = clean.with_noise(q=POSITION_NOISE, seed=draw)
-            logs["q"] = Measurements(noisy.t, noisy.q, estimate_velocity(noisy.t, noisy.q),
-                                     noisy.tau, True)  # fmt: skip
+            logs["q"] = _noisy_log(clean, "q", draw)
         for case in wanted:
             noise, model = case.split("/")
             windows = traj if model == "energy" else None
@@ -228,14 +236,9 @@ def bench_noise(
             for case in ("tau", "q"):
                 squares = []
                 for draw in range(DESIGN_DRAWS):
-                    if case == "tau":
-                        log = clean.with_noise(tau=TORQUE_NOISE, relative=True, seed=draw)
-                    else:
-                        noisy = clean.with_noise(q=POSITION_NOISE, seed=draw)
-                        log = Measurements(noisy.t, noisy.q, estimate_velocity(noisy.t, noisy.q),
-                                           noisy.tau, True)  # fmt: skip
                     with warnings.catch_warnings():
                         warnings.simplefilter("ignore")
+                        log = _noisy_log(clean, case, draw)
                         estimate = identify(robot, base, log).estimate[: base.count]
                     squares.append(float(np.sum((estimate - truth) ** 2)))
                 measured[case] = float(np.sqrt(np.mean(squares)) / np.linalg.norm(truth))
