@@ -114,6 +114,34 @@ def test_rest_to_rest_closed_form():
     assert uf[0] == pytest.approx(expected, rel=1e-10)
 
 
+def test_repeated_durations_are_the_same_fresh_array():
+    """The last call's durations come back for the same segments and limits (an
+    evaluation's terms ask for them in turn): equal to a computation from scratch, a
+    new array each time, and never for other segments or limits."""
+    from excite.motion.quintic import _segment_durations
+
+    rng = np.random.default_rng(3)
+    qa, qb = rng.uniform(-1, 1, (2, 4, 3))
+    va, vb = rng.uniform(-0.5, 0.5, (2, 4, 3))
+    vmax, amax = np.full(3, 1.0), np.full(3, 2.0)
+    first = segment_durations(qa, qb, va, vb, vmax, amax)
+    np.testing.assert_array_equal(first, _segment_durations(qa, qb, va, vb, vmax, amax, None))
+    first[:] = -1.0  # the caller's array is its own
+    again = segment_durations(qa, qb, va, vb, vmax, amax)
+    np.testing.assert_array_equal(again, _segment_durations(qa, qb, va, vb, vmax, amax, None))
+    moved = qb.copy()
+    moved[2, 1] += 1e-9
+    np.testing.assert_array_equal(
+        segment_durations(qa, moved, va, vb, vmax, amax),
+        _segment_durations(qa, moved, va, vb, vmax, amax, None),
+    )
+    slower = segment_durations(qa, qb, va, vb, vmax, 0.5 * amax)
+    np.testing.assert_array_equal(
+        slower, _segment_durations(qa, qb, va, vb, vmax, 0.5 * amax, None)
+    )
+    assert (slower >= again).all() and (slower > again).any()
+
+
 def test_non_monotone_acceleration_example():
     """Section 5.2's bisection would miss it: feasible on [1, 1.28] and [4.5, inf)."""
     one = np.ones((1, 1))

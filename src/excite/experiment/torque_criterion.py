@@ -372,16 +372,24 @@ class TorqueCriterion:
         offsets = np.zeros((3, count, n, n))  # the point masses' ∂τ/∂q, ∂τ/∂q̇ and M
         rows = np.zeros((4, count, n, n))  # a row's ∂τ_i/∂q, ∂τ_i/∂q̇, M[i, :] and M[:, i]
         configurations = self.robot.configuration(states.q)
+        # the model's own vector (a reference) and the constructor, looked up once: their
+        # lookups were half the time the inertias took (Panda: 59 -> 41 ms a call). A
+        # pass returns the data's own matrices, overwritten by the next: read at once.
+        inertias, from_parameters = model.inertias, pin.Inertia.FromDynamicParameters
+        derivatives = pin.computeRNEADerivatives
+        moving = [list(map(int, np.flatnonzero(row > 0.0))) for row in size]
         for s, (config, vel, acc) in enumerate(
             zip(configurations, states.qd, states.qdd, strict=True)
         ):
-            terms = pin.computeRNEADerivatives(masses, masses_data, config, vel, acc)
+            terms = derivatives(masses, masses_data, config, vel, acc)
             for k, term in enumerate(terms):
                 offsets[k, s] = term
-            for i in map(int, np.flatnonzero(size[s] > 0.0)):
+            sample = blocks[s]
+            for i in moving[s]:
+                row = sample[i]
                 for body in carried[i]:
-                    model.inertias[body + 1] = pin.Inertia.FromDynamicParameters(blocks[s, i, body])
-                d_q, d_v, d_a = pin.computeRNEADerivatives(model, data, config, vel, acc)
+                    inertias[body + 1] = from_parameters(row[body])
+                d_q, d_v, d_a = derivatives(model, data, config, vel, acc)
                 rows[0, s, i], rows[1, s, i], rows[2, s, i], rows[3, s, i] = (
                     d_q[i],
                     d_v[i],

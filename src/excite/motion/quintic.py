@@ -179,6 +179,36 @@ def segment_durations(
         No duration keeps a joint within its velocity limit (its boundary velocities
         alone exceed it); ``segment``, ``joint``, ``value`` and ``bound`` are set.
     """
+    key = tuple((x.shape, x.tobytes()) for x in map(_floats, (qa, qb, va, vb, qd_max, qdd_max)))
+    last = _LAST.get("durations")
+    if last is not None and last[0] == key:
+        return last[1].copy()
+    durations = _segment_durations(qa, qb, va, vb, qd_max, qdd_max, joint_names)
+    _LAST["durations"] = (key, durations.copy())
+    return durations
+
+
+#: The last call of :func:`segment_durations`, reused for the same segments and limits: an
+#: optimiser's evaluation asks for them once per term on the path (the overshoot, the
+#: duration's excess, the torque criterion); measured on a Panda's dynamic design, the
+#: three calls took half of each evaluation's time.
+_LAST: dict[str, tuple[tuple[tuple[tuple[int, ...], bytes], ...], np.ndarray]] = {}
+
+
+def _floats(x: np.ndarray) -> np.ndarray:
+    return np.ascontiguousarray(x, dtype=float)
+
+
+def _segment_durations(
+    qa: np.ndarray,
+    qb: np.ndarray,
+    va: np.ndarray,
+    vb: np.ndarray,
+    qd_max: np.ndarray,
+    qdd_max: np.ndarray,
+    joint_names: Sequence[str] | None,
+) -> np.ndarray:
+    """:func:`segment_durations`, computed."""
     names = list(joint_names) if joint_names is not None else [f"{j}" for j in range(qa.shape[1])]
     a = qb - qa
     vlim = np.broadcast_to(qd_max, a.shape)
