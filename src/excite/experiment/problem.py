@@ -364,7 +364,8 @@ class ExcitationProblem:
     def cost_gradient_matrix(self, x: ArrayLike) -> tuple[float, np.ndarray, np.ndarray, float]:
         """f, its gradient with respect to x, W and the penalties in f (to reuse them)."""
         q, qd = self.points(x)
-        h, dh_dq, dh_dqd = self._rows_and_jacobians(q, qd)
+        energy = self.criterion == "noise" or any(self.weights)  # else W's Jacobians go unused
+        h, dh_dq, dh_dqd = self._rows_and_jacobians(q, qd, energy)
         rest = self._rest_rows
         rows = h if rest is None else np.vstack([rest[:1], h, rest[1:]])
         w = shared_differences(rows)
@@ -379,12 +380,14 @@ class ExcitationProblem:
                 extra_q, extra_qd = l1 * e_q, l1 * e_qd
         else:
             value, g_w = criteria.cost_and_gradient(w, self.criterion, self.weights)
-        g_rows = np.zeros_like(rows)
-        g_rows[1:] += g_w
-        g_rows[:-1] -= g_w
-        g_h = g_rows[self._own]  # the rest points are fixed
-        g_q = np.einsum("kb,kbj->kj", g_h, dh_dq) + extra_q
-        g_qd = np.einsum("kb,kbj->kj", g_h, dh_dqd) + extra_qd
+        g_q, g_qd = np.zeros_like(q), np.zeros_like(qd)
+        if energy:
+            g_rows = np.zeros_like(rows)
+            g_rows[1:] += g_w
+            g_rows[:-1] -= g_w
+            g_h = g_rows[self._own]  # the rest points are fixed
+            g_q = np.einsum("kb,kbj->kj", g_h, dh_dq) + extra_q
+            g_qd = np.einsum("kb,kbj->kj", g_h, dh_dqd) + extra_qd
         penalty = 0.0
         if self.penalised:
             penalty, p_q, p_qd = self.penalties(x)
@@ -406,10 +409,12 @@ class ExcitationProblem:
         return value, np.hstack([g_xq, g_xqd]).ravel(), w, penalty
 
     def _rows_and_jacobians(
-        self, q: np.ndarray, qd: np.ndarray
+        self, q: np.ndarray, qd: np.ndarray, jacobians: bool = True
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """h (N, b) and its derivatives (N, b, n) in q and q̇, along the free joints
-        only in q (the inert ones have no effect on h)."""
+        only in q (the inert ones have no effect on h); without ``jacobians``, h alone."""
+        if not jacobians:
+            return base_rows(self.robot, self.base, q, qd), np.empty(0), np.empty(0)
         h, dh_dq, dh_dqd = energy_regressor_jacobians(self.robot, q, qd, free=list(self.free))
         return (
             in_base(self.base, h),
@@ -445,21 +450,17 @@ def build_problem(
         raise OptionError(f"criterion: unknown {criterion!r}; accepted: {CRITERIA}",
                           argument="criterion")  # fmt: skip
     if noise is not None and not isinstance(noise, NoiseModel):
-        raise OptionError(
-            f"noise: expected a NoiseModel (excite.experiment.precision.noise_model), got "
-            f"{type(noise).__name__}",
-            argument="noise",
-        )
+        raise OptionError(f"noise: expected a NoiseModel (excite.experiment.precision.noise_"
+                          f"model), got {type(noise).__name__}",
+                          argument="noise")  # fmt: skip
     if noise is not None and criterion != "noise":
         raise OptionError(f"noise: only the criterion 'noise' uses it, not {criterion!r}",
                           argument="noise")  # fmt: skip
     if criterion == "noise" and noise is None:
         noise = noise_model(robot, seed=seed)
     if noise is not None and noise.torque.shape != (robot.n,):
-        raise OptionError(
-            f"noise: made for {noise.torque.size} joints, the robot has {robot.n}",
-            argument="noise",
-        )
+        raise OptionError(f"noise: made for {noise.torque.size} joints, the robot has "
+                          f"{robot.n}", argument="noise")  # fmt: skip
     try:
         l1, l2 = (float(v) for v in weights)
     except (TypeError, ValueError):
@@ -467,9 +468,8 @@ def build_problem(
             f"weights: expected two numbers (λ1, λ2), got {weights!r}", argument="weights"
         ) from None
     if not (l1 >= 0 and l2 >= 0 and l1 + l2 > 0):
-        raise OptionError(
-            f"weights: expected λ1, λ2 >= 0, not both zero, got {weights!r}", argument="weights"
-        )
+        raise OptionError(f"weights: expected λ1, λ2 >= 0, not both zero, got {weights!r}",
+                          argument="weights")  # fmt: skip
     robot.limits.require_finite("qd_max", *(("qdd_max",) if margin else ()))
     ends = None
     if rest is not None:

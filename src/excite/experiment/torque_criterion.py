@@ -377,7 +377,7 @@ class TorqueCriterion:
         # pass returns the data's own matrices, overwritten by the next: read at once.
         inertias, from_parameters = model.inertias, pin.Inertia.FromDynamicParameters
         derivatives = pin.computeRNEADerivatives
-        moving = [list(map(int, np.flatnonzero(row > 0.0))) for row in size]
+        moving = [[i for i, some in enumerate(row) if some] for row in (size > 0.0).tolist()]
         for s, (config, vel, acc) in enumerate(
             zip(configurations, states.qd, states.qdd, strict=True)
         ):
