@@ -141,19 +141,22 @@ def energy_regressor_jacobians(
     minus = robot.configuration((q[:, None, :] - moves[None]).reshape(-1, n))
     m = len(free)
     h = np.empty((count, 10 * n))
-    dh_dq = np.zeros((count, n, 10 * n))
+    gravity = np.empty((count, n, 10 * n))
     dh_dqd = np.empty((count, n, 10 * n))
+    forward, backward = np.empty((count, m, 10 * n)), np.empty((count, m, 10 * n))
     kinetic = pin.computeKineticEnergyRegressor
     torque = pin.computeJointTorqueRegressor
-    for k in range(count):
+    for k in range(count):  # each call returns the data's own matrix: copied at once
         config, velocity = configs[k], qd[k]
         h[k] = _energy_row(model, data, config, velocity)
-        gravity = torque(model, data, config, zero, zero).copy()
-        dh_dqd[k] = torque(model, data, config, zero, velocity) - gravity
-        for i, j in enumerate(free):
-            forward = kinetic(model, data, plus[k * m + i], velocity)
-            backward = kinetic(model, data, minus[k * m + i], velocity)
-            dh_dq[k, j] = (forward - backward) / (2.0 * step) + gravity[j]
+        gravity[k] = torque(model, data, config, zero, zero)
+        dh_dqd[k] = torque(model, data, config, zero, velocity)
+        for i in range(m):
+            forward[k, i] = kinetic(model, data, plus[k * m + i], velocity)
+            backward[k, i] = kinetic(model, data, minus[k * m + i], velocity)
+    dh_dqd -= gravity
+    dh_dq = np.zeros((count, n, 10 * n))
+    dh_dq[:, free] = (forward - backward) / (2.0 * step) + gravity[:, free]
     order = _paper_order(n)
     return h[:, order], dh_dq[:, :, order], dh_dqd[:, :, order]
 
