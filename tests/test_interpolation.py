@@ -118,27 +118,28 @@ def test_repeated_durations_are_the_same_fresh_array():
     """The last call's durations come back for the same segments and limits (an
     evaluation's terms ask for them in turn): equal to a computation from scratch, a
     new array each time, and never for other segments or limits."""
-    from excite.motion.quintic import _segment_durations
+    from excite.motion import quintic
+
+    def fresh(*args: np.ndarray) -> np.ndarray:
+        quintic._LAST.clear()
+        return segment_durations(*args)
 
     rng = np.random.default_rng(3)
     qa, qb = rng.uniform(-1, 1, (2, 4, 3))
     va, vb = rng.uniform(-0.5, 0.5, (2, 4, 3))
     vmax, amax = np.full(3, 1.0), np.full(3, 2.0)
+    reference = fresh(qa, qb, va, vb, vmax, amax)
     first = segment_durations(qa, qb, va, vb, vmax, amax)
-    np.testing.assert_array_equal(first, _segment_durations(qa, qb, va, vb, vmax, amax, None))
+    np.testing.assert_array_equal(first, reference)
     first[:] = -1.0  # the caller's array is its own
     again = segment_durations(qa, qb, va, vb, vmax, amax)
-    np.testing.assert_array_equal(again, _segment_durations(qa, qb, va, vb, vmax, amax, None))
+    np.testing.assert_array_equal(again, reference)
     moved = qb.copy()
     moved[2, 1] += 1e-9
-    np.testing.assert_array_equal(
-        segment_durations(qa, moved, va, vb, vmax, amax),
-        _segment_durations(qa, moved, va, vb, vmax, amax, None),
-    )
+    computed = segment_durations(qa, moved, va, vb, vmax, amax)
+    np.testing.assert_array_equal(computed, fresh(qa, moved, va, vb, vmax, amax))
     slower = segment_durations(qa, qb, va, vb, vmax, 0.5 * amax)
-    np.testing.assert_array_equal(
-        slower, _segment_durations(qa, qb, va, vb, vmax, 0.5 * amax, None)
-    )
+    np.testing.assert_array_equal(slower, fresh(qa, qb, va, vb, vmax, 0.5 * amax))
     assert (slower >= again).all() and (slower > again).any()
 
 

@@ -180,35 +180,9 @@ def segment_durations(
         alone exceed it); ``segment``, ``joint``, ``value`` and ``bound`` are set.
     """
     key = tuple((x.shape, x.tobytes()) for x in map(_floats, (qa, qb, va, vb, qd_max, qdd_max)))
-    last = _LAST.get("durations")
-    if last is not None and last[0] == key:
-        return last[1].copy()
-    durations = _segment_durations(qa, qb, va, vb, qd_max, qdd_max, joint_names)
-    _LAST["durations"] = (key, durations.copy())
-    return durations
-
-
-#: The last call of :func:`segment_durations`, reused for the same segments and limits: an
-#: optimiser's evaluation asks for them once per term on the path (the overshoot, the
-#: duration's excess, the torque criterion); measured on a Panda's dynamic design, the
-#: three calls took half of each evaluation's time.
-_LAST: dict[str, tuple[tuple[tuple[tuple[int, ...], bytes], ...], np.ndarray]] = {}
-
-
-def _floats(x: np.ndarray) -> np.ndarray:
-    return np.ascontiguousarray(x, dtype=float)
-
-
-def _segment_durations(
-    qa: np.ndarray,
-    qb: np.ndarray,
-    va: np.ndarray,
-    vb: np.ndarray,
-    qd_max: np.ndarray,
-    qdd_max: np.ndarray,
-    joint_names: Sequence[str] | None,
-) -> np.ndarray:
-    """:func:`segment_durations`, computed."""
+    kept = _LAST.get("durations")
+    if kept is not None and kept[0] == key:
+        return kept[1].copy()
     names = list(joint_names) if joint_names is not None else [f"{j}" for j in range(qa.shape[1])]
     a = qb - qa
     vlim = np.broadcast_to(qd_max, a.shape)
@@ -286,7 +260,20 @@ def _segment_durations(
         ok = ratio(mid[:, None])[:, 0] <= 1 + PEAK_SLACK
         lo = np.where(ok, mid, lo)
         hi = np.where(ok, hi, mid)
-    return 1.0 / lo
+    durations = 1.0 / lo
+    _LAST["durations"] = (key, durations.copy())
+    return durations
+
+
+#: The last call of :func:`segment_durations`, reused for the same segments and limits: an
+#: optimiser's evaluation asks for them once per term on the path (the overshoot, the
+#: duration's excess, the torque criterion); measured on a Panda's dynamic design, the
+#: three calls took half of each evaluation's time.
+_LAST: dict[str, tuple[tuple[tuple[tuple[int, ...], bytes], ...], np.ndarray]] = {}
+
+
+def _floats(x: np.ndarray) -> np.ndarray:
+    return np.ascontiguousarray(x, dtype=float)
 
 
 def coefficients(
