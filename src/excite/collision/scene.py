@@ -30,6 +30,7 @@ from dataclasses import dataclass
 import coal
 import numpy as np
 import pinocchio as pin
+import scipy.linalg
 
 from ..errors import CollisionError
 from ..model.collision import CONTACT, body_name
@@ -73,7 +74,9 @@ def convex_hull(geometry: coal.CollisionGeometry) -> coal.CollisionGeometry:
         return geometry
     vertices = np.asarray(geometry.vertices(), dtype=float)
     centred = vertices - vertices.mean(axis=0)
-    _, sizes, axes = np.linalg.svd(centred, full_matrices=True)
+    # the thin SVD, without the (V, V) left factor: a Kinova mesh has 22165 vertices, and
+    # the full one took 16 s of its scene's 16.0 (fewer than 3 vertices: all 3 axes)
+    _, sizes, axes = scipy.linalg.svd(centred, full_matrices=len(vertices) < 3)
     sizes = np.r_[sizes, np.zeros(3 - len(sizes))]
     for size, axis in zip(sizes, axes, strict=True):
         if size <= FLAT_TOLERANCE * max(float(sizes[0]), 1e-12) or len(vertices) < 4:
