@@ -193,6 +193,9 @@ def test_the_estimate_records_its_transmission(tmp_path, paper_robot, paper_base
                             **SIGN)  # fmt: skip
     document = json.loads(ident.to_json(tmp_path / "e.json").read_text())
     assert document["transmission"] == coupled.to_dict()
+    # the terms act on the motors' axes: the matrix, and no Coulomb terms to scale
+    np.testing.assert_array_equal(ident.axes.matrix, coupled.matrix)
+    assert ident.axes.coulomb is None
     assert document["terms"][:3] == [["viscous", "motor 1"], ["viscous", "motor 2"],
                                      ["viscous", "motor 3"]]  # fmt: skip
     # on the paper robot every IAm regroups (test above): an identification that holds

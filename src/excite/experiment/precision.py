@@ -446,7 +446,7 @@ def _error_maps(
         up[c][:, j] += FD_STEP_Q
         down[c][:, j] -= FD_STEP_Q
         rows_at = functools.partial(torque_rows, robot, base, friction=ident.terms,
-                                    axes=ident._axes)  # fmt: skip
+                                    axes=ident.axes)  # fmt: skip
         slope = (rows_at(*up) - rows_at(*down)).reshape(count, n, p) / (2.0 * FD_STEP_Q)
         change = slope @ ident.estimate + (c == 2) * np.eye(n)[j] * robot.rotor_inertias
         position[j, c] = np.einsum("kip,ki->kp", rows, change) - np.einsum(

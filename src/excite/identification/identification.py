@@ -194,7 +194,9 @@ class Identification:
     stribeck: np.ndarray | None = None
 
     @property
-    def _axes(self) -> TermAxes:
+    def axes(self) -> TermAxes:
+        """The axes the joint terms act on: the transmission's matrix (or None, the
+        joints themselves) and the Coulomb and Stribeck scales the fit used."""
         matrix = None if self.transmission is None else self.transmission.matrix
         return TermAxes(matrix, self.coulomb, self.stribeck)
 
@@ -214,7 +216,7 @@ class Identification:
                 windows,
                 friction=list(self.terms),
                 shift=shift,
-                axes=self._axes,
+                axes=self.axes,
             )
         else:
             w, y = dynamic_observations(
@@ -223,7 +225,7 @@ class Identification:
                 meas,
                 friction=list(self.terms),
                 filter=self.filter,
-                axes=self._axes,
+                axes=self.axes,
             )
         return Prediction(predicted=w @ self.estimate, measured=y)
 
@@ -235,7 +237,7 @@ class Identification:
         q, q̇ low-passed, q̈ their derivative); the rows within the filter's edges are NaN.
         """
         return predicted_torques(
-            self.robot, self.base, meas, self.estimate, list(self.terms), self.filter, self._axes
+            self.robot, self.base, meas, self.estimate, list(self.terms), self.filter, self.axes
         )[0]
 
     def residuals(self, meas: Measurements, *, filtered: bool = False) -> TorqueResiduals:
@@ -243,7 +245,7 @@ class Identification:
         :meth:`torques` predicts, against its raw torques (default) or its torques
         filtered as the dynamic model filters them."""
         predicted, smooth = predicted_torques(
-            self.robot, self.base, meas, self.estimate, list(self.terms), self.filter, self._axes
+            self.robot, self.base, meas, self.estimate, list(self.terms), self.filter, self.axes
         )
         rows = ~np.isnan(predicted).any(axis=1)
         measured = (smooth if filtered else meas.torques)[rows]
