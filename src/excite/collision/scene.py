@@ -74,8 +74,8 @@ def convex_hull(geometry: coal.CollisionGeometry) -> coal.CollisionGeometry:
         return geometry
     vertices = np.asarray(geometry.vertices(), dtype=float)
     centred = vertices - vertices.mean(axis=0)
-    # the thin SVD, without the (V, V) left factor: a Kinova mesh has 22165 vertices, and
-    # the full one took 16 s of its scene's 16.0 (fewer than 3 vertices: all 3 axes)
+    # the thin SVD, without the (V, V) left factor (one Kinova mesh has 22165 vertices: its
+    # 11 hulls took 16.0 s with the full SVD, 0.08 s without); below 3 vertices, all 3 axes
     _, sizes, axes = scipy.linalg.svd(centred, full_matrices=len(vertices) < 3)
     sizes = np.r_[sizes, np.zeros(3 - len(sizes))]
     for size, axis in zip(sizes, axes, strict=True):
