@@ -364,8 +364,10 @@ class ExcitationProblem:
     def cost_gradient_matrix(self, x: ArrayLike) -> tuple[float, np.ndarray, np.ndarray, float]:
         """f, its gradient with respect to x, W and the penalties in f (to reuse them)."""
         q, qd = self.points(x)
-        energy = self.criterion == "noise" or any(self.weights)  # else W's Jacobians go unused
-        h, dh_dq, dh_dqd = self._rows_and_jacobians(q, qd, energy)
+        if energy := self.criterion == "noise" or any(self.weights):
+            h, dh_dq, dh_dqd = self._rows_and_jacobians(q, qd)
+        else:  # f has no energy term: W's rows alone (the record's Cond), not their Jacobians
+            h = base_rows(self.robot, self.base, q, qd)
         rest = self._rest_rows
         rows = h if rest is None else np.vstack([rest[:1], h, rest[1:]])
         w = shared_differences(rows)
@@ -409,12 +411,10 @@ class ExcitationProblem:
         return value, np.hstack([g_xq, g_xqd]).ravel(), w, penalty
 
     def _rows_and_jacobians(
-        self, q: np.ndarray, qd: np.ndarray, jacobians: bool = True
+        self, q: np.ndarray, qd: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """h (N, b) and its derivatives (N, b, n) in q and q̇, along the free joints
-        only in q (the inert ones have no effect on h); without ``jacobians``, h alone."""
-        if not jacobians:
-            return base_rows(self.robot, self.base, q, qd), np.empty(0), np.empty(0)
+        only in q (the inert ones have no effect on h)."""
         h, dh_dq, dh_dqd = energy_regressor_jacobians(self.robot, q, qd, free=list(self.free))
         return (
             in_base(self.base, h),
