@@ -167,6 +167,63 @@ def test_the_penalty_gradient_is_the_finite_difference(ur5_scene, ur5):
     np.testing.assert_allclose(gradient, numeric, rtol=1e-4, atol=1e-6 * np.abs(numeric).max())
 
 
+def test_a_hull_distance_depends_on_its_pose_alone(ur5_scene, ur5):
+    """GJK starts afresh at every call: the same poses in another order, with the other
+    pairs computed between, give the same distances to rounding (with Pinocchio's cached
+    guess they differed by about 1e-9 m)."""
+    rng = np.random.default_rng(6)
+    q = UP + rng.uniform(-1.5, 1.5, (60, ur5.n))
+    order = rng.permutation(len(q))
+    forward = distances(ur5_scene, ur5.configuration(q))
+    shuffled = distances(ur5_scene, ur5.configuration(q[order]))
+    np.testing.assert_allclose(shuffled, forward[order], rtol=0, atol=1e-15)
+
+
+def test_the_path_targets_stop_short_of_the_rest_distances(ur5):
+    """The repair rounds aim PATH_MARGIN beyond the first targets, but REST_SLACK short of
+    a rest distance: the UR5's wrist 2 and flange box keep theirs whatever joint 6 does,
+    and a target at it left them short by GJK's noise at every pose."""
+    from excite.experiment.safety import PATH_MARGIN, REST_SLACK, path_targets, targets
+
+    scene = build_scene(ur5, environment(None, 0.0, 0.02), UP[None, :])
+    aim, path = targets(scene), path_targets(scene)
+    assert np.all(path >= aim) and np.all(path <= aim + PATH_MARGIN)
+    capped = (path < aim + PATH_MARGIN) & (path > aim)
+    np.testing.assert_allclose(path[capped], scene.rest_hulls[capped] - REST_SLACK)
+    k = scene.pairs.index(("wrist_2_link", "ee_link"))
+    assert capped[k]
+    turned = np.tile(UP, (7, 1))
+    turned[:, 5] = np.linspace(-3.0, 3.0, 7)
+    kept = distances(scene, ur5.configuration(turned))[:, k]
+    np.testing.assert_allclose(kept, scene.rest_hulls[k], atol=1e-9)  # it never changes
+    assert np.all(kept > path[k])
+
+
+@pytest.mark.parametrize("ordered", [True, False], ids=["path order", "shuffled"])
+def test_the_penalty_proves_pairs_from_their_neighbours(ur5_scene, ur5, ordered):
+    """Poses along a path, fresh cache: the penalty and its lower bounds are those of
+    every pair's exact distance whatever the order; in the path's order the neighbours
+    prove most pairs beyond their targets, so most are not computed."""
+    s = np.linspace(0.0, 1.0, 121)[:, None]
+    q = (
+        UP
+        + np.array([0.0, 0.9, 0.0, 0.0, 0.0, 0.0])
+        + s * np.array([2.5, -1.4, 2.0, 1.0, 3.0, 2.0])
+    )
+    if not ordered:
+        q = q[np.random.default_rng(5).permutation(len(q))]
+    targets = np.full(ur5_scene.n_pairs, 0.05)
+    value, gradient, lower = penalty(ur5_scene, q, targets, 0.01)
+    exact = distances(ur5_scene, ur5.configuration(q))
+    short = np.maximum(0.0, (targets - exact) / 0.01)
+    assert value > 0 and value == pytest.approx(np.sum(short**2), rel=1e-9)
+    assert np.all(gradient[~(short > 0).any(axis=1)] == 0.0)
+    assert np.all(lower <= exact + 1e-15)
+    computed = lower != targets  # exact where computed, the targets elsewhere
+    np.testing.assert_allclose(lower[computed], exact[computed], rtol=0, atol=1e-15)
+    assert (computed.mean() < 0.4) == ordered  # measured: 0.27 in order, 0.77 shuffled
+
+
 def test_the_distance_cache_skips_only_pairs_proven_beyond_their_targets(ur5_scene, ur5):
     """Along a random walk (small steps, as an optimisation's iterations), the cached
     penalty equals the penalty of a fresh cache, its skipped pairs are beyond their
@@ -183,10 +240,10 @@ def test_the_distance_cache_skips_only_pairs_proven_beyond_their_targets(ur5_sce
         skipped = ~cache.needed(ur5_scene.closing, q, targets)
         value, gradient, lower = penalty(ur5_scene, q, targets, 0.01, cache)
         fresh_value, fresh_gradient, _ = penalty(ur5_scene, q, targets, 0.01)
-        # to GJK's tolerance: its support search starts from where the last one ended
-        assert value == pytest.approx(fresh_value, rel=1e-9, abs=1e-12)
-        np.testing.assert_allclose(gradient, fresh_gradient, rtol=1e-9,
-                                   atol=1e-9 * np.abs(fresh_gradient).max())  # fmt: skip
+        # to rounding: a distance depends on its pose alone, not on the pairs before it
+        assert value == pytest.approx(fresh_value, rel=1e-13, abs=1e-15)
+        np.testing.assert_allclose(gradient, fresh_gradient, rtol=1e-13,
+                                   atol=1e-13 * np.abs(fresh_gradient).max())  # fmt: skip
         exact = distances(ur5_scene, ur5.configuration(q))
         assert np.all(exact[skipped] > targets[np.nonzero(skipped)[1]])
         assert np.all(lower <= exact + 1e-9)
@@ -213,8 +270,11 @@ def test_the_path_penalty_gradient_is_the_finite_difference(ur5_scene, ur5, held
         coefficients = quintic_coefficients(q[:-1], q[1:], qd[:-1], qd[1:], durations)
         path = make_trajectory(ur5, q, qd, durations, coefficients, None, None)
         times = path.times[:-1, None] + np.array(avoidance.shares) * durations[:, None]
-        poses = avoidance.poses(q, qd)[len(q) - 2 :]
-        np.testing.assert_allclose(poses, path.sample(times.ravel())[0], atol=1e-12)
+        poses = avoidance.poses(q, qd)  # in the path's order: each inner point, its shares
+        points = np.arange(1, len(q) - 1) * (len(avoidance.shares) + 1) - 1
+        np.testing.assert_array_equal(poses[points], q[1:-1])
+        along = np.delete(poses, points, axis=0)
+        np.testing.assert_allclose(along, path.sample(times.ravel())[0], atol=1e-12)
     h = 1e-6
     for values, grad in ((q, g_q), (qd, g_qd)):
         numeric = np.zeros_like(grad)

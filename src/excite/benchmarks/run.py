@@ -43,8 +43,8 @@ dynamic
     Designs for each identification model at equal duration (60 s, r = b), against random
     points, identified with both models (:mod:`excite.benchmarks.dynamic`).
 penalty
-    The collision penalty with the distance cache an optimisation keeps, against a fresh
-    one, along random walks of a UR5 design's poses.
+    The collision penalty with the distance cache an optimisation keeps, with a fresh one
+    and with every pair computed, along random walks of a UR5 design's points.
 startup
     ``excite --help`` (the lazy face and command line) against a bare Python, ``import
     pinocchio`` and importing every stage (what each call cost before they were lazy).

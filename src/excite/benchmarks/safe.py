@@ -10,7 +10,8 @@ a box wall in front of it. A design that is refused prints its error.
 
 ``python -m excite.benchmarks penalty``: the collision penalty of a design's first
 optimisation with the :class:`~excite.collision.distance.DistanceCache` an optimisation
-keeps, against a fresh one (every pair computed), along random walks of its poses.
+keeps, with a fresh one (the neighbours' bounds alone) and with every pair computed, along
+random walks of its points.
 """
 
 from __future__ import annotations
@@ -83,12 +84,15 @@ def bench_safe(robots: tuple[str, ...] | None = None) -> None:
 
 
 def bench_penalty(evaluations: int = 30) -> None:
-    """The collision penalty on a UR5 standing upright, the floor at z = 0: 949 poses
-    (37 points and 24 shares of each chord, as at r = 36) about the upright pose (normal,
-    0.5 rad), moved by normal steps (an optimisation's iterations) ``evaluations`` times;
-    each evaluation with the cache kept from the last one, and with a fresh cache (C: the
-    median penalty, the same both ways to the printed relative difference)."""
-    from ..collision.distance import DistanceCache, penalty
+    """The collision penalty on a UR5 standing upright, the floor at z = 0: the 949 poses
+    of a first optimisation's chain of 37 points (normal about the upright pose with
+    σ = 1 rad, and the chords between them at the 24 shares, in the path's order), the
+    points moved by normal steps (an optimisation's iterations) ``evaluations`` times. Each
+    evaluation with the cache kept from the last one, with a fresh cache (the neighbours'
+    bounds alone) and with every pair computed (``distances`` at every pose, then C): the
+    median times, the share of the pairs computed with the cache and the fresh one, C's
+    largest relative difference from every pair's and its median."""
+    from ..collision.distance import DistanceCache, distances, penalty
     from ..collision.obstacles import environment
     from ..experiment.safety import first_avoidance, prepare
 
@@ -98,28 +102,36 @@ def bench_penalty(evaluations: int = 30) -> None:
     rest = np.array([UPRIGHT, UPRIGHT])
     scene = prepare(robot, environment(None, 0.0, 0.02), rest)
     assert scene is not None
-    targets = first_avoidance(scene).targets
-    print(f"collision penalty, UR5 upright, {scene.n_pairs} pairs, 949 poses an evaluation, "
-          f"{evaluations} evaluations a walk (medians)")  # fmt: skip
-    print(f"{'step rad':>8} {'kept ms':>8} {'fresh ms':>9} {'ratio':>6} {'pairs computed':>15} "
-          f"{'max rel diff':>12} {'C':>9}")  # fmt: skip
+    avoidance = first_avoidance(scene)
+    targets = avoidance.targets
+    print(f"collision penalty, UR5 upright, {scene.n_pairs} pairs, 949 poses an evaluation "
+          f"(37 points and their chords), {evaluations} evaluations a walk (medians)")  # fmt: skip
+    print(f"{'step rad':>8} {'kept ms':>8} {'fresh ms':>9} {'every ms':>9} {'ratio':>6} "
+          f"{'computed kept':>13} {'fresh':>6} {'max rel diff':>12} {'C':>9}")  # fmt: skip
     for step in (0.001, 0.01, 0.05):
         rng = np.random.default_rng(0)
-        poses = rest[0] + rng.normal(0.0, 0.5, (949, robot.n))
+        points = np.vstack([UPRIGHT, UPRIGHT + rng.normal(0.0, 1.0, (37, robot.n)), UPRIGHT])
         cache = DistanceCache()
-        penalty(scene, poses, targets, 0.01, cache)
-        kept, fresh, computed, diff, values = [], [], [], 0.0, []
+        penalty(scene, avoidance.poses(points, points), targets, 0.01, cache)
+        kept, fresh, every, computed, diff, values = [], [], [], [], 0.0, []
         for _ in range(evaluations):
-            poses = poses + rng.normal(0.0, step, poses.shape)
-            computed.append(float(cache.needed(scene.closing, poses, targets).mean()))
+            points[1:-1] += rng.normal(0.0, step, points[1:-1].shape)
+            poses = avoidance.poses(points, points)  # chords: the velocities unused
             started = time.perf_counter()
-            value = penalty(scene, poses, targets, 0.01, cache)[0]
+            value, _, lower = penalty(scene, poses, targets, 0.01, cache)
             kept.append(time.perf_counter() - started)
             started = time.perf_counter()
-            reference = penalty(scene, poses, targets, 0.01)[0]
+            _, _, alone = penalty(scene, poses, targets, 0.01)
             fresh.append(time.perf_counter() - started)
+            started = time.perf_counter()
+            short = np.maximum(0.0, targets - distances(scene, robot.configuration(poses))) / 0.01
+            reference = float(np.sum(short**2))
+            every.append(time.perf_counter() - started)
+            computed.append((float(np.mean(lower != targets)), float(np.mean(alone != targets))))
             diff = max(diff, abs(value - reference) / max(abs(reference), 1e-300))
             values.append(reference)
-        a, b = float(np.median(kept)), float(np.median(fresh))
-        print(f"{step:>8g} {a * 1e3:>8.2f} {b * 1e3:>9.2f} {b / a:>6.2f} "
-              f"{np.median(computed):>15.3f} {diff:>12.1e} {np.median(values):>9.4g}")  # fmt: skip
+        a, b, c = (float(np.median(t)) for t in (kept, fresh, every))
+        shares = np.median(computed, axis=0)
+        print(f"{step:>8g} {a * 1e3:>8.2f} {b * 1e3:>9.2f} {c * 1e3:>9.2f} {c / a:>6.2f} "
+              f"{shares[0]:>13.3f} {shares[1]:>6.3f} {diff:>12.1e} "
+              f"{np.median(values):>9.4g}")  # fmt: skip

@@ -18,20 +18,32 @@ Poses are first screened by coal's collision test with each pair's margin as
 pose with some pair within its margin and the margins themselves (lower bounds) for the
 other poses.
 
-:func:`penalty` computes only the pairs that a :class:`DistanceCache` cannot prove beyond
-their targets (``computeDistance``), the others standing at their targets. Along the
-straight motion from a pose c to a pose q in joint coordinates pair k closes by at most
+:func:`penalty` computes only the pairs it cannot prove beyond their targets
+(``computeDistance``), the others standing at their targets. Along the straight motion
+from a pose c to a pose q in joint coordinates pair k closes by at most
 Σ_j closing_kj |q_j - c_j| (:attr:`~excite.collision.scene.Scene.closing`, the bound
 of :mod:`excite.collision.clearance`), so
 
-    d_k(q) ≥ d_k(c) - Σ_j closing_kj |q_j - c_j|:
+    d_k(q) ≥ d_k(c) - Σ_j closing_kj |q_j - c_j|
 
-the poses an optimisation penalises move a little per iteration, and a pair once found
-far from its target is not computed again until its pose has moved enough to close the
-gap. The bound only skips work: the penalty and its gradient are those of every pair
-computed exactly, to GJK's tolerance (:data:`~excite.collision.scene.TOLERANCE`): coal's
-solver carries its state from one call to the next, and one pair computed twice at one
-pose was measured to differ by up to 1.6e-9 m (UR5, 200 poses).
+for any two poses, with c either
+
+* a neighbour of q on the path penalised, computed in the same evaluation (the poses of
+  a path lie close together: a pair far from its target at one pose is so at the next),
+* or where the pair was last computed at q's slot (:class:`DistanceCache`): the poses an
+  optimisation penalises move a little per iteration, and a pair once found far from its
+  target is not computed again until its pose has moved enough to close the gap.
+
+The bound only skips work: the penalty and its gradient are those of every pair
+computed exactly, to GJK's tolerance (:data:`~excite.collision.scene.TOLERANCE`).
+
+GJK starts afresh at every call (the guess Pinocchio's data caches from the pair's last
+call is turned off), so a distance depends on its pose alone: not on which pairs were
+computed before, in what order, nor so on the cache or the poses' order. With the cached
+guess, one pair computed at one pose after different others differed by up to 1.2e-9 m
+(xArm7, 1000 poses), enough to send a design's optimisation elsewhere; without it, by
+1e-16 m, for 30 % more time a call on poses in sequence (0.046 -> 0.061 s for 1000 poses
+of 17 pairs) and 9 % on poses in random order.
 """
 
 from __future__ import annotations
@@ -39,21 +51,31 @@ from __future__ import annotations
 import itertools
 import operator
 import threading
+import warnings
 
 import numpy as np
 import pinocchio as pin
 
 from .scene import TOLERANCE, Scene
 
-__all__ = ["DistanceCache", "distances", "mesh_distances", "penalty"]
+__all__ = ["STRIDES", "DistanceCache", "distances", "mesh_distances", "penalty"]
+
+#: The passes of :func:`penalty`: every 8th pose, then those midway between the poses
+#: of the passes before (every 4th, every 2nd, every pose), each bounded from its two
+#: neighbours in them.
+STRIDES = (8, 8, 4, 2)
 
 
 def _data(geometry: pin.GeometryModel, margins: np.ndarray | None = None) -> pin.GeometryData:
-    """Geometry data with tight distance tolerances and, with ``margins``, each pair's
-    margin as coal's ``security_margin`` (see the module's docstring)."""
+    """Geometry data with tight distance tolerances, GJK started afresh at every call and,
+    with ``margins``, each pair's margin as coal's ``security_margin`` (see the module's
+    docstring)."""
     data = geometry.createData()
     for request in data.distanceRequests:
         request.gjk_tolerance = request.epa_tolerance = TOLERANCE
+        with warnings.catch_warnings():  # Pinocchio turns it on; the flag is deprecated
+            warnings.simplefilter("ignore", DeprecationWarning)
+            request.enable_cached_gjk_guess = False
     if margins is not None:
         for k, margin in enumerate(margins):
             data.collisionRequests[k].security_margin = float(margin)
@@ -125,23 +147,45 @@ class DistanceCache:
         """(N, P) True where pair k at pose i of ``coordinates`` (N, n) may be within its
         target: not proven beyond it by the distance kept (``closing`` (P, n)); True
         wherever the bound is not a number."""
-        shape = (len(coordinates), len(targets), coordinates.shape[1])
-        with self._lock:  # read in place, under the lock (a copy cost 4x the bound)
+        count, pairs = len(coordinates), len(targets)
+        rows, columns = np.divmod(np.arange(count * pairs), pairs)
+        bound = self.bounds(closing, coordinates, rows, columns, pairs)
+        return ~(bound.reshape(count, pairs) > targets)
+
+    def bounds(
+        self,
+        closing: np.ndarray,
+        coordinates: np.ndarray,
+        rows: np.ndarray,
+        pairs: np.ndarray,
+        n_pairs: int,
+    ) -> np.ndarray:
+        """(M,) lower bounds of pair ``pairs[m]`` at pose ``rows[m]`` of ``coordinates``
+        (N, n), from the distance kept (-inf where none), for penalties of ``n_pairs``
+        pairs (``closing`` (P, n))."""
+        shape = (len(coordinates), n_pairs, coordinates.shape[1])
+        with self._lock:  # a pose and its distance read together
             if shape not in self._slots:
                 self._slots[shape] = np.zeros(shape), np.full(shape[:2], -np.inf)
             poses, distances = self._slots[shape]
-            moved = coordinates[:, None, :] - poses
-            np.abs(moved, out=moved)
-            bound = distances - np.einsum("ikj,kj->ik", moved, closing)
-        return ~(bound > targets)
+            moved = np.abs(coordinates[rows] - poses[rows, pairs])
+            kept = distances[rows, pairs]
+        return kept - np.einsum("mj,mj->m", moved, closing[pairs])
 
-    def keep(self, coordinates: np.ndarray, values: np.ndarray, computed: np.ndarray) -> None:
-        """Keep the ``values`` (N, P) computed (where ``computed``) at ``coordinates``."""
-        i, k = np.nonzero(computed)
+    def keep(
+        self,
+        coordinates: np.ndarray,
+        rows: np.ndarray,
+        pairs: np.ndarray,
+        values: np.ndarray,
+        n_pairs: int,
+    ) -> None:
+        """Keep the distances ``values`` (M,) of pairs ``pairs`` at poses ``rows`` of
+        ``coordinates`` (N, n), after :meth:`bounds` for them."""
         with self._lock:
-            poses, distances = self._slots[(*computed.shape, coordinates.shape[1])]
-            poses[i, k] = coordinates[i]
-            distances[i, k] = values[i, k]
+            poses, distances = self._slots[(len(coordinates), n_pairs, coordinates.shape[1])]
+            poses[rows, pairs] = coordinates[rows]
+            distances[rows, pairs] = values
 
 
 def penalty(
@@ -153,59 +197,113 @@ def penalty(
 ) -> tuple[float, np.ndarray, np.ndarray]:
     """C = Σᵢₖ max(0, (targetₖ - dᵢₖ) / scale)² over N poses (N, n joint coordinates)
     and the P pairs, its gradient (N, n), and lower bounds of the distances (N, P): exact
-    where computed, the targets elsewhere. Pairs ``cache`` proves beyond their targets
-    are not computed (a fresh cache without one: every pair is), and the others are kept
-    in it."""
+    where computed, the targets elsewhere.
+
+    Only the pairs that cannot be proven beyond their targets are computed. The proofs
+    are the bound of the module's docstring, from two sources:
+
+    * the poses' neighbours, in the order given (a path's poses in its order make them
+      near): the poses are taken in :data:`STRIDES` passes, every 8th first, then those
+      midway between, down to every pose, and a pose's pairs are bounded from the two
+      neighbours of the passes before it (exact where computed, else their own bounds);
+      any two poses give a valid bound, near ones a tight one;
+    * ``cache``: where each pair was last computed at that slot (a fresh cache without
+      one), and the pairs computed are kept in it.
+
+    The Jacobians are those of every joint at once (``computeJointJacobians``, once a
+    pose with a pair short of its target), each joint's J the columns of the joints that
+    carry it (what ``getJointJacobian(..., WORLD)`` reads from it; two calls a pair short
+    were measured at 6 µs, a third of the UR5's penalty)."""
     model, geometry = scene.robot.model, scene.hulls
     data, geometry_data = model.createData(), _data(geometry)
     cache = DistanceCache() if cache is None else cache
     configurations = scene.robot.configuration(coordinates)  # checks the coordinates
     coordinates = np.asarray(coordinates, dtype=float)
-    needed = cache.needed(scene.closing, coordinates, targets)
+    targets = np.asarray(targets, dtype=float)
+    count, n_pairs = len(coordinates), len(targets)
+    lower = np.full((count, n_pairs), -np.inf)  # exact where computed
+    values = np.tile(targets, (count, 1))
+    wanted = targets.tolist()
+    closing = scene.closing
+    # per pair short of its target: pose, pair, shortfall, normal, witness points
+    pose, pair, shorts, normals, points = [], [], [], [], []
+    jacobians: dict[int, np.ndarray] = {}  # (6, nv) of every joint, at each such pose
+    for indices, step in _passes(count):
+        block = lower[indices]
+        for side in (-step, step) if step else ():
+            near = indices + side
+            inside = (near >= 0) & (near < count)
+            here, there = indices[inside], near[inside]
+            moved = np.abs(coordinates[here] - coordinates[there]) @ closing.T
+            block[inside] = np.maximum(block[inside], lower[there] - moved)
+        lower[indices] = block
+        rows, pairs = np.nonzero(~(block > targets))
+        rows = indices[rows]
+        bound = np.maximum(lower[rows, pairs],
+                           cache.bounds(closing, coordinates, rows, pairs, n_pairs))  # fmt: skip
+        lower[rows, pairs] = bound
+        still = ~(bound > targets[pairs])
+        rows, pairs = rows[still], pairs[still]
+        computed = np.empty(len(rows))
+        m = 0
+        for i, group in itertools.groupby(zip(rows.tolist(), pairs.tolist(), strict=True),
+                                          key=operator.itemgetter(0)):  # fmt: skip
+            q = configurations[i]
+            pin.updateGeometryPlacements(model, data, geometry, geometry_data, q)
+            for _, k in group:
+                result = pin.computeDistance(geometry, geometry_data, k)
+                distance = computed[m] = result.min_distance
+                m += 1
+                if distance >= wanted[k]:
+                    continue
+                pose.append(i)
+                pair.append(k)
+                shorts.append((wanted[k] - distance) / scale)
+                normals.append(np.array(result.normal))  # copies: the result is overwritten
+                points.append((np.array(result.getNearestPoint1()),
+                               np.array(result.getNearestPoint2())))  # fmt: skip
+            if pose and pose[-1] == i:  # the data's own matrix, overwritten by the next pose
+                jacobians[i] = pin.computeJointJacobians(model, data, q).copy()
+        lower[rows, pairs] = values[rows, pairs] = computed
+        cache.keep(coordinates, rows, pairs, computed, n_pairs)
+    gradient = np.zeros((count, model.nv))
+    if not pose:
+        return 0.0, gradient, values
+    short = np.array(shorts)
+    normal = np.array(normals)
+    witness = np.array(points)  # (A, 2, 3)
+    jacobian = np.array([jacobians[i] for i in pose])  # (A, 6, nv)
+    # nᵀ J(p) = [n, -(n × p)] J (the module's docstring), for both witness points, on the
+    # columns of the joints carrying each body (none for an obstacle's)
+    rows_6 = np.concatenate([np.broadcast_to(normal[:, None], witness.shape),
+                             -np.cross(normal[:, None], witness)], axis=2)  # fmt: skip
+    along = np.einsum("asc,acv->asv", rows_6, jacobian) * _carried(scene)[np.array(pair)]
+    np.add.at(gradient, np.array(pose), (-2.0 / scale * short)[:, None]
+              * (along[:, 1] - along[:, 0]))  # fmt: skip
+    return float(short @ short), gradient, values
+
+
+def _passes(count: int) -> list[tuple[np.ndarray, int]]:
+    """The passes of :func:`penalty` over ``count`` poses: (indices, step to the
+    neighbours computed before; 0 for the first)."""
+    index = np.arange(count)
+    passes = [(index[:: STRIDES[0]], 0)]
+    for stride in STRIDES[1:]:
+        step = stride // 2
+        passes.append((index[step::stride], step))
+    return passes
+
+
+def _carried(scene: Scene) -> np.ndarray:
+    """(P, 2, nv) True on the velocity coordinates of the joints that carry each pair's
+    two bodies (the supports of their joints; none for the universe's)."""
+    model, geometry = scene.robot.model, scene.hulls
+    supports = np.zeros((model.njoints, model.nv))
+    for joint in range(1, model.njoints):
+        for carrier in model.supports[joint][1:]:
+            first = model.joints[carrier].idx_v
+            supports[joint, first : first + model.joints[carrier].nv] = 1.0
     objects = geometry.geometryObjects
     joints = [(objects[p.first].parentJoint, objects[p.second].parentJoint)
               for p in geometry.collisionPairs]  # fmt: skip
-    values = np.tile(np.asarray(targets, dtype=float), (len(coordinates), 1))
-    wanted = [float(t) for t in targets]
-    zero = np.zeros((6, model.nv))  # an obstacle's (the universe's) Jacobian
-    # per pair short of its target: pose, shortfall, normal, witness points, Jacobians
-    pose, shorts, normals, points, jacobians = [], [], [], [], []
-    rows, pairs = np.nonzero(needed)
-    for i, group in itertools.groupby(zip(rows.tolist(), pairs.tolist(), strict=True),
-                                      key=operator.itemgetter(0)):  # fmt: skip
-        q = configurations[i]
-        pin.updateGeometryPlacements(model, data, geometry, geometry_data, q)
-        computed = False
-        for _, k in group:
-            result = pin.computeDistance(geometry, geometry_data, k)
-            values[i, k] = result.min_distance
-            short = (wanted[k] - result.min_distance) / scale
-            if short <= 0:
-                continue
-            if not computed:
-                pin.computeJointJacobians(model, data, q)
-                computed = True
-            pose.append(i)
-            shorts.append(short)
-            normals.append(np.array(result.normal))
-            points.append((np.array(result.getNearestPoint1()),
-                           np.array(result.getNearestPoint2())))  # fmt: skip
-            jacobians.append([zero if joint == 0 else pin.getJointJacobian(model, data, joint,
-                              pin.WORLD) for joint in joints[k]])  # fmt: skip
-    gradient = np.zeros((len(coordinates), model.nv))
-    if not pose:
-        cache.keep(coordinates, values, needed)
-        return 0.0, gradient, values
-    short_array = np.array(shorts)
-    normal = np.array(normals)
-    witness = np.array(points)  # (A, 2, 3)
-    jacobian = np.array(jacobians)  # (A, 2, 6, nv)
-    # nᵀ J(p) = [n, -(n × p)] J (the module's docstring), for both witness points
-    rows_6 = np.concatenate([np.broadcast_to(normal[:, None], witness.shape),
-                             -np.cross(normal[:, None], witness)], axis=2)  # fmt: skip
-    along = np.einsum("asc,ascv->asv", rows_6, jacobian)
-    np.add.at(gradient, np.array(pose), (-2.0 / scale * short_array)[:, None]
-              * (along[:, 1] - along[:, 0]))  # fmt: skip
-    total = float(short_array @ short_array)
-    cache.keep(coordinates, values, needed)
-    return total, gradient, values
+    return supports[np.array(joints, dtype=int).reshape(-1, 2)]

@@ -96,8 +96,10 @@ class Avoidance:
         return self.weight * value, g_q, g_qd
 
     def poses(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
-        """The (N, n) poses penalised for the chain (k, n): its inner points, then each
-        segment's path at the shares."""
+        """The (N, n) poses penalised for the chain (k, n), in the path's order (which
+        :func:`~excite.collision.distance.penalty` bounds each pose from its neighbours
+        in): each segment's start (an inner point, s = 0; not the first rest point), then
+        its path at the shares."""
         return self._poses(q, qd)[0]
 
     def _poses(
@@ -106,9 +108,9 @@ class Avoidance:
         """The poses, the segment each starts (a point: the segment it starts), and the
         weights P5(s), u_f a(s), u_f b(s) of q_b - q_a, q̇_a and q̇_b in it."""
         k = len(q)
-        grid = np.array(self.shares, dtype=float)
-        segment = np.r_[np.arange(1, k - 1), np.repeat(np.arange(k - 1), len(grid))]
-        share = np.r_[np.zeros(k - 2), np.tile(grid, k - 1)]  # the points: s = 0
+        grid = np.r_[0.0, self.shares]  # a segment's start (its point), then the shares
+        segment = np.repeat(np.arange(k - 1), len(grid))[1:]  # not the first rest point
+        share = np.tile(grid, k - 1)[1:]
         qa, qb = q[segment], q[segment + 1]
         p5 = share**3 * (10 + share * (-15 + 6 * share))
         poses = qa + (qb - qa) * p5[:, None]

@@ -77,8 +77,7 @@ FIRST_WEIGHT = 1000.0
 #: Shares of every segment where the first optimisation penalises the chord, and where
 #: the repair rounds penalise the quintic (24: a chord of 8 shares missed a 4 cm sphere
 #: between two of them, double pendulum, r = 12, and let a 3-DOF UR5 put points on both
-#: sides of a 5 cm wall, r = 15, whose chords then crossed it). The penalty's cost is
-#: about linear in the poses.
+#: sides of a 5 cm wall, r = 15, whose chords then crossed it).
 SHARES = tuple(float(s) for s in np.linspace(0.0, 1.0, 26)[1:-1])
 PATH_SHARES = SHARES
 #: The hull targets' margin beyond what the check must prove (m): 2 δ + 3 mm (13 mm) was
@@ -105,9 +104,10 @@ def targets(scene: Scene) -> np.ndarray:
 
 def path_targets(scene: Scene) -> np.ndarray:
     """The hull distance each pair aims at in the rounds on the path itself:
-    :data:`PATH_MARGIN` beyond :func:`targets`, but no farther than the rest poses keep."""
+    :data:`PATH_MARGIN` beyond :func:`targets`, but no farther than :data:`REST_SLACK`
+    short of what the rest poses keep."""
     aim = targets(scene)
-    return np.minimum(aim + PATH_MARGIN, np.maximum(aim, scene.rest_hulls))
+    return np.minimum(aim + PATH_MARGIN, np.maximum(aim, scene.rest_hulls - REST_SLACK))
 
 
 def first_avoidance(scene: Scene) -> Avoidance:
@@ -314,15 +314,19 @@ def clear_path(
     return result, (p, v, durations, coefficients), clear, repairs, slowed
 
 
-#: The repair rounds' weight step: the check, not the penalty, proves the path (the
-#: targets keep TARGET_MARGIN beyond what it must prove), so μ need not grow until no
-#: shortfall is left; x100 a round was measured to spend the excitation (a 3-DOF UR5
-#: before a wall, r = 15: clear at μ = 1e7 with Cond 74).
+#: The repair rounds' weight step: the check, not the penalty, proves the path (the targets
+#: keep TARGET_MARGIN beyond what it must prove), so μ need not grow until no shortfall is
+#: left; x100 a round spent the excitation (3-DOF UR5, wall, r = 15: μ = 1e7, Cond 74).
 PATH_WEIGHT_STEP = 10.0
 #: What the repair rounds aim beyond the first optimisation's targets (m): the path is
 #: re-timed after them, its durations time-optimal again, and swings as much farther as
 #: they grow (measured short by 2 mm without it, a 3-DOF UR5 before a wall, r = 15).
 PATH_MARGIN = 0.01
+#: How far short of a rest distance the repair rounds' targets stop (m). At the rest
+#: distance, a pair that keeps it whatever its joints do (the UR5's wrist 2 and flange box)
+#: sat short by GJK's 1e-9 m at 1350 of 1849 poses: computed with its Jacobians every time
+#: (1.26 million pairs in one design, a third of its penalty's time).
+REST_SLACK = 0.001
 #: Repair rounds on the path itself; slowing rounds after them: the first HALVING_ROUNDS
 #: halve the velocities at the ends of unsafe segments, the next stop them (a stopped end
 #: changes its other segment too), the last stops every point.
