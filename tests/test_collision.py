@@ -394,11 +394,15 @@ def test_a_ur5_keeps_clear_of_a_wall_in_front_of_it():
     assert safe.excitation.cond < 20.0  # no ConditionWarning either (raised as an error)
 
 
-def test_the_repair_rounds_run_the_path_they_optimise():
+@pytest.mark.parametrize("first_leaves", [False, True], ids=["within", "first leaves"])
+def test_the_repair_rounds_run_the_path_they_optimise(monkeypatch, first_leaves):
     """A UR5's shoulder (pan and lift) swings through the floor between clear chords; the
     repair rounds move its points with the path's durations held and keep them: the path
     returned is the time-optimal path's durations times one factor k >= 1 (the slowing
-    that brings velocities and accelerations within), within every limit and proven clear."""
+    that brings velocities and accelerations within), within every limit and proven clear.
+    After a round beyond the position limits (here made so), the next keeps μ and weighs
+    the limits PATH_WEIGHT_STEP times more."""
+    import excite.experiment.safety as safety
     from excite.experiment.excitation import optimize_excitation
     from excite.experiment.interpolation import orient_velocities, segments, with_rest_points
     from excite.experiment.safety import chain_path, clear_path, clearer, near_rest, prepare
@@ -419,9 +423,19 @@ def test_the_repair_rounds_run_the_path_they_optimise():
     chain = (p, v, durations, coefficients)
     before = chain_path(robot, chain).clearance_in(scene)
     assert not before.ok and before.pair[1] == "floor"
+    rounds, along = [], safety._along_path
+
+    def along_path(*args):
+        rounds.append(args[-2:])  # (μ, the limits' boost)
+        return None if first_leaves and len(rounds) == 1 else along(*args)
+
+    monkeypatch.setattr(safety, "_along_path", along_path)
     repaired, after, clear, repairs, slowed = clear_path(robot, scene, result, chain, rest[0],
                                                          rest[1], lambda text: None)  # fmt: skip
-    assert repairs >= 1 and clear.ok
+    assert repairs == len(rounds) >= 1 + first_leaves and clear.ok
+    assert rounds[0] == (safety.FIRST_WEIGHT, 1.0)
+    if first_leaves:
+        assert rounds[1] == (safety.FIRST_WEIGHT, safety.PATH_WEIGHT_STEP)
     k = after[2] / durations
     np.testing.assert_allclose(k, k[0], rtol=1e-12)  # held: the same durations, one factor
     assert k[0] >= 1.0 and slowed == (k[0] > 1.0)

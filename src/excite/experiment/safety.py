@@ -221,52 +221,52 @@ def clear_path(
        position, velocity and acceleration limits at the same shares
        (:class:`~excite.experiment.held.PathLimits`). μ starts at :data:`FIRST_WEIGHT` and
        grows by :data:`PATH_WEIGHT_STEP` each round, μ_L with it (from
-       :data:`PENALTY_WEIGHT` f). After the round the exact extrema are checked: a path
-       beyond the position limits is refused; one beyond the velocity or acceleration
-       limits is run slower by the smallest factor k that brings it within (velocities /
-       k, durations × k: the same poses, so the same clearance). The repaired points keep
-       their velocities, so the excitation of the kinetic energy. Re-timing the path after
-       the round instead (time-optimal again) was measured to swing it anew: UR5 standing
-       upright, r = 36, 4 rounds of 77 s, none clear, then Cond 27.7 by slowing; holding
-       the durations, one round of 57 s cleared a 0.42 m collision with the floor (Cond
-       5.87), and the UR10's 0.75 m (Cond 14.69 against 99.34). When the held rounds fall
-       short, as many re-timed rounds follow (:func:`_retimed`, the former repair: the
-       overshoot of the re-timed quintics penalised, ``RETIMED_WEIGHT`` f); and when the
-       chords themselves are not clear on the dense check (they are penalised at SHARES
-       only), one round moves the points off them (:func:`_off_chords`), for step 2
-       falls back on them.
+       :data:`PENALTY_WEIGHT` f); after a round beyond the position limits μ stays and μ_L
+       alone grows by that step (with the ratio held, every round of a Kinova design left
+       joint 3 20-27 % of its range beyond; the third, at 100 μ_L, was clear). The exact
+       extrema are checked after a round: a path beyond the position limits is refused;
+       one beyond the velocity or acceleration limits is run slower by the smallest factor
+       k that brings it within (velocities / k, durations × k: the same poses, so the same
+       clearance). The repaired points keep their velocities, so the excitation of the
+       kinetic energy. Re-timed after the round instead, the path swung anew (UR5 upright,
+       r = 36: 4 rounds of 77 s, none clear, Cond 27.7 by slowing; held, one round of 57 s
+       cleared 0.42 m, Cond 5.87; the UR10's 0.75 m, 14.69 against 99.34). When the held
+       rounds fall short, as many re-timed rounds follow (:func:`_retimed`, the former
+       repair: the overshoot of the re-timed quintics penalised, ``RETIMED_WEIGHT`` f, and
+       weighed more in the same way); and when the chords themselves are not clear on the
+       dense check (penalised at SHARES only), one round moves the points off them
+       (:func:`_off_chords`), for step 2 falls back on them.
     2. Then, while still not clear, the velocities at both ends of each unsafe segment
        are halved (:data:`HALVING_ROUNDS`), then stopped (the path re-timed): a segment
        between points at rest is their chord, which the first optimisation kept clear;
        at the last of :data:`VELOCITY_ROUNDS` every point is stopped.
 
-    A repaired path still not clear is kept only when it falls short by less and its
-    chords keep their targets (the first optimisation's penalty is zero), so that step 2
-    can still fall back on them.
+    A repaired path still not clear is kept only when it falls short by less and its chords
+    keep their targets (the first optimisation's penalty is zero): step 2 falls back on them.
 
     Returns the result whose points the path goes through, the chain (points, velocities,
-    durations, coefficients), its clearance, the
-    repair rounds run and whether the chain's velocities are no longer the result's
-    (oriented): slowed by step 1's k or step 2. Raises a CollisionError when the path is
-    still not clear."""
+    durations, coefficients), its clearance, the repair rounds run and whether the chain's
+    velocities are no longer the result's (oriented): slowed by step 1's k or step 2.
+    Raises a CollisionError when the path is still not clear."""
     clear = check_trajectory(scene, chain_path(robot, trajectory))
     avoidance = result.problem.avoidance
     assert avoidance is not None
     repairs, slowed = 0, False
     for held in (True, False):  # re-timed rounds only when the held ones fall short
-        weight = FIRST_WEIGHT
+        weight, boost = FIRST_WEIGHT, 1.0
         for _ in range(PATH_ROUNDS):
             if clear.ok:
                 break
             how = "its durations held" if held else "re-timed after"
             say(f"{robot.name}: {clear.summary()}; repairing the path, {how} (mu = {weight:g})")
             round_ = _along_path if held else _retimed
-            repaired = round_(robot, scene, result, trajectory, start, end, weight)
+            repaired = round_(robot, scene, result, trajectory, start, end, weight, boost)
             repairs += 1
-            weight *= PATH_WEIGHT_STEP
-            if repaired is None:
+            if repaired is None:  # the same μ, the limits weighed more
                 say(f"{robot.name}: the repaired path leaves the position limits")
+                boost *= PATH_WEIGHT_STEP
                 continue
+            weight *= PATH_WEIGHT_STEP
             candidate = check_trajectory(scene, chain_path(robot, repaired[1]))
             chords = avoidance(*result.problem.with_rest(repaired[0].q, repaired[0].qd),
                                robot.limits)[0]  # fmt: skip
@@ -304,13 +304,10 @@ def clear_path(
         path = chain_path(robot, (p, v, durations, coefficients))
         clear = check_trajectory(scene, path)
     if not clear.ok:
-        raise CollisionError(
-            f"{robot.name}: the design is not clear, even with its unsafe segments along their "
-            f"chords: {clear.summary()}; fewer rows, narrower joint ranges (q_min=, q_max=) or "
-            "fewer obstacles leave more room",
-            pair=clear.pair,
-            time=clear.time,
-        )
+        raise CollisionError(f"{robot.name}: the design is not clear, even with its unsafe "
+                             f"segments along their chords: {clear.summary()}; fewer rows, "
+                             "narrower joint ranges (q_min=, q_max=) or fewer obstacles leave "
+                             "more room", pair=clear.pair, time=clear.time)  # fmt: skip
     return result, (p, v, durations, coefficients), clear, repairs, slowed
 
 
@@ -354,6 +351,7 @@ def _along_path(
     start: ArrayLike | None,
     end: ArrayLike | None,
     weight: float,
+    boost: float = 1.0,
 ) -> tuple[ExcitationResult, tuple[np.ndarray, ...], bool] | None:
     """One repair round of :func:`clear_path`, from the chain's points and velocities (as
     oriented: the problem's signs dropped, W does not change with a point's sign): the
@@ -373,7 +371,8 @@ def _along_path(
         avoidance=dataclasses.replace(avoidance, weight=weight, shares=PATH_SHARES,
                                       durations=held, targets=path_targets(scene)),
         held=(*criterion.held, PathLimits(limits=robot.limits, durations=held,
-                                          weight=PENALTY_WEIGHT * f * weight / FIRST_WEIGHT,
+                                          weight=PENALTY_WEIGHT * f * weight * boost
+                                          / FIRST_WEIGHT,
                                           shares=PATH_SHARES, band=PENALTY_BAND)),
     )  # fmt: skip
     repaired = solve(repair, [x0], seed=result.seed, maxiter=CHORD_ITERATIONS)
@@ -443,6 +442,7 @@ def _retimed(
     start: ArrayLike | None,
     end: ArrayLike | None,
     weight: float,
+    boost: float = 1.0,
 ) -> tuple[ExcitationResult, tuple[np.ndarray, ...], bool] | None:
     """A repair round whose path is re-timed after it (time-optimal again, the durations
     held only within the round, the overshoot of the re-timed quintics penalised): the
@@ -460,7 +460,7 @@ def _retimed(
         avoidance=dataclasses.replace(avoidance, weight=weight, shares=PATH_SHARES,
                                       durations=trajectory[2], targets=path_targets(scene)),
         signs=signs,
-        overshoot_weight=RETIMED_WEIGHT * f * weight / FIRST_WEIGHT,
+        overshoot_weight=RETIMED_WEIGHT * f * weight * boost / FIRST_WEIGHT,
         overshoot_limits=robot.limits,
         overshoot_band=PENALTY_BAND,
     )  # fmt: skip
