@@ -28,8 +28,9 @@ of :mod:`excite.collision.clearance`), so
 
 for any two poses, with c either
 
-* a neighbour of q on the path penalised, computed in the same evaluation (the poses of
-  a path lie close together: a pair far from its target at one pose is so at the next),
+* a neighbour of q on the path penalised, computed or bounded in the same evaluation (the
+  poses of a path lie close together: a pair far from its target at one pose is so at the
+  next),
 * or where the pair was last computed at q's slot (:class:`DistanceCache`): the poses an
   optimisation penalises move a little per iteration, and a pair once found far from its
   target is not computed again until its pose has moved enough to close the gap.
@@ -37,13 +38,14 @@ for any two poses, with c either
 The bound only skips work: the penalty and its gradient are those of every pair
 computed exactly, to GJK's tolerance (:data:`~excite.collision.scene.TOLERANCE`).
 
-GJK starts afresh at every call (the guess Pinocchio's data caches from the pair's last
-call is turned off), so a distance depends on its pose alone: not on which pairs were
-computed before, in what order, nor so on the cache or the poses' order. With the cached
-guess, one pair computed at one pose after different others differed by up to 1.2e-9 m
-(xArm7, 1000 poses), enough to send a design's optimisation elsewhere; without it, by
-1e-16 m, for 30 % more time a call on poses in sequence (0.046 -> 0.061 s for 1000 poses
-of 17 pairs) and 9 % on poses in random order.
+GJK starts from its default guess at every call (the guess Pinocchio's data caches from
+the pair's last call is turned off), so a distance hardly depends on which pairs were
+computed before it, in what order. With the cached guess, one pair computed at one pose
+after different others differed by up to 1.2e-9 m (xArm7, 1000 poses), enough to send a
+design's optimisation elsewhere; without it, by 1e-16 m on the xArm7 and 0 on the Panda,
+for 30 % more time a call on poses in sequence (xArm7: 0.046 -> 0.061 s for 1000 poses of
+17 pairs) and 9 % on poses in random order. The Kinova's hulls keep 8e-10 m of history
+even so: state inside coal's solver that the request does not reach.
 """
 
 from __future__ import annotations
