@@ -369,8 +369,8 @@ class TorqueCriterion:
         reference = pin.Inertia.FromDynamicParameters(np.r_[_OFFSET_MASS, np.zeros(9)])
         for body in range(n):
             masses.inertias[body + 1] = reference
-        offsets = np.zeros((3, count, n, n))  # the point masses' ∂τ/∂q, ∂τ/∂q̇ and M
-        rows = np.zeros((4, count, n, n))  # a row's ∂τ_i/∂q, ∂τ_i/∂q̇, M[i, :] and M[:, i]
+        offsets = np.zeros((count, 3, n, n))  # the point masses' ∂τ/∂q, ∂τ/∂q̇ and M
+        passes = np.zeros((count, n, 3, n, n))  # row i's pass: ∂τ/∂q, ∂τ/∂q̇ and M
         configurations = self.robot.configuration(states.q)
         # the model's own vector (a reference) and the constructor, looked up once: their
         # lookups were half the time the inertias took (Panda: 59 -> 41 ms a call). A
@@ -381,21 +381,18 @@ class TorqueCriterion:
         for s, (config, vel, acc) in enumerate(
             zip(configurations, states.qd, states.qdd, strict=True)
         ):
-            terms = derivatives(masses, masses_data, config, vel, acc)
-            for k, term in enumerate(terms):
-                offsets[k, s] = term
-            sample = blocks[s]
+            offsets[s] = derivatives(masses, masses_data, config, vel, acc)
+            sample, out = blocks[s], passes[s]
             for i in moving[s]:
                 row = sample[i]
                 for body in carried[i]:
                     inertias[body + 1] = from_parameters(row[body])
-                d_q, d_v, d_a = derivatives(model, data, config, vel, acc)
-                rows[0, s, i], rows[1, s, i], rows[2, s, i], rows[3, s, i] = (
-                    d_q[i],
-                    d_v[i],
-                    d_a[i],
-                    d_a[:, i],
-                )
+                out[i] = derivatives(model, data, config, vel, acc)  # one copy of the three
+        # row i of pass i: ∂τ_i/∂q, ∂τ_i/∂q̇, M[i, :] and M[:, i] (count, n, n) each
+        d_q, d_v, d_a = (np.diagonal(passes[:, :, k], axis1=1, axis2=2) for k in range(3))
+        rows = np.stack([d_q, d_v, d_a, np.diagonal(passes[:, :, 2], axis1=1, axis2=3)])
+        rows = rows.transpose(0, 1, 3, 2)
+        offsets = offsets.transpose(1, 0, 2, 3)
         # Pinocchio fills M's upper triangle: row i is M[i, j] for j ≥ i, M[j, i] for j < i
         upper = np.triu(np.ones((n, n), dtype=bool))
         offsets[2] = np.where(upper, offsets[2], offsets[2].transpose(0, 2, 1))
