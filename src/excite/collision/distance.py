@@ -73,10 +73,10 @@ def _data(geometry: pin.GeometryModel, margins: np.ndarray | None = None) -> pin
     with ``margins``, each pair's margin as coal's ``security_margin`` (see the module's
     docstring)."""
     data = geometry.createData()
-    for request in data.distanceRequests:
-        request.gjk_tolerance = request.epa_tolerance = TOLERANCE
-        with warnings.catch_warnings():  # Pinocchio turns it on; the flag is deprecated
-            warnings.simplefilter("ignore", DeprecationWarning)
+    with warnings.catch_warnings():  # Pinocchio turns it on; the flag is deprecated
+        warnings.simplefilter("ignore", DeprecationWarning)
+        for request in data.distanceRequests:
+            request.gjk_tolerance = request.epa_tolerance = TOLERANCE
             request.enable_cached_gjk_guess = False
     if margins is not None:
         for k, margin in enumerate(margins):
@@ -279,7 +279,7 @@ def penalty(
     # columns of the joints carrying each body (none for an obstacle's)
     rows_6 = np.concatenate([np.broadcast_to(normal[:, None], witness.shape),
                              -np.cross(normal[:, None], witness)], axis=2)  # fmt: skip
-    along = np.einsum("asc,acv->asv", rows_6, jacobian) * _carried(scene)[np.array(pair)]
+    along = np.einsum("asc,acv->asv", rows_6, jacobian) * scene.carried[np.array(pair)]
     np.add.at(gradient, np.array(pose), (-2.0 / scale * short)[:, None]
               * (along[:, 1] - along[:, 0]))  # fmt: skip
     return float(short @ short), gradient, values
@@ -294,18 +294,3 @@ def _passes(count: int) -> list[tuple[np.ndarray, int]]:
         step = stride // 2
         passes.append((index[step::stride], step))
     return passes
-
-
-def _carried(scene: Scene) -> np.ndarray:
-    """(P, 2, nv) True on the velocity coordinates of the joints that carry each pair's
-    two bodies (the supports of their joints; none for the universe's)."""
-    model, geometry = scene.robot.model, scene.hulls
-    supports = np.zeros((model.njoints, model.nv))
-    for joint in range(1, model.njoints):
-        for carrier in model.supports[joint][1:]:
-            first = model.joints[carrier].idx_v
-            supports[joint, first : first + model.joints[carrier].nv] = 1.0
-    objects = geometry.geometryObjects
-    joints = [(objects[p.first].parentJoint, objects[p.second].parentJoint)
-              for p in geometry.collisionPairs]  # fmt: skip
-    return supports[np.array(joints, dtype=int).reshape(-1, 2)]

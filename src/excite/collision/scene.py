@@ -156,6 +156,10 @@ class Scene:
         against the floor or an obstacle, every joint before it; for two bodies, the
         joints between them along the tree: those before both move them together), 0 on
         the others.
+    carried
+        (P, 2, nv) True on the velocity coordinates of the joints that carry each pair's
+        two bodies (the supports of their joints; none for an obstacle's): the columns of
+        the world Jacobian at each body's witness point.
     """
 
     robot: Robot
@@ -169,6 +173,7 @@ class Scene:
     rest_hulls: np.ndarray
     reach: np.ndarray
     closing: np.ndarray
+    carried: np.ndarray
 
     @property
     def n_pairs(self) -> int:
@@ -245,12 +250,26 @@ def build_scene(
     for k, pair in enumerate(hulls.collisionPairs):
         moving = sorted(movers[pair.first] ^ movers[pair.second])
         closing[k, moving] = reach[moving]
-    for array in (with_environment, required, hull_required, rest_hulls, reach, closing):
+    carried = _carried(model, hulls)
+    for array in (with_environment, required, hull_required, rest_hulls, reach, closing, carried):
         array.setflags(write=False)
     return Scene(robot=robot, environment=environment, meshes=meshes, hulls=hulls,
                  pairs=tuple(pairs), with_environment=with_environment, required=required,
                  hull_required=hull_required, rest_hulls=rest_hulls,
-                 reach=reach, closing=closing)  # fmt: skip
+                 reach=reach, closing=closing, carried=carried)  # fmt: skip
+
+
+def _carried(model: pin.Model, geometry: pin.GeometryModel) -> np.ndarray:
+    """:attr:`Scene.carried` of the pairs of ``geometry``."""
+    supports = np.zeros((model.njoints, model.nv))
+    for joint in range(1, model.njoints):
+        for carrier in model.supports[joint][1:]:
+            first = model.joints[carrier].idx_v
+            supports[joint, first : first + model.joints[carrier].nv] = 1.0
+    objects = geometry.geometryObjects
+    joints = [(objects[p.first].parentJoint, objects[p.second].parentJoint)
+              for p in geometry.collisionPairs]  # fmt: skip
+    return supports[np.array(joints, dtype=int).reshape(-1, 2)]
 
 
 def _joints_before(model: pin.Model, joint: int) -> set[int]:
