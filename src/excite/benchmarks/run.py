@@ -42,6 +42,9 @@ safe
 dynamic
     Designs for each identification model at equal duration (60 s, r = b), against random
     points, identified with both models (:mod:`excite.benchmarks.dynamic`).
+peer
+    excite's UR10 design against FIGAROH's published one within its joint box and 24 s,
+    on the dynamic benchmark's yardstick (:mod:`excite.benchmarks.peer`).
 penalty
     The collision penalty with the distance cache an optimisation keeps, with a fresh one
     and with every pair computed, along random walks of a UR5 design's points.
@@ -104,6 +107,7 @@ from .dynamic import (
     bench_dynamic,
     bench_noise,
 )
+from .peer import bench_peer
 from .safe import bench_penalty, bench_safe
 from .studies import median_random_points, noise_study, table2_rows
 
@@ -425,6 +429,7 @@ BENCHMARKS: dict[str, Callable[[], bool | None]] = {
     "safe": bench_safe,
     "dynamic": bench_dynamic,
     "noise": bench_noise,
+    "peer": bench_peer,
     "penalty": bench_penalty,
 }
 

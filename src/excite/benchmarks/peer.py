@@ -1,0 +1,147 @@
+"""``python -m excite.benchmarks peer``: excite's UR10 design against a peer's published one,
+on excite's yardstick (issue 19).
+
+The peer: FIGAROH's UR10 example, the "frozen optimal training waypoints" of
+``examples/ur10/data/truth/train_waypoints.json`` in ``thanhndv212/figaroh-examples``
+(commit 98345176771fc29980a6b68806449b5439c8c05d, Apache-2.0): 13 waypoints chosen by IPOPT
+for the condition number of FIGAROH's base regressor (61.7 on its own scaling), within a
+joint box, 2 s apart. The path between them is a rest-to-rest quintic: every waypoint is
+at rest in velocity and acceleration. That is what the file's own samples of the path
+(``train.csv`` beside it, 100 Hz) show: :data:`PUBLISHED_SAMPLES`, three of its rows, are
+reproduced to rounding by :func:`peer_trajectory` (tested), so the path is the published
+one, not a guess.
+
+The yardstick, as the ``dynamic`` benchmark's: the UR10 of example-robot-data (q̈ ≤ 10),
+simulated at 1 kHz, 2 % torque noise relative to each joint's peak, 20 draws, identified
+with ``identify``'s defaults (the dynamic model, joint terms, physically consistent); the
+median relative error of β, and that error times √T (an experiment's information grows
+with its length: the error per √s compares paths of different lengths). excite's design is
+its default (``model="dynamic"``, collision constraints with the floor, r = b) within the
+peer's joint box and its 24 s (``max_duration``), seeds 0-2: designs are chaotic in their
+start (see the ``safe`` benchmark), so one seed alone would say little.
+"""
+
+from __future__ import annotations
+
+import time
+import warnings
+
+import numpy as np
+
+from ..errors import ExciteWarning
+from ..experiment.design import exciting_trajectory
+from ..experiment.interpolation import make_trajectory
+from ..experiment.precision import TORQUE_SHARE
+from ..experiment.torque_criterion import DESIGN_RATE, TorqueCriterion
+from ..model.base import BaseParameters, base_parameters
+from ..model.criteria import condition_number
+from ..model.robot import Robot, load_robot
+from ..motion.quintic import coefficients
+from ..motion.trajectory import Trajectory
+from .dynamic import _errors
+
+__all__ = ["BOX", "INTERVAL", "PUBLISHED_SAMPLES", "WAYPOINTS", "bench_peer", "peer_trajectory"]
+
+#: The peer's 13 waypoints (rad), the UR10's six joints in the URDF's order.
+WAYPOINTS = np.array([
+    [-2.5132741228718345, -1.4707963267948965, 1.315240771239341, -0.82412966012823, -1.6007963267948966, -0.5099999999999999],  # noqa: E501
+    [-0.7261019505813393, -2.280786658589354, 1.670626688937637, -0.6109634237535296, -0.9088629333529477, 0.9291867874604124],  # noqa: E501
+    [1.0611062570784904, -2.2807797812894544, 1.6541237099995358, -1.8822690587645547, -1.6176665817972848, 0.929537602510792],  # noqa: E501
+    [1.1468330676576437, -2.2807219876963005, 0.8611346074757551, -2.5542677710744144, -1.6175643149230128, -1.2565836133854085],  # noqa: E501
+    [1.1477696286386552, -2.2807686394722166, 1.6669722043974715, -2.0361819177274825, -0.2416399944214328, -1.256647224361393],  # noqa: E501
+    [-0.6840760589421574, -1.470808557827726, 1.670529874236088, -2.035861559847619, -0.6300450729427165, -1.256187591783555],  # noqa: E501
+    [1.103125573619561, -1.470819624609546, 1.6707277276940282, -0.6114673665988571, -0.24120098061144774, 0.9297256729327524],  # noqa: E501
+    [0.8274465183100065, -1.4725927231694123, 1.6527155648228369, -2.5004349134131405, -0.34207548043710223, -1.2016330887867506],  # noqa: E501
+    [-0.9953360413586593, -2.2801646093506553, 1.1476778154118472, -2.5443284169259153, -1.5991521308658763, -1.2191178923460815],  # noqa: E501
+    [0.7912056207408595, -2.2798973043866955, 0.9158083869228285, -2.53424994976349, -1.6039563472616767, -1.235218920439196],  # noqa: E501
+    [0.6935375972653117, -2.279562450163391, 1.293058427884573, -0.6583305250160051, -1.1328832743603279, -1.2351219164872007],  # noqa: E501
+    [2.4712588506966546, -1.4715992291311961, 0.9434808295515307, -0.6231567428606121, -1.170834407104006, 0.9176642375727977],  # noqa: E501
+    [0.6401294248454638, -1.4716611636075223, 0.876042773181192, -1.6236656362101733, -0.8895649933572499, 0.905386137578211],  # noqa: E501
+])  # fmt: skip
+#: The time between two waypoints (s).
+INTERVAL = 2.0
+#: The peer's joint box (rad): (low, high), each (6,).
+BOX = (
+    np.array([-np.pi, -2.3707963267948964, 0.7707963267948965, -2.7707963267948967,
+              -1.7707963267948965, -1.5]),
+    np.array([np.pi, -1.3707963267948966, 1.7707963267948965, -0.3707963267948966,
+              -0.07079632679489656, 1.2]),
+)  # fmt: skip
+#: Rows of the published samples of the path (``train.csv``): t (s), q (rad), q̇ (rad/s)
+#: and q̈ (rad/s²) of the first joint, and q of the second.
+PUBLISHED_SAMPLES = np.array([
+    [0.01, -2.5132719056278487, 0.00066350442370196152, 0.13203404612360639, -1.4707973317043392],
+    [0.31, -2.4612360706511915, 0.45986935181896943, 2.4226749590004877, -1.4943812504176244],
+    [2.04, -0.72596322891002729, 0.01029860857581902, 0.50442164452991067, -2.2807866580555438],
+])  # fmt: skip
+
+#: excite's seeds.
+SEEDS = (0, 1, 2)
+
+
+def peer_trajectory(robot: Robot) -> Trajectory:
+    """The peer's path for ``robot`` (a UR10's six joints): rest-to-rest quintics
+    (eq. 28 with zero velocities) of :data:`INTERVAL` s through :data:`WAYPOINTS`."""
+    velocities = np.zeros_like(WAYPOINTS)
+    durations = np.full(len(WAYPOINTS) - 1, INTERVAL)
+    segments = coefficients(WAYPOINTS[:-1], WAYPOINTS[1:], velocities[:-1], velocities[1:],
+                            durations)  # fmt: skip
+    return make_trajectory(robot, WAYPOINTS, velocities, durations, segments, None, None)
+
+
+def _torque_cond(robot: Robot, base: BaseParameters, traj: Trajectory) -> float:
+    """Cond of the torque base regressor along the path, unit columns (the record's
+    ``torque_cond``)."""
+    yardstick = TorqueCriterion(robot, base, np.diff(traj.times), DESIGN_RATE,
+                                np.full(robot.n, TORQUE_SHARE), relative=True)  # fmt: skip
+    a = yardstick.matrix(traj.q, traj.qd)
+    return condition_number(a / np.linalg.norm(a, axis=0))
+
+
+def bench_peer() -> None:
+    """The module's docstring."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        robot = load_robot("ur10", qdd_max=10.0)
+    base = base_parameters(robot)
+    truth = base.values(robot)
+    boxed = robot.with_limits(q_min=BOX[0], q_max=BOX[1])
+    peer = peer_trajectory(robot)
+    print(
+        "UR10 (qdd_max 10): FIGAROH's published design (13 waypoints, 2 s rest-to-rest "
+        "quintics) against excite's default design within its joint box and 24 s; median "
+        "relative error of beta over 20 draws of 2 % torque noise, identify's defaults; "
+        "per sqrt(s) = error x sqrt(T); ratio = excite / the peer, per sqrt(s)"
+    )
+    print(f"{'design':<16} {'s':>6} {'T s':>6} {'tCond':>6} {'error':>9} {'per sqrt(s)':>11} "
+          f"{'ratio':>6} {'clearance m':>11}")  # fmt: skip
+    theirs = _row("peer", robot, base, truth, peer, None, None)
+    for seed in SEEDS:
+        started = time.perf_counter()
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ExciteWarning)  # Cond, or beyond the budget
+            traj = exciting_trajectory(boxed, base.count, base=base, seed=seed,
+                                       max_duration=peer.duration)  # fmt: skip
+        _row(f"excite, seed {seed}", robot, base, truth, traj, time.perf_counter() - started,
+             theirs)  # fmt: skip
+
+
+def _row(
+    label: str,
+    robot: Robot,
+    base: BaseParameters,
+    truth: np.ndarray,
+    traj: Trajectory,
+    seconds: float | None,
+    theirs: float | None,
+) -> float:
+    """Print one design's row; return its error per √s."""
+    error = _errors(robot, base, traj, truth, ("tau/dynamic",))["tau/dynamic"]
+    per_second = error * float(np.sqrt(traj.duration))
+    clearance = traj.clearance(robot).distance
+    ratio = "" if theirs is None else f"{per_second / theirs:.2f}x"
+    spent = "" if seconds is None else f"{seconds:.1f}"
+    cond = _torque_cond(robot, base, traj)
+    print(f"{label:<16} {spent:>6} {traj.duration:>6.1f} {cond:>6.3g} {error:>9.3g} "
+          f"{per_second:>11.4g} {ratio:>6} {clearance:>11.4f}", flush=True)  # fmt: skip
+    return per_second
