@@ -1,9 +1,10 @@
 """``python -m excite.benchmarks peer``: excite's UR10 design against a peer's published one,
 on excite's yardstick (issue 19).
 
-The peer: FIGAROH's UR10 example, the "frozen optimal training waypoints" of
-``examples/ur10/data/truth/train_waypoints.json`` in ``thanhndv212/figaroh-examples``
-(commit 98345176771fc29980a6b68806449b5439c8c05d, Apache-2.0): 13 waypoints chosen by IPOPT
+The peer: the UR10 example of FIGAROH (Nguyen et al., Humanoids 2023), the "frozen optimal
+training waypoints" of ``examples/ur10/data/truth/train_waypoints.json`` in
+``thanhndv212/figaroh-examples`` (commit 98345176771fc29980a6b68806449b5439c8c05d,
+Apache-2.0): 13 waypoints chosen by IPOPT
 for the condition number of FIGAROH's base regressor (61.7 on its own scaling), within a
 joint box, 2 s apart. The path between them is a rest-to-rest quintic: every waypoint is
 at rest in velocity and acceleration. That is what the file's own samples of the path
