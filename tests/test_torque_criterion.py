@@ -468,20 +468,24 @@ def test_the_held_round_lowers_the_criterion_on_the_same_durations(paper_robot, 
     assert held_round(paper_robot, None, energy, chain, rest[0], rest[1])[2] == 0
 
 
-def test_the_peer_s_published_ur10_design_is_reproduced_to_rounding():
+def test_the_peer_s_published_ur10_design_is_reproduced_to_rounding(paper_robot):
     """The peer's path of ``python -m excite.benchmarks peer``: rest-to-rest quintics
-    through its waypoints give the samples it published (t, q, q̇, q̈ of the first joint,
-    q of the second), at rest at every waypoint, within its joint box."""
+    through its waypoints give the samples it published (q, q̇, q̈ of every joint, in
+    segments that end at every waypoint), at rest at every waypoint, within its joint box;
+    another robot is refused."""
     from excite.benchmarks.peer import BOX, INTERVAL, PUBLISHED_SAMPLES, WAYPOINTS, peer_trajectory
 
     robot = excite.load_robot("ur10", qdd_max=10.0)  # its URDF has no acceleration limits
     traj = peer_trajectory(robot)
     assert traj.duration == pytest.approx(INTERVAL * (len(WAYPOINTS) - 1), rel=1e-15)
-    q, qd, qdd = traj.sample(PUBLISHED_SAMPLES[:, 0])
-    got = np.column_stack([q[:, 0], qd[:, 0], qdd[:, 0], q[:, 1]])
-    np.testing.assert_allclose(got, PUBLISHED_SAMPLES[:, 1:], rtol=0, atol=1e-14)
+    segments = np.floor(PUBLISHED_SAMPLES[:, 0] / INTERVAL).astype(int)
+    assert set(segments) | set(segments + 1) == set(range(len(WAYPOINTS)))
+    got = np.hstack(traj.sample(PUBLISHED_SAMPLES[:, 0]))
+    np.testing.assert_allclose(got, PUBLISHED_SAMPLES[:, 1:], rtol=0, atol=1e-13)
     q, qd, qdd = traj.sample(traj.times)
     np.testing.assert_allclose(q, WAYPOINTS, rtol=0, atol=1e-15)
-    np.testing.assert_allclose(np.abs(qd).max(), 0.0, atol=1e-15)
+    np.testing.assert_allclose(np.abs(np.hstack([qd, qdd])).max(), 0.0, atol=1e-12)
     dense = traj.sample(np.linspace(0.0, traj.duration, 24001))[0]
     assert (dense >= BOX[0] - 1e-12).all() and (dense <= BOX[1] + 1e-12).all()
+    with pytest.raises(excite.OptionError, match="robot: the peer's waypoints are for a UR10"):
+        peer_trajectory(paper_robot)

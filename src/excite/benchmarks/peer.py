@@ -8,9 +8,9 @@ Apache-2.0): 13 waypoints chosen by IPOPT
 for the condition number of FIGAROH's base regressor (61.7 on its own scaling), within a
 joint box, 2 s apart. The path between them is a rest-to-rest quintic: every waypoint is
 at rest in velocity and acceleration. That is what the file's own samples of the path
-(``train.csv`` beside it, 100 Hz) show: :data:`PUBLISHED_SAMPLES`, three of its rows, are
-reproduced to rounding by :func:`peer_trajectory` (tested), so the path is the published
-one, not a guess.
+(``train.csv`` beside it, 100 Hz) show: :data:`PUBLISHED_SAMPLES`, seven of its rows whose
+segments end at every waypoint, are reproduced to rounding by :func:`peer_trajectory`
+(tested), in every joint's position, velocity and acceleration.
 
 The yardstick, as the ``dynamic`` benchmark's: the UR10 of example-robot-data (q̈ ≤ 10),
 simulated at 1 kHz, 2 % torque noise relative to each joint's peak, 20 draws, identified
@@ -29,7 +29,7 @@ import warnings
 
 import numpy as np
 
-from ..errors import ExciteWarning
+from ..errors import ExciteWarning, OptionError
 from ..experiment.design import exciting_trajectory
 from ..experiment.interpolation import make_trajectory
 from ..experiment.precision import TORQUE_SHARE
@@ -68,21 +68,59 @@ BOX = (
     np.array([np.pi, -1.3707963267948966, 1.7707963267948965, -0.3707963267948966,
               -0.07079632679489656, 1.2]),
 )  # fmt: skip
-#: Rows of the published samples of the path (``train.csv``): t (s), q (rad), q̇ (rad/s)
-#: and q̈ (rad/s²) of the first joint, and q of the second.
+#: Rows of the published samples of the path (``train.csv``), one in every other segment
+#: and the last (each waypoint is an end of one of them): t (s), then q (rad), q̇ (rad/s)
+#: and q̈ (rad/s²) of the six joints.
 PUBLISHED_SAMPLES = np.array([
-    [0.01, -2.5132719056278487, 0.00066350442370196152, 0.13203404612360639, -1.4707973317043392],
-    [0.31, -2.4612360706511915, 0.45986935181896943, 2.4226749590004877, -1.4943812504176244],
-    [2.04, -0.72596322891002729, 0.01029860857581902, 0.50442164452991067, -2.2807866580555438],
+    [0.31,
+     -2.4612360706511915, -1.4943812504176244, 1.3255887339204984, -0.81792278430947329, -1.5806489304671039, -0.46809442516937794,  # noqa: E501
+     0.45986935181896943, -0.20842408730243089, 0.091446752669636033, 0.054851245152103149, 0.17804605850382921, 0.37032688028463023,  # noqa: E501
+     2.4226749590004877, -1.0980158063651635, 0.4817580404050304, 0.28896628482497555, 0.93797885373271339, 1.9509490161969445],  # noqa: E501
+    [2.2,
+     -0.71080344832377107, -2.2807865997196668, 1.6704854234379269, -0.62184579998922407, -0.91493029258363123, 0.92918979043724359,  # noqa: E501
+     0.21714579723066965, 8.355919378242329e-07, -0.002005111940979307, -0.15446363465383975, -0.086119643285987119, 4.2624028621120695e-05,  # noqa: E501
+     1.9301848642726172, 7.4274838917709513e-06, -0.017823217253149379, -1.3730100858119076, -0.76550794031988434, 0.00037888025440996142],  # noqa: E501
+    [7.1,
+     1.1473885671455579, -2.2807496581183631, 1.3390985430954419, -2.2469771278970407, -0.80146662246741263, -1.2566213427648099,  # noqa: E501
+     0.00086055320389625753, -4.2865692726925359e-05, 0.74043883944653754, 0.47603994831124452, 1.2642594623658729, -5.844854771486651e-05,  # noqa: E501
+     -0.00034769826420050741, 1.7319471808858788e-05, -0.2991672078571872, -0.19233937305504822, -0.51081190398621334, 2.3615574834289486e-05],  # noqa: E501
+    [11.1,
+     0.3759612603740724, -1.4708151218334431, 1.670647226439304, -1.191015083237835, -0.39941119159605976, 0.04033631193867504,  # noqa: E501
+     1.6421590500691319, -1.0168643307973138e-05, 0.0001817964132443532, 1.3087957020029182, 0.35728696396300885, 2.0085127413266752,  # noqa: E501
+     -0.66349860608853817, 4.1085427506962221e-06, -7.345309626034433e-05, -0.52880634424360018, -0.14435836927798285, -0.81152029952592919],  # noqa: E501
+    [15.2,
+     -0.41671194561743696, -2.0238089898012812, 1.3079969985848718, -2.53039486317082, -1.2001057189537654, -1.2135675163042074,  # noqa: E501
+     -1.5748841315537279, -0.69774210966059425, -0.43635261549109616, -0.03792398703503741, -1.0861142259704617, -0.015106870275261905,  # noqa: E501
+     1.3124034429614344, 0.58145175805049298, 0.36362717957591073, 0.03160332252919773, 0.90509518830871549, 0.012589058562718233],  # noqa: E501
+    [19.2,
+     0.72454133463738968, -2.2796687462880367, 1.1733041748816766, -1.2538223872078473, -1.2824207106221324, -1.2351527094217221,  # noqa: E501
+     -0.084385172282873372, 0.00028931404893516835, 0.32594403539094741, 1.6207943829818285, 0.40700713498676511, 8.3811414523843515e-05,  # noqa: E501
+     0.070320976902394139, -0.00024109504077930548, -0.27162002949245601, -1.3506619858181903, -0.33917261248897068, -6.9842845436535856e-05],  # noqa: E501
+    [23.3,
+     1.0707549874669962, -1.4716465985154337, 0.89190213874901925, -1.3883765850792158, -0.95571094559469083, 0.90827357068012537,  # noqa: E501
+     -1.4215858852006598, -4.8082443605357734e-05, -0.052355113575260182, -0.77673882617134815, 0.21836175142845804, -0.0095320261926724326,  # noqa: E501
+     1.8746187497151663, 6.3405420138933728e-05, 0.069039710209134686, 1.0242709795666176, -0.28794956232324287, 0.012569704869458201],  # noqa: E501
 ])  # fmt: skip
 
+#: The joints the waypoints are for (the URDF's order).
+UR10_JOINTS = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint",
+               "wrist_2_joint", "wrist_3_joint")  # fmt: skip
 #: excite's seeds.
 SEEDS = (0, 1, 2)
 
 
 def peer_trajectory(robot: Robot) -> Trajectory:
     """The peer's path for ``robot`` (a UR10's six joints): rest-to-rest quintics
-    (eq. 28 with zero velocities) of :data:`INTERVAL` s through :data:`WAYPOINTS`."""
+    (eq. 28 with zero velocities) of :data:`INTERVAL` s through :data:`WAYPOINTS`.
+
+    Raises
+    ------
+    OptionError
+        ``robot`` does not have the UR10's joints."""
+    if tuple(robot.joint_names) != UR10_JOINTS:
+        raise OptionError(f"robot: the peer's waypoints are for a UR10's joints "
+                          f"{UR10_JOINTS}, got {robot.name}'s {tuple(robot.joint_names)}",
+                          argument="robot")  # fmt: skip
     velocities = np.zeros_like(WAYPOINTS)
     durations = np.full(len(WAYPOINTS) - 1, INTERVAL)
     segments = coefficients(WAYPOINTS[:-1], WAYPOINTS[1:], velocities[:-1], velocities[1:],
@@ -100,7 +138,9 @@ def _torque_cond(robot: Robot, base: BaseParameters, traj: Trajectory) -> float:
 
 
 def bench_peer() -> None:
-    """The module's docstring."""
+    """The peer's design and excite's (seeds :data:`SEEDS`) on one UR10: each row's design
+    seconds, duration, Cond of the torque regressor (unit columns), median error, error per
+    √s, its ratio to the peer's and the least clearance (the module's docstring)."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         robot = load_robot("ur10", qdd_max=10.0)

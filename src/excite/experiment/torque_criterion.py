@@ -94,6 +94,10 @@ PEAK_POWER = 16.0
 #: noise cannot be relative to it).
 _IDLE = 1e-9
 
+#: The samples whose RNEA-derivative passes are held at once in the gradient (a block of
+#: 256 is 2 MB on a 7-joint arm).
+_PASS_BLOCK = 256
+
 #: The mass (kg) added at every joint frame's origin while the gradient's parameters are
 #: set (they are first scaled to at most 1 in size, so every mass is at least 1 kg).
 _OFFSET_MASS = 2.0
@@ -370,7 +374,10 @@ class TorqueCriterion:
         for body in range(n):
             masses.inertias[body + 1] = reference
         offsets = np.zeros((count, 3, n, n))  # the point masses' ∂τ/∂q, ∂τ/∂q̇ and M
-        passes = np.zeros((count, n, 3, n, n))  # row i's pass: ∂τ/∂q, ∂τ/∂q̇ and M
+        rows = np.empty((4, count, n, n))  # a row's ∂τ_i/∂q, ∂τ_i/∂q̇, M[i, :] and M[:, i]
+        # each row's whole pass (∂τ/∂q, ∂τ/∂q̇, M), copied at once for _PASS_BLOCK samples at
+        # a time (one copy, not four; the block bounds the memory: n² times the rows')
+        passes = np.empty((min(count, _PASS_BLOCK), n, 3, n, n))
         configurations = self.robot.configuration(states.q)
         # the model's own vector (a reference) and the constructor, looked up once: their
         # lookups were half the time the inertias took (Panda: 59 -> 41 ms a call). A
@@ -378,20 +385,22 @@ class TorqueCriterion:
         inertias, from_parameters = model.inertias, pin.Inertia.FromDynamicParameters
         derivatives = pin.computeRNEADerivatives
         moving = [[i for i, some in enumerate(row) if some] for row in (size > 0.0).tolist()]
-        for s, (config, vel, acc) in enumerate(
-            zip(configurations, states.qd, states.qdd, strict=True)
-        ):
-            offsets[s] = derivatives(masses, masses_data, config, vel, acc)
-            sample, out = blocks[s], passes[s]
-            for i in moving[s]:
-                row = sample[i]
-                for body in carried[i]:
-                    inertias[body + 1] = from_parameters(row[body])
-                out[i] = derivatives(model, data, config, vel, acc)  # one copy of the three
-        # row i of pass i: ∂τ_i/∂q, ∂τ_i/∂q̇, M[i, :] and M[:, i] (count, n, n) each
-        d_q, d_v, d_a = (np.diagonal(passes[:, :, k], axis1=1, axis2=2) for k in range(3))
-        rows = np.stack([d_q, d_v, d_a, np.diagonal(passes[:, :, 2], axis1=1, axis2=3)])
-        rows = rows.transpose(0, 1, 3, 2)
+        for first in range(0, count, _PASS_BLOCK):
+            last = min(first + _PASS_BLOCK, count)
+            passes[:] = 0.0  # a row that does not move has none
+            for s in range(first, last):
+                config, vel, acc = configurations[s], states.qd[s], states.qdd[s]
+                offsets[s] = derivatives(masses, masses_data, config, vel, acc)
+                sample, out = blocks[s], passes[s - first]
+                for i in moving[s]:
+                    row = sample[i]
+                    for body in carried[i]:
+                        inertias[body + 1] = from_parameters(row[body])
+                    out[i] = derivatives(model, data, config, vel, acc)
+            block = passes[: last - first]
+            for k in range(3):  # row i of pass i, as (sample, i, column)
+                rows[k, first:last] = np.diagonal(block[:, :, k], 0, 1, 2).transpose(0, 2, 1)
+            rows[3, first:last] = np.diagonal(block[:, :, 2], 0, 1, 3).transpose(0, 2, 1)
         offsets = offsets.transpose(1, 0, 2, 3)
         # Pinocchio fills M's upper triangle: row i is M[i, j] for j ≥ i, M[j, i] for j < i
         upper = np.triu(np.ones((n, n), dtype=bool))
