@@ -157,9 +157,10 @@ class Scene:
         joints between them along the tree: those before both move them together), 0 on
         the others.
     carried
-        (P, 2, nv) True on the velocity coordinates of the joints that carry each pair's
-        two bodies (the supports of their joints; none for an obstacle's): the columns of
-        the world Jacobian at each body's witness point.
+        (P, 2, nv) 1.0 on the velocity coordinates of the joints that carry each pair's
+        two bodies, 0.0 elsewhere (the supports of their joints; none for a geometry on
+        the universe: an obstacle, the floor, the base): the columns of the world
+        Jacobian at each body's witness point.
     """
 
     robot: Robot
