@@ -257,8 +257,8 @@ def clear_path(
         for _ in range(PATH_ROUNDS):
             if clear.ok:
                 break
-            how = "its durations held" if held else "re-timed after"
-            say(f"{robot.name}: {clear.summary()}; repairing the path, {how} (mu = {weight:g})")
+            how = f"{'its durations held' if held else 're-timed after'} (mu = {weight:g}"
+            say(f"{robot.name}: {clear.summary()}; repairing the path, {how}, limits x{boost:g})")
             round_ = _along_path if held else _retimed
             repaired = round_(robot, scene, result, trajectory, start, end, weight, boost)
             repairs += 1
