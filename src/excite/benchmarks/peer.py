@@ -32,10 +32,8 @@ import numpy as np
 from ..errors import ExciteWarning, OptionError
 from ..experiment.design import exciting_trajectory
 from ..experiment.interpolation import make_trajectory
-from ..experiment.precision import TORQUE_SHARE
-from ..experiment.torque_criterion import DESIGN_RATE, TorqueCriterion
+from ..experiment.torque_criterion import torque_condition
 from ..model.base import BaseParameters, base_parameters
-from ..model.criteria import condition_number
 from ..model.robot import Robot, load_robot
 from ..motion.quintic import coefficients
 from ..motion.trajectory import Trajectory
@@ -128,15 +126,6 @@ def peer_trajectory(robot: Robot) -> Trajectory:
     return make_trajectory(robot, WAYPOINTS, velocities, durations, segments, None, None)
 
 
-def _torque_cond(robot: Robot, base: BaseParameters, traj: Trajectory) -> float:
-    """Cond of the torque base regressor along the path, unit columns (the record's
-    ``torque_cond``)."""
-    yardstick = TorqueCriterion(robot, base, np.diff(traj.times), DESIGN_RATE,
-                                np.full(robot.n, TORQUE_SHARE), relative=True)  # fmt: skip
-    a = yardstick.matrix(traj.q, traj.qd)
-    return condition_number(a / np.linalg.norm(a, axis=0))
-
-
 def bench_peer() -> None:
     """The peer's design and excite's (seeds :data:`SEEDS`) on one UR10: each row's design
     seconds, duration, Cond of the torque regressor (unit columns), median error, error per
@@ -182,7 +171,7 @@ def _row(
     clearance = traj.clearance(robot).distance
     ratio = "" if theirs is None else f"{per_second / theirs:.2f}x"
     spent = "" if seconds is None else f"{seconds:.1f}"
-    cond = _torque_cond(robot, base, traj)
+    cond = torque_condition(robot, base, traj.q, traj.qd, np.diff(traj.times))[0]
     print(f"{label:<16} {spent:>6} {traj.duration:>6.1f} {cond:>6.3g} {error:>9.3g} "
           f"{per_second:>11.4g} {ratio:>6} {clearance:>11.4f}", flush=True)  # fmt: skip
     return per_second

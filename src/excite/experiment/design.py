@@ -44,7 +44,6 @@ from .interpolation import (
     segments,
     with_rest_points,
 )
-from .precision import TORQUE_SHARE
 from .safety import (
     clear_path,
     clearer,
@@ -54,7 +53,7 @@ from .safety import (
     prepare,
     seed_of,
 )
-from .torque_criterion import DESIGN_RATE, MODELS, TorqueCriterion
+from .torque_criterion import MODELS, torque_condition
 
 __all__ = ["FEASIBILITY", "exciting_trajectory"]
 
@@ -343,10 +342,7 @@ def exciting_trajectory(
             else:
                 w = result.W
             base = result.problem.base
-            yardstick = TorqueCriterion(robot, base, durations, DESIGN_RATE,
-                                        np.full(robot.n, TORQUE_SHARE), relative=True)  # fmt: skip
-            a = yardstick.matrix(p, v)
-            torque_cond = condition_number(a / np.linalg.norm(a, axis=0))
+            torque_cond, a = torque_condition(robot, base, p, v, durations)
             seconds = time.perf_counter() - started  # all work: problems, runs, checks
             line = collision_line(collisions, scene, clear, factor)
             least = np.inf if clear is None else clear.distance

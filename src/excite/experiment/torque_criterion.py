@@ -63,6 +63,7 @@ import scipy.linalg
 from ..errors import OptionError
 from ..identification.terms import TERMS
 from ..model.base import BaseParameters
+from ..model.criteria import condition_number
 from ..model.limits import Limits
 from ..model.observation import in_base
 from ..model.regressor import torque_regressor
@@ -70,8 +71,16 @@ from ..model.robot import PIN_TO_PAPER, Robot
 from ..motion.quintic import segment_durations
 from .feasibility import add_through_durations
 from .held import HeldStates, sampled_states, to_points
+from .precision import TORQUE_SHARE
 
-__all__ = ["DESIGN_RATE", "FRICTION_TERMS", "KINDS", "MODELS", "TorqueCriterion"]
+__all__ = [
+    "DESIGN_RATE",
+    "FRICTION_TERMS",
+    "KINDS",
+    "MODELS",
+    "TorqueCriterion",
+    "torque_condition",
+]
 
 #: The friction terms whose columns the criterion can have (``identify``'s ``friction``).
 FRICTION_TERMS = TERMS[:3]
@@ -408,3 +417,16 @@ class TorqueCriterion:
         rows[2] = np.where(upper, rows[2], rows[3])
         total = np.einsum("ksij,si->ksj", rows[:3] - offsets, size)
         return total[0], total[1], total[2]
+
+
+def torque_condition(
+    robot: Robot, base: BaseParameters, q: np.ndarray, qd: np.ndarray, durations: np.ndarray
+) -> tuple[float, np.ndarray]:
+    """A record's ``torque_cond`` for the chain (k, n) on its (k-1,) durations: Cond of the
+    weighted torque base regressor A with columns scaled to unit norm, at
+    :data:`DESIGN_RATE`, each joint's noise :data:`~excite.experiment.precision.TORQUE_SHARE`
+    of its smooth peak; and A itself."""
+    yardstick = TorqueCriterion(robot, base, durations, DESIGN_RATE,
+                                np.full(robot.n, TORQUE_SHARE), relative=True)  # fmt: skip
+    a = yardstick.matrix(q, qd)
+    return condition_number(a / np.linalg.norm(a, axis=0)), a
