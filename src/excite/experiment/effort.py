@@ -183,13 +183,18 @@ def within_torques(
 
 
 #: The limit penalty's weight in a dynamic design's held round, relative to its f, and the
-#: round's iterations. Measured (UR5, r = 36, 60 s, seed 0, error against the median of
-#: five random draws): 1e2 gives 0.42x, 1e3 0.48x, from 0.57x before the round. The round
-#: stopped at 300 iterations on the peer benchmark's three UR10 designs; 1000 lowered the
-#: xArm7's error from 0.39x to 0.28x and the Panda's from 0.29x to 0.20x (the UR5, UR10
-#: and paper robot within 0.02x) for 0.9-1.9x the design's time (README, "The gradient's
-#: floor"): not kept, as the design's speed targets are missed already.
-HELD_WEIGHT, HELD_ITERATIONS = 1e2, 300
+#: round's iterations. The penalty's hinge is what the line search trips on: on the Panda's
+#: design at 60 s (r = b, seed 0) the round takes 1.78 evaluations an iteration at 1e2
+#: (most second ones a step back) and 1.08 without the penalty. Measured at 60 s against
+#: the median of five random draws (``python -m excite.benchmarks dynamic``; paper robot,
+#: UR5, UR10, xArm7, Panda): 1e2 gives 0.39 / 0.41 / 0.39 / 0.39 / 0.29x, 1e1 0.41 / 0.41 /
+#: 0.43 / 0.32 / 0.22x in 0.8-1.1x the time; the UR5 0.37x at 5, 0.34x at 3 and 0.61x at 1
+#: (its path leaves the position limits: refused; a decade below the value kept). On
+#: the peer benchmark's UR10 (collision constraints on) 1e1 gives 0.39 / 0.58 / 0.44x the
+#: peer's error per √s against 0.62 / 0.68 / 0.54x at 1e2. 1000 iterations in place of
+#: 300 (at 1e2) lowered the xArm7's error from 0.39x to 0.28x and the Panda's from 0.29x
+#: to 0.20x for 0.9-1.9x the design's time (README, "The gradient's floor"): not kept.
+HELD_WEIGHT, HELD_ITERATIONS = 1e1, 300
 
 
 def held_round(
