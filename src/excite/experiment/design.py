@@ -108,14 +108,15 @@ def exciting_trajectory(
     optimisation) or ``"energy"`` (the paper's). At a 60 s budget (``python -m
     excite.benchmarks dynamic``) each model's design gives its own model the lowest error:
     the dynamic design 0.22-0.43x random points' error with the dynamic model (identify's
-    defaults) on Panda, xArm7, UR5 and UR10 (0.29-0.47x on two CPUs with the last round's
-    limit penalty at 100 f; the energy design 0.67-0.98x), the energy design 0.04-0.08x with
-    the energy model. ``"both"`` weighs the two criteria, equal at the energy optimum it
-    starts from (:func:`~excite.experiment.dynamic.dynamic_problem`), for a user who
-    identifies with the torque model and keeps the paper's model as a cross-check: energy
-    Cond and the torque model's expected error (seed 0) 9.10 and 0.0153 on the paper robot
-    (r = 30, 40 s; energy design 6.13, 0.0204; dynamic 36.70, 0.0095), 7.36 and 0.0109 on a
-    UR5 (r = b, 60 s; energy 16.34, 0.0163; dynamic 171, 0.0080).
+    defaults) on Panda, xArm7, UR5 and UR10 (AVX-512; 0.29-0.47x on two CPUs with the last
+    round's limit penalty at 100 f; the energy design 0.67-0.98x), the energy design
+    0.04-0.08x with the energy model (two CPUs). ``"both"`` weighs the two criteria, equal
+    at the energy optimum it starts from (:func:`~excite.experiment.dynamic.
+    dynamic_problem`), for a user who identifies with the torque model and keeps the
+    paper's model as a cross-check: energy Cond and the torque model's expected error (seed
+    0, AVX-512) 9.10 and 0.0153 on the paper robot (r = 30, 40 s; energy design 6.13,
+    0.0204; dynamic 36.70, 0.0095), 7.36 and 0.0109 on a UR5 (r = b, 60 s; energy 16.34,
+    0.0163; dynamic 171, 0.0080).
     Either samples the path at ``design_rate`` x :data:`~excite.experiment.dynamic.FIRST_RATE`
     in its first optimisation and at ``design_rate`` in every round after it.
 

@@ -188,8 +188,8 @@ def within_torques(
 #: (most second ones a step back) and 1.08 without the penalty. Measured at 60 s against
 #: the median of five random draws (``python -m excite.benchmarks dynamic``; paper robot,
 #: UR5, UR10, xArm7, Panda): 1e2 gives 0.39 / 0.41 / 0.39 / 0.39 / 0.29x, 1e1 0.41 / 0.41 /
-#: 0.43 / 0.32 / 0.22x in 0.8-1.1x the time; the UR5 0.37x at 5, 0.34x at 3 and 0.61x at 1
-#: (its path leaves the position limits: refused; a decade below the value kept). On
+#: 0.43 / 0.32 / 0.22x in 0.8-1.0x the time; the UR5 0.37x at 5, 0.34x at 3 and 0.61x at 1,
+#: where the round's path leaves the position limits and is refused. On
 #: the peer benchmark's UR10 (collision constraints on) 1e1 gives 0.39 / 0.58 / 0.44x the
 #: peer's error per √s against 0.62 / 0.68 / 0.54x at 1e2. 1000 iterations in place of
 #: 300 (at 1e2) lowered the xArm7's error from 0.39x to 0.28x and the Panda's from 0.29x
