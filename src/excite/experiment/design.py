@@ -397,9 +397,8 @@ FEASIBILITY = ("shrink", "penalty")
 #: The penalty rounds after an optimum that overshoots: μ relative to the cost f there,
 #: each round warm-started from the previous one (P is a squared share of the range, so
 #: μ = 1e3 f prices a 3 % overshoot like the whole of f), and the iterations of each (300
-#: until 826e0a9: see the docstring's figures; the duration rounds below keep 300: at 100
-#: the UR10's energy design at 60 s had Cond 144 against 65.9).
-PENALTY_WEIGHTS, PENALTY_ITERATIONS, DURATION_ITERATIONS = (1e2, 1e4), 100, 300
+#: until 826e0a9: see the docstring's figures).
+PENALTY_WEIGHTS, PENALTY_ITERATIONS = (1e2, 1e4), 100
 
 
 def _segments(
@@ -424,9 +423,10 @@ def _within(
     return p, v, durations, coefficients
 
 
-#: Duration rounds when a design lasts longer than max_duration: ν relative to f (D is
-#: the squared relative excess, so ν = 1e2 f prices a 10 % excess like the whole of f).
-DURATION_WEIGHTS = (1e2, 1e4)
+#: Duration rounds when a design lasts longer than max_duration: ν relative to f (D is the
+#: squared relative excess: ν = 1e2 f prices a 10 % excess like the whole of f), and the
+#: iterations of each (at 100 the UR10's energy design at 60 s had Cond 144, not 65.9).
+DURATION_WEIGHTS, DURATION_ITERATIONS = (1e2, 1e4), 300
 
 
 def _shorter(

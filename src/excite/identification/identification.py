@@ -362,7 +362,7 @@ def identify(
         ``"dynamic"`` (τ = Y(q, q̇, q̈) β on every sample; the default since excite 0.3)
         or ``"energy"`` (the paper's, on the windows): the dynamic model predicts the real
         Panda log's held-out torques 3.4-3.8 % off against the energy model's 18-25 %, and
-        its parameter error is 7-185x smaller on simulated logs of designs at a 60 s
+        its parameter error is 7-563x smaller on simulated logs of designs at a 60 s
         budget, 65-454x on random points' (two CPUs; ``python -m excite.benchmarks dynamic``).
         ``windows`` without ``model`` is an OptionError (0.2 defaulted to the energy
         model: no silent change).
